@@ -1,0 +1,317 @@
+//! `bragg check`: validate descriptions and report what the model derives.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use bragg_model::{Diagnostic, Sensor, Severity, Validated};
+use serde::Serialize;
+
+use crate::render::render;
+
+/// The JSON contract of one checked file.
+#[derive(Debug, Serialize)]
+pub struct CheckReport {
+    /// The file as given on the command line.
+    pub file: String,
+    /// The description's name, when it parsed.
+    pub name: Option<String>,
+    /// No errors?
+    pub valid: bool,
+    /// Neutral axis (modulus-weighted centroid) in the section frame.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub neutral_axis: Option<NeutralAxis>,
+    /// Bending stiffness for in-plane bending (φ = 0), N·mm².
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bending_stiffness_n_mm2: Option<f64>,
+    /// The full bending stiffness tensor about the neutral axis, N·mm².
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bending_stiffness_tensor_n_mm2: Option<StiffnessTensor>,
+    /// Per node.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub nodes: Vec<NodeReport>,
+    /// Errors (empty when valid).
+    pub errors: Vec<DiagnosticReport>,
+    /// Warnings.
+    pub warnings: Vec<DiagnosticReport>,
+}
+
+/// Neutral axis position.
+#[derive(Debug, Serialize)]
+pub struct NeutralAxis {
+    /// x, mm.
+    pub x_mm: f64,
+    /// z, mm.
+    pub z_mm: f64,
+}
+
+/// Bending stiffness tensor.
+#[derive(Debug, Serialize)]
+pub struct StiffnessTensor {
+    /// Σ E (I + A (z − z_c)²).
+    pub about_x: f64,
+    /// Σ E (I + A (x − x_c)²).
+    pub about_z: f64,
+    /// Σ E A (x − x_c)(z − z_c).
+    pub product: f64,
+}
+
+/// One node of a valid description.
+#[derive(Debug, Serialize)]
+pub struct NodeReport {
+    /// Node id.
+    pub id: String,
+    /// Arc position from the sensor tip, mm.
+    pub arc_position_mm: f64,
+    /// Fiber ids of the matrix rows.
+    pub fibers: Vec<String>,
+    /// A_j, rows in fiber order; columns κ·sin φ, κ·cos φ (, K_T·ΔT).
+    pub matrix: Vec<Vec<f64>>,
+    /// A_j⁺.
+    pub pseudo_inverse: Vec<Vec<f64>>,
+    /// Numerical rank.
+    pub rank: usize,
+    /// Singular values, non-increasing.
+    pub singular_values: Vec<f64>,
+    /// 2-norm condition number (null when infinite).
+    pub condition_number: f64,
+    /// Largest curvature before any core reaches the strain limit, 1/mm.
+    pub max_curvature_per_mm: f64,
+}
+
+/// A diagnostic in the JSON report.
+#[derive(Debug, Serialize)]
+pub struct DiagnosticReport {
+    /// Field path (empty for the whole document).
+    pub path: String,
+    /// What is wrong.
+    pub message: String,
+    /// What to do.
+    pub hint: Option<String>,
+    /// 1-based line, when known.
+    pub line: Option<usize>,
+    /// 1-based column, when known.
+    pub column: Option<usize>,
+}
+
+impl From<&Diagnostic> for DiagnosticReport {
+    fn from(d: &Diagnostic) -> Self {
+        DiagnosticReport {
+            path: d.path.clone(),
+            message: d.message.clone(),
+            hint: d.hint.clone(),
+            line: d.location.map(|l| l.line),
+            column: d.location.map(|l| l.column),
+        }
+    }
+}
+
+fn rows(m: &bragg_model::math::DMat) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+/// The outcome of checking one file.
+pub struct Checked {
+    /// The file name as given.
+    pub file: String,
+    /// The file's text, when it was UTF-8 (for rendering snippets).
+    pub text: Option<String>,
+    /// The validated model, or every problem found.
+    pub result: Result<Validated, Vec<Diagnostic>>,
+}
+
+/// Read and validate one file. An unreadable file is reported as an error diagnostic.
+pub fn check_file(path: &Path) -> Checked {
+    let file = path.display().to_string();
+    match std::fs::read(path) {
+        Err(err) => Checked {
+            file,
+            text: None,
+            result: Err(vec![Diagnostic::error(
+                "",
+                format!("cannot read the file: {err}"),
+                Some("check the path"),
+            )]),
+        },
+        Ok(bytes) => {
+            let result = bragg_model::load(&bytes);
+            let text = String::from_utf8(bytes).ok();
+            Checked { file, text, result }
+        }
+    }
+}
+
+impl Checked {
+    /// Valid (warnings allowed)?
+    pub fn is_valid(&self) -> bool {
+        self.result.is_ok()
+    }
+
+    /// The JSON report.
+    pub fn report(&self) -> CheckReport {
+        match &self.result {
+            Ok(v) => {
+                let s = &v.sensor;
+                let p = &s.section.properties;
+                CheckReport {
+                    file: self.file.clone(),
+                    name: Some(s.name.clone()),
+                    valid: true,
+                    neutral_axis: Some(NeutralAxis {
+                        x_mm: p.centroid.x,
+                        z_mm: p.centroid.y,
+                    }),
+                    bending_stiffness_n_mm2: Some(p.bending.in_direction(0.0)),
+                    bending_stiffness_tensor_n_mm2: Some(StiffnessTensor {
+                        about_x: p.bending.about_x,
+                        about_z: p.bending.about_z,
+                        product: p.bending.product,
+                    }),
+                    nodes: node_reports(s),
+                    errors: Vec::new(),
+                    warnings: v.warnings.iter().map(DiagnosticReport::from).collect(),
+                }
+            }
+            Err(diagnostics) => CheckReport {
+                file: self.file.clone(),
+                name: None,
+                valid: false,
+                neutral_axis: None,
+                bending_stiffness_n_mm2: None,
+                bending_stiffness_tensor_n_mm2: None,
+                nodes: Vec::new(),
+                errors: of_severity(diagnostics, Severity::Error),
+                warnings: of_severity(diagnostics, Severity::Warning),
+            },
+        }
+    }
+
+    /// The human-readable report. Diagnostics are rendered with their source lines.
+    pub fn text(&self, color: bool) -> String {
+        let mut out = String::new();
+        match &self.result {
+            Err(diagnostics) => {
+                let errors = diagnostics.iter().filter(|d| d.is_error()).count();
+                let _ = writeln!(
+                    out,
+                    "{}: invalid, {errors} error{}",
+                    self.file,
+                    plural(errors)
+                );
+                for d in diagnostics {
+                    out.push_str(&render(&self.file, self.text.as_deref(), d, color));
+                }
+            }
+            Ok(v) => {
+                let s = &v.sensor;
+                let p = &s.section.properties;
+                let _ = writeln!(out, "{}: `{}` is valid", self.file, s.name);
+                let _ = writeln!(
+                    out,
+                    "  neutral axis      x = {:.6} mm, z = {:.6} mm",
+                    p.centroid.x, p.centroid.y
+                );
+                let _ = writeln!(
+                    out,
+                    "  bending stiffness {:.6} N·mm² in-plane (tensor: about x {:.6}, about z {:.6}, product {:.6})",
+                    p.bending.in_direction(0.0),
+                    p.bending.about_x,
+                    p.bending.about_z,
+                    p.bending.product
+                );
+                for n in &s.nodes {
+                    let sys = &n.system;
+                    let _ = writeln!(
+                        out,
+                        "  node {} at s = {} mm: rank {}, condition number {}, strain limit reached at κ = {} 1/mm",
+                        n.id,
+                        n.arc_position_mm,
+                        sys.rank,
+                        fmt_num(sys.condition_number, 4),
+                        fmt_num(n.max_curvature_per_mm, 6)
+                    );
+                    write_matrix(&mut out, "A", &sys.matrix, &row_labels(s, n));
+                    write_matrix(
+                        &mut out,
+                        "A⁺",
+                        &sys.pseudo_inverse,
+                        &column_labels(sys.matrix.ncols()),
+                    );
+                }
+                for d in &v.warnings {
+                    out.push_str(&render(&self.file, self.text.as_deref(), d, color));
+                }
+            }
+        }
+        out
+    }
+}
+
+fn node_reports(s: &Sensor) -> Vec<NodeReport> {
+    s.nodes
+        .iter()
+        .map(|n| NodeReport {
+            id: n.id.clone(),
+            arc_position_mm: n.arc_position_mm,
+            fibers: n
+                .cores
+                .iter()
+                .map(|c| s.fibers[c.fiber].id.clone())
+                .collect(),
+            matrix: rows(&n.system.matrix),
+            pseudo_inverse: rows(&n.system.pseudo_inverse),
+            rank: n.system.rank,
+            singular_values: n.system.singular_values.clone(),
+            condition_number: n.system.condition_number,
+            max_curvature_per_mm: n.max_curvature_per_mm,
+        })
+        .collect()
+}
+
+fn of_severity(diagnostics: &[Diagnostic], severity: Severity) -> Vec<DiagnosticReport> {
+    diagnostics
+        .iter()
+        .filter(|d| d.severity == severity)
+        .map(DiagnosticReport::from)
+        .collect()
+}
+
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
+}
+
+fn fmt_num(x: f64, digits: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.digits$}")
+    } else {
+        "∞".to_owned()
+    }
+}
+
+fn row_labels(s: &Sensor, n: &bragg_model::Node) -> Vec<String> {
+    n.cores
+        .iter()
+        .map(|c| format!("{}.{}", s.fibers[c.fiber].id, n.id))
+        .collect()
+}
+
+fn column_labels(count: usize) -> Vec<String> {
+    ["κ·sin φ", "κ·cos φ", "K_T·ΔT"]
+        .iter()
+        .take(count)
+        .map(|s| (*s).to_owned())
+        .collect()
+}
+
+fn write_matrix(out: &mut String, name: &str, m: &bragg_model::math::DMat, labels: &[String]) {
+    let width = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    for i in 0..m.nrows() {
+        let head = if i == 0 { name } else { "" };
+        let _ = write!(out, "    {head:<3} {:<width$} │", labels[i]);
+        for j in 0..m.ncols() {
+            let _ = write!(out, " {:>13.9}", m[(i, j)]);
+        }
+        out.push('\n');
+    }
+}

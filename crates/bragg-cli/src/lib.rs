@@ -1,0 +1,83 @@
+//! # bragg-cli — the `bragg` command
+//!
+//! The last stage of the data flow and a thin one: it reads files, maps clap arguments
+//! onto library calls, and renders results (text, JSON, rendered diagnostics). All the
+//! physics lives in the library crates; nothing here computes a number the model does not.
+
+pub mod args;
+pub mod check;
+mod render;
+
+use std::io::{IsTerminal, Write};
+use std::process::ExitCode;
+
+use clap::Parser;
+
+pub use args::{Cli, Command, Format};
+
+/// Exit status: every input was valid.
+pub const EXIT_OK: u8 = 0;
+/// Exit status: an input was invalid or unreadable.
+pub const EXIT_INVALID: u8 = 1;
+/// Exit status: the command line was wrong (clap's own code for usage errors).
+pub const EXIT_USAGE: u8 = 2;
+
+/// Parse the process arguments and run.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    ExitCode::from(run(cli))
+}
+
+/// Run a parsed command; returns the exit status.
+pub fn run(cli: Cli) -> u8 {
+    match cli.command {
+        Command::Check { files, format } => {
+            let color = std::io::stdout().is_terminal();
+            let mut stdout = std::io::stdout().lock();
+            let mut status = EXIT_OK;
+            for path in &files {
+                let checked = check::check_file(path);
+                if !checked.is_valid() {
+                    status = EXIT_INVALID;
+                }
+                let written = match format {
+                    Format::Text => stdout.write_all(checked.text(color).as_bytes()),
+                    Format::Json => {
+                        let line = serde_json::to_string(&checked.report())
+                            .unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"));
+                        writeln!(stdout, "{line}")
+                    }
+                };
+                if written.is_err() {
+                    // Stdout closed (e.g. piped into `head`): stop quietly.
+                    return status;
+                }
+            }
+            status
+        }
+        Command::Schema { output } => {
+            let schema = bragg_desc::schema_json();
+            match output {
+                None => {
+                    let _ = std::io::stdout().write_all(schema.as_bytes());
+                    EXIT_OK
+                }
+                Some(dir) => {
+                    let path = dir.join(bragg_desc::SCHEMA_FILE_NAME);
+                    let result =
+                        std::fs::create_dir_all(&dir).and_then(|()| std::fs::write(&path, schema));
+                    match result {
+                        Ok(()) => {
+                            eprintln!("wrote {}", path.display());
+                            EXIT_OK
+                        }
+                        Err(err) => {
+                            eprintln!("error: cannot write {}: {err}", path.display());
+                            EXIT_INVALID
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

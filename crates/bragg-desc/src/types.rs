@@ -1,0 +1,372 @@
+//! The description types: plain serde structs, one per YAML mapping.
+//!
+//! Every field carries its unit in its name and a doc comment that becomes the JSON-schema
+//! description an editor shows. Alternatives are tagged with `kind`; nothing is guessed
+//! from which fields happen to be present. The only defaults are choices with an obvious
+//! standard (interpolation, extrapolation, sample count, the fiber strain limit), and the
+//! schema states them.
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// A fiber Bragg grating shape sensor and the manipulator it is mounted in.
+///
+/// Frames: the cross-section frame {n} has its origin at a point of the designer's choice
+/// (the reference sensor uses the NiTi rod centre), +x toward fiber 1 and +z across. Arc
+/// length `s` along the sensor runs from its distal tip toward the proximal end.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SensorDescription {
+    /// Short identifier of the design, used in reports (for example `reference-cdm`).
+    pub name: String,
+    /// One or two sentences on what this sensor is.
+    #[serde(default)]
+    pub description: String,
+    /// Where the values come from: paper, drawing, calibration run. Calibration commands
+    /// append to it.
+    #[serde(default)]
+    pub provenance: Vec<String>,
+    /// Length of the sensing unit from its distal tip, in mm. Every grating must lie
+    /// within it.
+    pub sensor_length_mm: f64,
+    /// Optical response of the gratings: strain and temperature coefficients.
+    pub optics: Optics,
+    /// The sensing unit's cross-section: circular solids, holes and fiber cores.
+    pub cross_section: CrossSection,
+    /// The optical fibers, each with one core element and its gratings.
+    pub fibers: Vec<Fiber>,
+    /// The active areas (nodes): arc positions, lever arms and compensation.
+    pub nodes: Vec<Node>,
+    /// The manipulator the sensor sits in and how it is mounted.
+    pub manipulator: Manipulator,
+    /// Reconstruction choices; each has a standard default.
+    #[serde(default)]
+    pub reconstruction: Reconstruction,
+}
+
+/// Optical response of the gratings (eq. 3: Δλ/λ₀ = K_ε·ε + K_T·ΔT).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Optics {
+    /// Strain response K_ε, given directly or through the photo-elastic coefficient.
+    pub strain_response: StrainResponse,
+    /// Temperature coefficient K_T, relative wavelength shift per kelvin, in 1/K.
+    pub temperature_coefficient_per_k: f64,
+    /// How temperature enters the node equations: `none`, or `common_mode` (one ΔT per
+    /// active area shared by all its cores: the third column of eq. 8).
+    pub temperature_compensation: TemperatureCompensation,
+    /// Largest axial strain a fiber may carry, in percent. Default 1.5 %.
+    #[serde(default = "default_strain_limit_percent")]
+    #[schemars(default = "default_strain_limit_percent")]
+    pub strain_limit_percent: f64,
+}
+
+fn default_strain_limit_percent() -> f64 {
+    1.5
+}
+
+/// The strain coefficient K_ε of eq. (3), in one of two equivalent forms.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum StrainResponse {
+    /// K_ε given directly (dimensionless; about 0.78 for silica).
+    StrainCoefficient {
+        /// K_ε, dimensionless.
+        strain_coefficient: f64,
+    },
+    /// K_ε = 1 − p_ε from the effective photo-elastic coefficient p_ε.
+    PhotoElastic {
+        /// p_ε, dimensionless (about 0.22 for silica).
+        photo_elastic_coefficient: f64,
+    },
+}
+
+/// Temperature handling in the node equations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum TemperatureCompensation {
+    /// No temperature term: node matrices have only the two bending columns.
+    None,
+    /// One common-mode term K_T·ΔT per active area (eq. 8's third column of ones).
+    CommonMode,
+}
+
+/// The cross-section: a list of circular elements, the truth from which the neutral axis,
+/// bending stiffness and design lever arms are computed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CrossSection {
+    /// Circular elements. A hole removes material from its host; a solid or core adds its
+    /// own. Elements may sit inside a host (a fiber in a lumen), which is checked.
+    pub elements: Vec<Element>,
+}
+
+/// A point in the cross-section frame {n}.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Point {
+    /// x coordinate in mm (toward fiber 1 in the reference sensor).
+    pub x_mm: f64,
+    /// z coordinate in mm (toward the tube centre in the reference sensor).
+    pub z_mm: f64,
+}
+
+/// One circular element of the cross-section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Element {
+    /// Solid material (tube body, stiffening rod).
+    Solid {
+        /// Unique element id.
+        id: String,
+        /// Diameter in mm.
+        diameter_mm: f64,
+        /// Centre in the section frame.
+        center: Point,
+        /// Young's modulus in GPa.
+        youngs_modulus_gpa: f64,
+        /// Optional element this one sits inside (a rod in a lumen); checked for containment.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        host: Option<String>,
+    },
+    /// A hole (lumen) cut from its host; it removes the host's material.
+    Hole {
+        /// Unique element id.
+        id: String,
+        /// Diameter in mm.
+        diameter_mm: f64,
+        /// Centre in the section frame.
+        center: Point,
+        /// The solid this hole is cut from; its modulus is the one removed.
+        host: String,
+    },
+    /// An optical fiber (its coated cross-section, as a solid) whose centre is a core.
+    Core {
+        /// Unique element id; a fiber names it as its core.
+        id: String,
+        /// Diameter in mm (the coated fiber, which carries load).
+        diameter_mm: f64,
+        /// Centre in the section frame: where the core and its gratings sit.
+        center: Point,
+        /// Young's modulus in GPa.
+        youngs_modulus_gpa: f64,
+        /// Optional element this one sits inside (the lumen it is glued in); checked.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        host: Option<String>,
+    },
+}
+
+impl Element {
+    /// The element's id.
+    pub fn id(&self) -> &str {
+        match self {
+            Element::Solid { id, .. } | Element::Hole { id, .. } | Element::Core { id, .. } => id,
+        }
+    }
+}
+
+/// An optical fiber with one core and its gratings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Fiber {
+    /// Unique fiber id; grating columns in frame files are `<fiber id>.<node id>`.
+    pub id: String,
+    /// Id of the `core` element of the cross-section this fiber's core is.
+    pub core: String,
+    /// The gratings written in this fiber, one per node it covers.
+    pub gratings: Vec<Grating>,
+}
+
+/// One grating (FBG) of a fiber.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Grating {
+    /// Id of the node (active area) this grating belongs to.
+    pub node: String,
+    /// Nominal Bragg wavelength of the straight, unstrained grating, in nm.
+    pub reference_wavelength_nm: f64,
+    /// Grating length along the fiber, in mm, centred on the node's arc position.
+    pub length_mm: f64,
+}
+
+/// An active area: the gratings of several cores at one arc position.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Node {
+    /// Unique node id.
+    pub id: String,
+    /// Arc position of the node centre, measured from the sensor's distal tip, in mm.
+    pub arc_position_mm: f64,
+    /// Lever arm of each core about the neutral axis at this node.
+    pub lever_arms: LeverArms,
+    /// Friction and twist compensation of this node (eqs. 12–13).
+    pub compensation: Compensation,
+}
+
+/// Lever arms of the cores at a node, in one of three tagged forms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LeverArms {
+    /// Design form: each core's lever arm is its element centre minus the
+    /// modulus-weighted centroid of the cross-section.
+    CrossSection,
+    /// Explicit lever arms (what matrix calibration writes), relative to the neutral axis.
+    Cartesian {
+        /// One entry per core with a grating at this node.
+        cores: Vec<CartesianArm>,
+    },
+    /// The paper's calibrated polar form (Table II): ℓx = r·sin α, ℓz = z_c + r·cos α, with
+    /// z_c the centroid's z. The paper's θ_kj with fiber sign σ_k gives α = σ_k·θ_kj.
+    Polar {
+        /// One entry per core with a grating at this node.
+        cores: Vec<PolarArm>,
+    },
+}
+
+/// An explicit lever arm of one core.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CartesianArm {
+    /// Fiber id.
+    pub fiber: String,
+    /// Lever arm x component (core x minus neutral-axis x), in mm.
+    pub lever_x_mm: f64,
+    /// Lever arm z component (core z minus neutral-axis z), in mm.
+    pub lever_z_mm: f64,
+}
+
+/// A polar lever arm of one core, in the paper's calibrated parametrisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PolarArm {
+    /// Fiber id.
+    pub fiber: String,
+    /// Radial distance r_kj in mm.
+    pub radius_mm: f64,
+    /// Signed angle α = σ_k·θ_kj in degrees.
+    pub angle_deg: f64,
+}
+
+/// Compensation models of one node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Compensation {
+    /// Friction gain applied to the raw curvature (eq. 12).
+    pub friction: Friction,
+    /// Twist offset φ_t subtracted from the raw bending direction (eq. 13), in degrees.
+    pub twist_offset_deg: f64,
+}
+
+/// Friction gain model (eq. 12).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Friction {
+    /// No friction compensation (gain 1).
+    None,
+    /// One gain per deflection sign: C_p when cos φ ≥ 0, C_n otherwise.
+    PerSign {
+        /// Gain C_p for positive deflection, dimensionless, > 0.
+        positive: f64,
+        /// Gain C_n for negative deflection, dimensionless, > 0.
+        negative: f64,
+    },
+}
+
+/// How the sensor is mounted in the manipulator's channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Mount {
+    /// Glued at the manipulator tip and free to slide in its channel (the paper).
+    TipFixedSliding,
+    /// Bonded along its length: sensor arc length equals manipulator arc length.
+    Bonded,
+}
+
+/// The manipulator the sensor sits in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Manipulator {
+    /// Bends in one plane; the channel lies in that plane on the +x side.
+    Planar {
+        /// Length of the flexible segment, in mm.
+        flexible_length_mm: f64,
+        /// Distance of the sensor channel from the manipulator centreline, in mm (≥ 0).
+        channel_offset_mm: f64,
+        /// How the sensor is mounted.
+        mount: Mount,
+        /// Largest curvature the manipulator is meant to reach, in 1/mm (optional; used
+        /// to warn when a fiber would exceed its strain limit below it).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max_curvature_per_mm: Option<f64>,
+    },
+    /// Bends in space; the channel sits at an angle in the sensor cross-section.
+    Spatial {
+        /// Length of the flexible segment, in mm.
+        flexible_length_mm: f64,
+        /// Distance of the sensor channel from the manipulator centreline, in mm (≥ 0).
+        channel_offset_mm: f64,
+        /// Direction from the manipulator centreline to the sensor, as a bending direction
+        /// φ in the sensor frame, in degrees (0 = the in-plane positive direction).
+        channel_direction_deg: f64,
+        /// How the sensor is mounted.
+        mount: Mount,
+        /// Largest curvature the manipulator is meant to reach, in 1/mm (optional).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max_curvature_per_mm: Option<f64>,
+    },
+}
+
+/// Curvature interpolation between nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// Not-a-knot cubic spline (MATLAB `spline`): a parabola through three nodes.
+    #[default]
+    NotAKnot,
+    /// Natural cubic spline (zero second derivative at the end nodes).
+    Natural,
+    /// Piecewise linear.
+    Linear,
+}
+
+/// What the curvature profile does past the end nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Extrapolation {
+    /// Extend the end polynomial piece (the reference model).
+    #[default]
+    Extend,
+    /// Hold the end node's value.
+    Constant,
+}
+
+/// Reconstruction choices.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Reconstruction {
+    /// Curvature interpolation. Default `not_a_knot`.
+    #[serde(default)]
+    pub interpolation: Interpolation,
+    /// Behaviour past the end nodes. Default `extend`.
+    #[serde(default)]
+    pub extrapolation: Extrapolation,
+    /// Number of centreline points, evenly spaced over the flexible length, ends
+    /// included. Default 351 (every 0.1 mm over 35 mm).
+    #[serde(default = "default_samples")]
+    #[schemars(default = "default_samples", range(min = 2))]
+    pub samples: u32,
+}
+
+fn default_samples() -> u32 {
+    351
+}
+
+impl Default for Reconstruction {
+    fn default() -> Self {
+        Reconstruction {
+            interpolation: Interpolation::default(),
+            extrapolation: Extrapolation::default(),
+            samples: default_samples(),
+        }
+    }
+}

@@ -1,0 +1,105 @@
+//! The linear system of one active area (reference-model steps 2–3, eqs. 8–9).
+//!
+//! Row k of A_j is `[−K_ε·ℓz_k, K_ε·ℓx_k (, 1)]`: the relative wavelength shift of core k
+//! is K_ε·κ·(ℓx cos φ − ℓz sin φ) + K_T·ΔT, with unknowns B = (κ sin φ, κ cos φ, K_T ΔT).
+//! The pseudo-inverse is taken once, by SVD (faer), when the model is built.
+
+use crate::math::{DMat, Vec2};
+use crate::sensor::TemperatureModel;
+
+/// A node matrix with its singular values, rank, condition number and pseudo-inverse.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeSystem {
+    /// A_j: one row per core (fiber order), 2 or 3 columns.
+    pub matrix: DMat,
+    /// Singular values, non-increasing.
+    pub singular_values: Vec<f64>,
+    /// Numerical rank: singular values above σ_max·max(m, n)·ε.
+    pub rank: usize,
+    /// σ_max / σ_min over the min(m, n) singular values; infinite when rank-deficient.
+    pub condition_number: f64,
+    /// A_j⁺, unknowns × cores (eq. 9: B = A⁺Λ, the minimum-norm least-squares solution).
+    pub pseudo_inverse: DMat,
+}
+
+/// A_j for lever arms `arms` (fiber order).
+pub fn node_matrix(arms: &[Vec2], strain_coefficient: f64, temperature: TemperatureModel) -> DMat {
+    let cols = match temperature {
+        TemperatureModel::None => 2,
+        TemperatureModel::CommonMode => 3,
+    };
+    DMat::from_fn(arms.len(), cols, |i, j| match j {
+        0 => -strain_coefficient * arms[i].y,
+        1 => strain_coefficient * arms[i].x,
+        _ => 1.0,
+    })
+}
+
+/// Singular values, rank, condition number and pseudo-inverse of `matrix`.
+///
+/// Returns `None` only if the SVD does not converge (non-finite entries).
+pub fn analyse(matrix: DMat) -> Option<NodeSystem> {
+    let (m, n) = matrix.shape();
+    if m == 0 || n == 0 || matrix.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let a = faer::Mat::<f64>::from_fn(m, n, |i, j| matrix[(i, j)]);
+    let svd = a.thin_svd().ok()?;
+    let singular_values: Vec<f64> = svd.S().column_vector().iter().copied().collect();
+    let largest = singular_values.first().copied().unwrap_or(0.0);
+    let tolerance = largest * (m.max(n) as f64) * f64::EPSILON;
+    let rank = singular_values.iter().filter(|&&s| s > tolerance).count();
+    let smallest = singular_values.last().copied().unwrap_or(0.0);
+    let condition_number = if rank == singular_values.len() && smallest > 0.0 {
+        largest / smallest
+    } else {
+        f64::INFINITY
+    };
+    let pinv = svd.pseudoinverse();
+    let pseudo_inverse = DMat::from_fn(n, m, |i, j| pinv[(i, j)]);
+    Some(NodeSystem {
+        matrix,
+        singular_values,
+        rank,
+        condition_number,
+        pseudo_inverse,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn square_system_inverts_exactly() {
+        // Two cores at ±x: A = K·[[0, a], [0, −a]] has rank 1; add z offsets for rank 2.
+        let arms = [Vec2::new(0.1, 0.05), Vec2::new(-0.1, 0.05)];
+        let sys = analyse(node_matrix(&arms, 0.78, TemperatureModel::None)).expect("svd");
+        assert_eq!(sys.rank, 2);
+        let identity = &sys.pseudo_inverse * &sys.matrix;
+        assert!((identity - DMat::identity(2, 2)).norm() < 1e-12);
+        // Orthogonal columns of norms K·0.05·√2 and K·0.1·√2: cond = 2.
+        assert!((sys.condition_number - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn collinear_cores_have_rank_one() {
+        let arms = [Vec2::new(0.1, 0.0), Vec2::new(-0.1, 0.0)];
+        let sys = analyse(node_matrix(&arms, 0.78, TemperatureModel::None)).expect("svd");
+        assert_eq!(sys.rank, 1);
+        assert!(sys.condition_number.is_infinite());
+    }
+
+    #[test]
+    fn underdetermined_pseudo_inverse_is_a_right_inverse() {
+        let arms = [Vec2::new(0.13, 0.17), Vec2::new(-0.12, 0.16)];
+        let sys = analyse(node_matrix(&arms, 0.78, TemperatureModel::CommonMode)).expect("svd");
+        assert_eq!(sys.rank, 2);
+        let right = &sys.matrix * &sys.pseudo_inverse;
+        assert!((right - DMat::identity(2, 2)).norm() < 1e-12);
+        // Minimum norm: A⁺ = Aᵀ(AAᵀ)⁻¹ for full row rank.
+        let a = &sys.matrix;
+        let gram = (a * a.transpose()).try_inverse().expect("full row rank");
+        assert!((a.transpose() * gram - &sys.pseudo_inverse).norm() < 1e-10);
+    }
+}

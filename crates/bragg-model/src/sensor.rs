@@ -1,0 +1,202 @@
+//! The validated sensor model: names resolved to indices, quantities in engine units,
+//! derived mechanics and node matrices computed.
+
+use crate::math::{DMat, Vec2};
+use crate::node_matrix::NodeSystem;
+use crate::section::{SectionElement, SectionProperties};
+
+/// A validated sensor and manipulator. Build one with [`crate::validate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensor {
+    /// Design name.
+    pub name: String,
+    /// Free-text description.
+    pub description: String,
+    /// Provenance notes.
+    pub provenance: Vec<String>,
+    /// Length of the sensing unit from its distal tip, mm.
+    pub sensor_length_mm: f64,
+    /// Optical coefficients.
+    pub optics: Optics,
+    /// Cross-section elements and their derived properties.
+    pub section: Section,
+    /// Fibers, in description order (the row order of every node matrix).
+    pub fibers: Vec<Fiber>,
+    /// Nodes, in description order (strictly increasing arc position from the tip).
+    pub nodes: Vec<Node>,
+    /// The manipulator.
+    pub manipulator: Manipulator,
+    /// Reconstruction choices.
+    pub reconstruction: Reconstruction,
+}
+
+/// Temperature handling (eq. 8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TemperatureModel {
+    /// Bending columns only.
+    None,
+    /// A common-mode column of ones: one K_T·ΔT per node.
+    CommonMode,
+}
+
+/// Optical coefficients in engine units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Optics {
+    /// K_ε, dimensionless.
+    pub strain_coefficient: f64,
+    /// K_T, 1/K.
+    pub temperature_coefficient_per_k: f64,
+    /// Temperature handling.
+    pub temperature: TemperatureModel,
+    /// Largest admissible axial strain (a fraction: 0.015 for 1.5 %).
+    pub strain_limit: f64,
+}
+
+/// The cross-section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    /// Elements in description order.
+    pub elements: Vec<SectionElement>,
+    /// Neutral axis and stiffness.
+    pub properties: SectionProperties,
+}
+
+/// A fiber with one core.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fiber {
+    /// Fiber id.
+    pub id: String,
+    /// Index of its core element in [`Section::elements`].
+    pub core_element: usize,
+    /// Core centre in the section frame, mm.
+    pub core_center: Vec2,
+}
+
+/// One row of a node's system: a core with a grating at the node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeCore {
+    /// Index into [`Sensor::fibers`].
+    pub fiber: usize,
+    /// Lever arm ℓ = (ℓx, ℓz) about the neutral axis, mm.
+    pub lever_arm: Vec2,
+    /// Nominal reference wavelength λ₀, nm.
+    pub reference_wavelength_nm: f64,
+    /// Grating length, mm.
+    pub grating_length_mm: f64,
+}
+
+/// Friction gains of one node (eq. 12); both 1 when the description says `none`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionGains {
+    /// C_p, used when cos φ ≥ 0.
+    pub positive: f64,
+    /// C_n, used when cos φ < 0.
+    pub negative: f64,
+}
+
+/// How a node's lever arms were given (kept for reports and calibration write-back).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeverArmForm {
+    /// From the cross-section geometry.
+    CrossSection,
+    /// Explicit Cartesian lever arms.
+    Cartesian,
+    /// The paper's polar parametrisation.
+    Polar,
+}
+
+/// An active area.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    /// Node id.
+    pub id: String,
+    /// Arc position s_j from the sensor tip, mm.
+    pub arc_position_mm: f64,
+    /// The cores with a grating here, in fiber order.
+    pub cores: Vec<NodeCore>,
+    /// The form the lever arms came in.
+    pub lever_arm_form: LeverArmForm,
+    /// Friction gains.
+    pub friction: FrictionGains,
+    /// Twist offset φ_t, rad.
+    pub twist_offset_rad: f64,
+    /// The node matrix A_j and its analysis.
+    pub system: NodeSystem,
+    /// Largest curvature (1/mm) before any core here reaches the strain limit: in the
+    /// bending plane for planar manipulators, in the worst direction for spatial ones.
+    pub max_curvature_per_mm: f64,
+}
+
+impl Node {
+    /// The node matrix A_j (rows in fiber order; columns κ sin φ, κ cos φ[, K_T ΔT]).
+    pub fn matrix(&self) -> &DMat {
+        &self.system.matrix
+    }
+}
+
+/// The manipulator's geometry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ManipulatorKind {
+    /// Bends in one plane.
+    Planar,
+    /// Bends in space; the channel sits at this bending direction (rad) in the sensor frame.
+    Spatial {
+        /// φ of the channel direction, rad.
+        channel_direction_rad: f64,
+    },
+}
+
+/// Mount of the sensor in its channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mount {
+    /// Tip glued, free to slide (the paper).
+    TipFixedSliding,
+    /// Bonded along its length.
+    Bonded,
+}
+
+/// The manipulator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Manipulator {
+    /// Planar or spatial.
+    pub kind: ManipulatorKind,
+    /// Flexible length L, mm.
+    pub flexible_length_mm: f64,
+    /// Channel offset d, mm.
+    pub channel_offset_mm: f64,
+    /// Mount.
+    pub mount: Mount,
+    /// Stated largest curvature, 1/mm.
+    pub max_curvature_per_mm: Option<f64>,
+}
+
+/// Interpolation of curvature between nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Not-a-knot cubic spline.
+    NotAKnot,
+    /// Natural cubic spline.
+    Natural,
+    /// Piecewise linear.
+    Linear,
+}
+
+/// Behaviour past the end nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extrapolation {
+    /// Extend the end piece.
+    Extend,
+    /// Hold the end value.
+    Constant,
+}
+
+/// Reconstruction choices.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reconstruction {
+    /// Interpolation.
+    pub interpolation: Interpolation,
+    /// Extrapolation.
+    pub extrapolation: Extrapolation,
+    /// Output samples along the flexible length, ends included (≥ 2).
+    pub samples: usize,
+}

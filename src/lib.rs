@@ -1,0 +1,12 @@
+//! # bragg — fiber Bragg grating shape sensing
+//!
+//! The facade crate: one dependency that brings the stages of the data flow, each its own
+//! crate (see ARCHITECTURE.md):
+//!
+//! - [`desc`]: the YAML description language and its JSON schema;
+//! - [`model`]: validation, cross-section mechanics and node matrices.
+//!
+//! The `bragg` binary of this package is the command-line tool (`bragg --help`).
+
+pub use bragg_desc as desc;
+pub use bragg_model as model;

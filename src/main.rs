@@ -1,0 +1,5 @@
+//! The `bragg` binary: see `bragg --help`.
+
+fn main() -> std::process::ExitCode {
+    bragg_cli::main()
+}
