@@ -1,0 +1,120 @@
+# yaml-language-server: $schema=../schemas/sensor.schema.json
+#
+# The reference CDM sensor as designed, before calibration: lever arms from the lumen
+# geometry (core centre minus the modulus-weighted centroid), no friction gains, no twist.
+# `bragg calibrate` turns this file into one like reference-cdm.yaml.
+# §, eq. and Table numbers refer to the paper; "RM" to the project's reference model
+# (docs/reference-model.md), which fixes what the paper leaves open.
+name: reference-cdm-design
+description: >-
+  Two single-core fibers and a NiTi rod in a three-lumen polycarbonate tube, three active
+  areas, in the 0.6 mm side channel of a 35 mm planar CDM; calibrated (Tables II and III).
+provenance:
+  - "Geometry and materials: paper §II-B; lumen circle radius 0.100 mm (RM deviation D1)"
+  - "Lever arms from the cross-section (design form); gains 1 and twist 0 (uncalibrated)"
+  - "Reference wavelengths and K_T: not published; nominal values for simulation"
+sensor_length_mm: 70.0          # at least the CDM's overall length, 70 mm (§II-A)
+
+optics:
+  strain_response:
+    kind: photo_elastic
+    photo_elastic_coefficient: 0.22   # p_ε = 0.22, K_ε = 1 − p_ε = 0.78 (§III-A)
+  temperature_coefficient_per_k: 6.45e-6  # not published: silica, ≈ 10 pm/K at 1550 nm
+  temperature_compensation: common_mode   # one K_T·ΔT per active area (eq. 8)
+  strain_limit_percent: 1.5               # "strain range ... up to 1.5 %" (§II-B)
+
+# Frame {n}: origin at the NiTi rod centre, +z toward the tube centre, +x toward fiber 1
+# (RM "Units and frames"). Lumen centres on a circle of radius r = 0.100 mm about the tube
+# centre (0, r), 120° apart: the rod lumen at (0, 0), the fiber lumens at
+# (±r·sin 120°, r − r·cos 120°) = (±0.0866025, 0.15) mm (RM D1; the paper's "diameter"
+# would make the lumens overlap).
+cross_section:
+  elements:
+    - kind: solid
+      id: tube                          # polycarbonate tube, OD 0.500 mm, E 2.6 GPa (§II-B)
+      diameter_mm: 0.5
+      center: { x_mm: 0.0, z_mm: 0.1 }
+      youngs_modulus_gpa: 2.6
+    - kind: hole
+      id: lumen-rod                     # three lumens Ø0.150 mm (§II-B)
+      diameter_mm: 0.15
+      center: { x_mm: 0.0, z_mm: 0.0 }
+      host: tube
+    - kind: hole
+      id: lumen-1
+      diameter_mm: 0.15
+      center: { x_mm: 0.08660254037844387, z_mm: 0.15 }
+      host: tube
+    - kind: hole
+      id: lumen-2
+      diameter_mm: 0.15
+      center: { x_mm: -0.08660254037844387, z_mm: 0.15 }
+      host: tube
+    - kind: solid
+      id: niti-rod                      # NiTi rod Ø0.125 mm, E 75 GPa (§II-B)
+      diameter_mm: 0.125
+      center: { x_mm: 0.0, z_mm: 0.0 }
+      youngs_modulus_gpa: 75.0
+      host: lumen-rod
+    - kind: core
+      id: core-1                        # fiber, 120 µm coating, E 70 GPa (§II-B)
+      diameter_mm: 0.12
+      center: { x_mm: 0.08660254037844387, z_mm: 0.15 }
+      youngs_modulus_gpa: 70.0
+      host: lumen-1
+    - kind: core
+      id: core-2
+      diameter_mm: 0.12
+      center: { x_mm: -0.08660254037844387, z_mm: 0.15 }
+      youngs_modulus_gpa: 70.0
+      host: lumen-2
+
+# Two fibers, three 5 mm gratings each (§II-B). Reference wavelengths are not published:
+# nominal values, distinct per grating, for simulation.
+fibers:
+  - id: f1
+    core: core-1
+    gratings:
+      - { node: aa1, reference_wavelength_nm: 1535.0, length_mm: 5.0 }
+      - { node: aa2, reference_wavelength_nm: 1545.0, length_mm: 5.0 }
+      - { node: aa3, reference_wavelength_nm: 1555.0, length_mm: 5.0 }
+  - id: f2
+    core: core-2
+    gratings:
+      - { node: aa1, reference_wavelength_nm: 1540.0, length_mm: 5.0 }
+      - { node: aa2, reference_wavelength_nm: 1550.0, length_mm: 5.0 }
+      - { node: aa3, reference_wavelength_nm: 1560.0, length_mm: 5.0 }
+
+# Active areas 10 mm apart, AA1 5 mm from the distal end (§II-B). Lever arms from the
+# cross-section above (RM step 2, design form); no compensation before calibration.
+nodes:
+  - id: aa1
+    arc_position_mm: 5.0
+    lever_arms: { kind: cross_section }
+    compensation:
+      friction: { kind: none }
+      twist_offset_deg: 0.0
+  - id: aa2
+    arc_position_mm: 15.0
+    lever_arms: { kind: cross_section }
+    compensation:
+      friction: { kind: none }
+      twist_offset_deg: 0.0
+  - id: aa3
+    arc_position_mm: 25.0
+    lever_arms: { kind: cross_section }
+    compensation:
+      friction: { kind: none }
+      twist_offset_deg: 0.0
+
+manipulator:
+  kind: planar                   # bidirectional planar bending (§II-A)
+  flexible_length_mm: 35.0       # flexible length L (§II-A)
+  channel_offset_mm: 2.45        # d_offset (§II-B)
+  mount: tip_fixed_sliding       # sensor tip glued at the CDM tip, free to slide (§II-D)
+  max_curvature_per_mm: 0.04487989505128276   # 90° over 35 mm: the calibration range (§IV-C)
+
+reconstruction:
+  interpolation: not_a_knot      # MATLAB `spline` (RM step 8)
+  extrapolation: extend          # end polynomial extended (RM step 8)
+  samples: 351                   # every 0.1 mm over 35 mm (RM step 12)
