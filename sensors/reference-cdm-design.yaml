@@ -8,7 +8,7 @@
 name: reference-cdm-design
 description: >-
   Two single-core fibers and a NiTi rod in a three-lumen polycarbonate tube, three active
-  areas, in the 0.6 mm side channel of a 35 mm planar CDM; calibrated (Tables II and III).
+  areas, in the 0.6 mm side channel of a 35 mm planar CDM; design values, uncalibrated.
 provenance:
   - "Geometry and materials: paper §II-B; lumen circle radius 0.100 mm (RM deviation D1)"
   - "Lever arms from the cross-section (design form); gains 1 and twist 0 (uncalibrated)"

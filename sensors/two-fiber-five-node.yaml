@@ -8,8 +8,8 @@
 # (docs/reference-model.md), which fixes what the paper leaves open.
 name: two-fiber-five-node
 description: >-
-  Two single-core fibers and a NiTi rod in a three-lumen polycarbonate tube, three active
-  areas, in the 0.6 mm side channel of a 35 mm planar CDM; calibrated (Tables II and III).
+  Two single-core fibers and a NiTi rod in a three-lumen polycarbonate tube, five active
+  areas 7 mm apart, in the reference 35 mm planar CDM; design values, uncalibrated.
 provenance:
   - "Geometry and materials: paper §II-B; lumen circle radius 0.100 mm (RM deviation D1)"
   - "Lever arms from the cross-section (design form); gains 1 and twist 0 (uncalibrated)"
