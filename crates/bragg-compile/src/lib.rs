@@ -1,0 +1,299 @@
+//! # bragg-compile — from a validated sensor to a reconstruction plan
+//!
+//! Third stage of the data flow. [`compile`] takes a [`bragg_model::Sensor`] and
+//! precomputes everything a frame does not change: the column layout of a frame, each
+//! node's pseudo-inverse (already taken by SVD in the model) laid out flat, the
+//! compensation constants, the linear map from node curvatures to the sensor-arc
+//! integrals of reference-model step 9 (the spline over the *fixed* sensor arc positions is
+//! linear in its values, so its integrals are a matrix), and the output grid. The result,
+//! a [`Plan`], is immutable and can be shared between threads; the per-frame work and its
+//! scratch space belong to `bragg-engine`.
+//!
+//! Not for: running frames, reading files, or validation (a `Sensor` is valid by
+//! construction; compilation of a valid sensor cannot fail).
+
+use std::fmt::Write as _;
+use std::ops::Range;
+
+pub use bragg_model::Mount;
+use bragg_model::{
+    Extrapolation as ModelExtrapolation, Interpolation, ManipulatorKind, Sensor, TemperatureModel,
+};
+use bragg_numeric::spline::{Extrapolation, PiecewiseCubic, SplineKind};
+
+/// How far (relative shift |Δλ/λ₀|) a wavelength may move before it is implausible: twice
+/// the shift of a core at the strain limit, plus 300 K of temperature. A lost peak that an
+/// interrogator reports as 0 nm is far outside.
+fn plausible_relative_shift(sensor: &Sensor) -> f64 {
+    let o = &sensor.optics;
+    2.0 * o.strain_coefficient * o.strain_limit + 300.0 * o.temperature_coefficient_per_k.abs()
+}
+
+/// One node of the plan.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct NodePlan {
+    /// Node id.
+    pub id: String,
+    /// Arc position s_j from the sensor tip, mm.
+    pub arc_position_mm: f64,
+    /// The node's columns in a frame (its cores, in fiber order).
+    pub columns: Range<usize>,
+    /// Unknowns: 2 (bending) or 3 (with the common-mode temperature term).
+    pub unknowns: usize,
+    /// A_j⁺, `unknowns` rows × `columns.len()` columns, row-major.
+    pub pseudo_inverse: Vec<f64>,
+    /// Friction gain for cos φ ≥ 0 (eq. 12).
+    pub gain_positive: f64,
+    /// Friction gain for cos φ < 0.
+    pub gain_negative: f64,
+    /// Twist offset φ_t, rad (eq. 13).
+    pub twist_rad: f64,
+    /// cos φ_t.
+    pub twist_cos: f64,
+    /// sin φ_t.
+    pub twist_sin: f64,
+}
+
+/// Geometry of the manipulator as the engine needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Geometry {
+    /// Planar: signed in-plane curvature, 2-D centreline.
+    Planar,
+    /// Spatial: curvature vectors, Bishop frame, 3-D centreline; the channel sits at
+    /// bending direction φ_c in the sensor frame.
+    Spatial {
+        /// cos φ_c.
+        channel_cos: f64,
+        /// sin φ_c.
+        channel_sin: f64,
+    },
+}
+
+/// The compiled, immutable reconstruction plan of one sensor.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Plan {
+    /// Sensor name.
+    pub name: String,
+    /// Frame columns, `<fiber id>.<node id>`, grouped by node in node order.
+    pub columns: Vec<String>,
+    /// The description's reference wavelengths λ₀ per column, nm.
+    pub reference_nm: Vec<f64>,
+    /// Largest plausible |Δλ/λ₀| of a wavelength.
+    pub plausible_relative_shift: f64,
+    /// Nodes in order of increasing sensor arc position.
+    pub nodes: Vec<NodePlan>,
+    /// Row-major n×n: ∫₀^{s_j} k_ss(s) ds = Σ_i `arc_weights[j·n + i]`·k_i (reference-model
+    /// step 9, for the chosen interpolation and extrapolation).
+    pub arc_weights: Vec<f64>,
+    /// Planar or spatial.
+    pub geometry: Geometry,
+    /// Mount of the sensor.
+    pub mount: Mount,
+    /// Flexible length L, mm.
+    pub length_mm: f64,
+    /// Channel offset d, mm.
+    pub offset_mm: f64,
+    /// Interpolation of curvature profiles.
+    pub interpolation: SplineKind,
+    /// Extrapolation past the end nodes.
+    pub extrapolation: Extrapolation,
+    /// Output samples on [0, L], ends included.
+    pub samples: usize,
+    /// K_ε.
+    pub strain_coefficient: f64,
+    /// K_T, 1/K.
+    pub temperature_coefficient_per_k: f64,
+    /// Common-mode temperature column present?
+    pub temperature: bool,
+    /// Strain limit (fraction).
+    pub strain_limit: f64,
+}
+
+impl Plan {
+    /// Number of nodes.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Output grid spacing, mm.
+    pub fn step_mm(&self) -> f64 {
+        self.length_mm / (self.samples - 1) as f64
+    }
+
+    /// A human-readable description of the plan (`bragg compile`).
+    pub fn describe(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "plan for `{}`", self.name);
+        let geometry = match self.geometry {
+            Geometry::Planar => "planar".to_owned(),
+            Geometry::Spatial {
+                channel_cos,
+                channel_sin,
+            } => format!(
+                "spatial, channel at φ_c = {:.6}°",
+                channel_sin.atan2(channel_cos).to_degrees()
+            ),
+        };
+        let mount = match self.mount {
+            Mount::TipFixedSliding => "tip fixed, sliding",
+            Mount::Bonded => "bonded",
+        };
+        let _ = writeln!(
+            out,
+            "  manipulator: {geometry}; L = {} mm, channel offset d = {} mm, mount {mount}",
+            self.length_mm, self.offset_mm
+        );
+        let _ = writeln!(
+            out,
+            "  optics: K_ε = {:.6}, K_T = {:e} 1/K, temperature column {}, strain limit {:.4} %",
+            self.strain_coefficient,
+            self.temperature_coefficient_per_k,
+            if self.temperature { "on" } else { "off" },
+            100.0 * self.strain_limit
+        );
+        let _ = writeln!(
+            out,
+            "  input: {} columns [{}]; plausible |Δλ/λ₀| ≤ {:.6}",
+            self.columns.len(),
+            self.columns.join(", "),
+            self.plausible_relative_shift
+        );
+        let _ = writeln!(
+            out,
+            "  profile: {:?} interpolation, {:?} extrapolation; output {} samples every {:.6} mm",
+            self.interpolation,
+            self.extrapolation,
+            self.samples,
+            self.step_mm()
+        );
+        for n in &self.nodes {
+            let _ = writeln!(
+                out,
+                "  node {} at s = {} mm: columns {:?}, {} unknowns, gains C_p = {}, C_n = {}, twist {}°",
+                n.id,
+                n.arc_position_mm,
+                n.columns,
+                n.unknowns,
+                n.gain_positive,
+                n.gain_negative,
+                n.twist_rad.to_degrees()
+            );
+            let m = n.columns.len();
+            for r in 0..n.unknowns {
+                let row: Vec<String> = n.pseudo_inverse[r * m..(r + 1) * m]
+                    .iter()
+                    .map(|v| format!("{v:>14.9}"))
+                    .collect();
+                let label = ["B1 = κ'·sin φ'", "B2 = κ'·cos φ'", "B3 = K_T·ΔT"][r];
+                let _ = writeln!(out, "    {label:<15} = [{} ]·Λ", row.join(""));
+            }
+        }
+        let n = self.nodes.len();
+        let _ = writeln!(out, "  sensor-arc integrals ∫₀^s_j k_ss ds = W·k:");
+        for j in 0..n {
+            let row: Vec<String> = self.arc_weights[j * n..(j + 1) * n]
+                .iter()
+                .map(|v| format!("{v:>14.9}"))
+                .collect();
+            let _ = writeln!(out, "    {:<15} = [{} ]·k", self.nodes[j].id, row.join(""));
+        }
+        out
+    }
+}
+
+/// Compile a validated sensor into a plan.
+pub fn compile(sensor: &Sensor) -> Plan {
+    let mut columns = Vec::new();
+    let mut reference_nm = Vec::new();
+    let mut nodes = Vec::with_capacity(sensor.nodes.len());
+    for node in &sensor.nodes {
+        let start = columns.len();
+        for core in &node.cores {
+            columns.push(format!("{}.{}", sensor.fibers[core.fiber].id, node.id));
+            reference_nm.push(core.reference_wavelength_nm);
+        }
+        let pinv = &node.system.pseudo_inverse;
+        let (unknowns, m) = pinv.shape();
+        let mut pseudo_inverse = Vec::with_capacity(unknowns * m);
+        for r in 0..unknowns {
+            for c in 0..m {
+                pseudo_inverse.push(pinv[(r, c)]);
+            }
+        }
+        nodes.push(NodePlan {
+            id: node.id.clone(),
+            arc_position_mm: node.arc_position_mm,
+            columns: start..columns.len(),
+            unknowns,
+            pseudo_inverse,
+            gain_positive: node.friction.positive,
+            gain_negative: node.friction.negative,
+            twist_rad: node.twist_offset_rad,
+            twist_cos: node.twist_offset_rad.cos(),
+            twist_sin: node.twist_offset_rad.sin(),
+        });
+    }
+    let interpolation = match sensor.reconstruction.interpolation {
+        Interpolation::NotAKnot => SplineKind::NotAKnot,
+        Interpolation::Natural => SplineKind::Natural,
+        Interpolation::Linear => SplineKind::Linear,
+    };
+    let extrapolation = match sensor.reconstruction.extrapolation {
+        ModelExtrapolation::Extend => Extrapolation::Extend,
+        ModelExtrapolation::Constant => Extrapolation::Constant,
+    };
+    let arcs: Vec<f64> = nodes.iter().map(|n| n.arc_position_mm).collect();
+    let arc_weights = arc_weights(&arcs, interpolation, extrapolation);
+    let m = &sensor.manipulator;
+    let geometry = match m.kind {
+        ManipulatorKind::Planar => Geometry::Planar,
+        ManipulatorKind::Spatial {
+            channel_direction_rad,
+        } => Geometry::Spatial {
+            channel_cos: channel_direction_rad.cos(),
+            channel_sin: channel_direction_rad.sin(),
+        },
+    };
+    Plan {
+        name: sensor.name.clone(),
+        columns,
+        reference_nm,
+        plausible_relative_shift: plausible_relative_shift(sensor),
+        nodes,
+        arc_weights,
+        geometry,
+        mount: m.mount,
+        length_mm: m.flexible_length_mm,
+        offset_mm: m.channel_offset_mm,
+        interpolation,
+        extrapolation,
+        samples: sensor.reconstruction.samples,
+        strain_coefficient: sensor.optics.strain_coefficient,
+        temperature_coefficient_per_k: sensor.optics.temperature_coefficient_per_k,
+        temperature: sensor.optics.temperature == TemperatureModel::CommonMode,
+        strain_limit: sensor.optics.strain_limit,
+    }
+}
+
+/// W with ∫₀^{s_j} S[k](s) ds = Σ_i W_ji k_i, where S[k] is the spline through (s_i, k_i):
+/// the spline is linear in its values, so column i is the integrals of the spline through
+/// the i-th unit vector.
+fn arc_weights(arcs: &[f64], kind: SplineKind, extrapolation: Extrapolation) -> Vec<f64> {
+    let n = arcs.len();
+    let mut weights = vec![0.0; n * n];
+    let mut spline = PiecewiseCubic::with_capacity(n);
+    let mut unit = vec![0.0; n];
+    for i in 0..n {
+        unit.iter_mut().for_each(|u| *u = 0.0);
+        unit[i] = 1.0;
+        // Validated arcs are strictly increasing and finite, so the fit cannot fail.
+        if spline.fit(kind, extrapolation, arcs, &unit).is_ok() {
+            for j in 0..n {
+                weights[j * n + i] = spline.integral(0.0, arcs[j]);
+            }
+        }
+    }
+    weights
+}

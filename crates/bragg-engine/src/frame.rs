@@ -1,0 +1,68 @@
+//! The result of one frame.
+
+/// Per-node results of a frame (reference-model steps 1–10).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NodeState {
+    /// Raw curvature κ'_j = hypot(B1, B2), 1/mm (eq. 10).
+    pub raw_curvature_per_mm: f64,
+    /// Raw bending direction φ'_j = atan2(B1, B2), rad (eq. 11).
+    pub raw_direction_rad: f64,
+    /// Compensated curvature κ_j = C·κ'_j, 1/mm (eq. 12).
+    pub curvature_per_mm: f64,
+    /// Compensated direction φ_j = wrap(φ'_j − φ_t) in (−π, π], rad (eq. 13).
+    pub direction_rad: f64,
+    /// Curvature vector (κ cos φ, κ sin φ), 1/mm: the first component is the signed
+    /// in-plane curvature k_j of planar manipulators (D2), the second the out-of-plane
+    /// component (a diagnostic for planar manipulators).
+    pub curvature_vector: [f64; 2],
+    /// Common-mode term B3 = K_T·ΔT (0 without the temperature column).
+    pub temperature_term: f64,
+    /// Arc position from the sensor tip, mm.
+    pub sensor_arc_mm: f64,
+    /// Arc position s'_j on the manipulator from its proximal end, mm (step 9, D3).
+    pub cdm_arc_mm: f64,
+    /// Curvature vector of the manipulator centreline at the node, 1/mm (step 10); for
+    /// planar manipulators the second component is 0 (out-of-plane stays out of the shape).
+    pub cdm_curvature_vector: [f64; 2],
+}
+
+/// Per-frame diagnostics, apart from failure.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrameDiagnostics {
+    /// Largest |mechanical strain| of any core, (Λ − B3)/K_ε.
+    pub max_strain: f64,
+    /// Column of that core.
+    pub max_strain_column: usize,
+    /// The plan's strain limit.
+    pub strain_limit: f64,
+    /// Largest |out-of-plane curvature| κ·|sin φ| over the nodes, 1/mm (planar: how far
+    /// the measurement leaves the bending plane).
+    pub max_out_of_plane_per_mm: f64,
+}
+
+impl FrameDiagnostics {
+    /// Has a core exceeded the strain limit?
+    pub fn strain_exceeded(&self) -> bool {
+        self.max_strain > self.strain_limit
+    }
+}
+
+/// One reconstructed frame. Buffers are owned by the engine and reused.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Frame {
+    /// Per node, in the plan's node order.
+    pub nodes: Vec<NodeState>,
+    /// Centreline points at the output grid s' = i·L/(N−1), mm, in the manipulator frame
+    /// {cm_p}: x toward the channel (positive deflection), y along the straight tangent,
+    /// z = the φ = 90° bending direction (0 for planar manipulators).
+    pub centerline: Vec<[f64; 3]>,
+    /// Tip position, mm.
+    pub tip: [f64; 3],
+    /// Unit tangent at the tip.
+    pub tip_tangent: [f64; 3],
+    /// Planar: the tip angle θ(L) (signed, rad, from +y toward +x). Spatial: the angle
+    /// between the tip tangent and the base tangent (≥ 0).
+    pub tip_angle_rad: f64,
+    /// Diagnostics.
+    pub diagnostics: FrameDiagnostics,
+}

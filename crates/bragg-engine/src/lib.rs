@@ -1,0 +1,24 @@
+//! # bragg-engine — one frame of wavelengths in, a shape out
+//!
+//! Fourth stage of the data flow. An [`Engine`] owns a compiled [`Plan`] and the scratch
+//! space its frames need, sized once in [`Engine::new`]; [`Engine::reconstruct`] then runs
+//! reference-model steps 1–13 on one frame without allocating and returns a borrowed
+//! [`Frame`] (or a [`FrameError`] naming what made the frame unusable — never a NaN shape).
+//!
+//! Planar manipulators follow the reference model exactly, with deviations D2 (signed
+//! in-plane curvature k = κ·cos φ instead of eq. 16's cos φ(s) factor) and D3 (CDM arc
+//! length by the offset-curve metric ds_cm = (1 + d·k) ds instead of eq. 19's fit).
+//! Spatial manipulators keep the curvature vector, apply the channel offset along the
+//! channel direction and integrate a rotation-minimising (Bishop) frame.
+//!
+//! Not for: parsing, files or formatting (the CLI's), compile-time precomputation (the
+//! compiler's), or simulation (the forward model lives apart so each checks the other).
+
+mod error;
+mod frame;
+mod run;
+
+pub use bragg_compile::{Geometry, Plan};
+pub use error::FrameError;
+pub use frame::{Frame, FrameDiagnostics, NodeState};
+pub use run::Engine;

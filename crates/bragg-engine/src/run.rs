@@ -1,0 +1,402 @@
+//! The per-frame pipeline (reference-model steps 1–13).
+
+use bragg_compile::Mount;
+use bragg_compile::{Geometry, Plan};
+use bragg_model::math::wrap_angle;
+use bragg_numeric::rotation::cis;
+use bragg_numeric::spline::PiecewiseCubic;
+
+use crate::error::FrameError;
+use crate::frame::{Frame, FrameDiagnostics, NodeState};
+
+/// A compiled plan with the scratch space to run it. Create one per thread.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    plan: Plan,
+    reference_nm: Vec<f64>,
+    inv_reference: Vec<f64>,
+    low_nm: Vec<f64>,
+    high_nm: Vec<f64>,
+    /// Λ per column (step 1).
+    ratio: Vec<f64>,
+    /// Per node: the curvature component along the channel direction (planar: k_j).
+    along: Vec<f64>,
+    /// Node indices sorted by manipulator arc position.
+    order: Vec<usize>,
+    knots: Vec<f64>,
+    values: Vec<f64>,
+    values_z: Vec<f64>,
+    profile: PiecewiseCubic,
+    profile_z: PiecewiseCubic,
+    frame: Frame,
+}
+
+impl Engine {
+    /// An engine for `plan`, with every buffer a frame needs allocated now.
+    pub fn new(plan: Plan) -> Engine {
+        let n = plan.nodes.len();
+        let columns = plan.columns.len();
+        let mut engine = Engine {
+            reference_nm: vec![0.0; columns],
+            inv_reference: vec![0.0; columns],
+            low_nm: vec![0.0; columns],
+            high_nm: vec![0.0; columns],
+            ratio: vec![0.0; columns],
+            along: vec![0.0; n],
+            order: (0..n).collect(),
+            knots: vec![0.0; n],
+            values: vec![0.0; n],
+            values_z: vec![0.0; n],
+            profile: PiecewiseCubic::with_capacity(n),
+            profile_z: PiecewiseCubic::with_capacity(n),
+            frame: Frame {
+                nodes: vec![NodeState::default(); n],
+                centerline: vec![[0.0; 3]; plan.samples],
+                ..Frame::default()
+            },
+            plan,
+        };
+        let reference = engine.plan.reference_nm.clone();
+        // The description's wavelengths were validated finite and positive.
+        let _ = engine.set_reference(&reference);
+        engine
+    }
+
+    /// The plan this engine runs.
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    /// The reference wavelengths λ₀ in use, nm, in column order.
+    pub fn reference_nm(&self) -> &[f64] {
+        &self.reference_nm
+    }
+
+    /// Replace the reference wavelengths (for example the mean of a recorded straight
+    /// reference) — one finite positive value per column.
+    pub fn set_reference(&mut self, reference_nm: &[f64]) -> Result<(), FrameError> {
+        if reference_nm.len() != self.reference_nm.len() {
+            return Err(FrameError::WrongLength {
+                expected: self.reference_nm.len(),
+                got: reference_nm.len(),
+            });
+        }
+        if let Some((column, &value_nm)) = reference_nm
+            .iter()
+            .enumerate()
+            .find(|&(_, &v)| !(v.is_finite() && v > 0.0))
+        {
+            return Err(FrameError::BadReference { column, value_nm });
+        }
+        let window = self.plan.plausible_relative_shift;
+        for (c, &r) in reference_nm.iter().enumerate() {
+            self.reference_nm[c] = r;
+            self.inv_reference[c] = 1.0 / r;
+            self.low_nm[c] = r * (1.0 - window);
+            self.high_nm[c] = r * (1.0 + window);
+        }
+        Ok(())
+    }
+
+    /// Reconstruct one frame of wavelengths (nm, in the plan's column order).
+    ///
+    /// Allocates nothing. On error the engine is unchanged but for scratch space, and the
+    /// next frame runs normally.
+    pub fn reconstruct(&mut self, wavelengths_nm: &[f64]) -> Result<&Frame, FrameError> {
+        self.strain_ratios(wavelengths_nm)?;
+        self.node_states();
+        self.manipulator_nodes()?;
+        self.fit_profiles()?;
+        match self.plan.geometry {
+            Geometry::Planar => self.integrate_planar(),
+            Geometry::Spatial { .. } => self.integrate_spatial(),
+        }
+        Ok(&self.frame)
+    }
+
+    /// Step 1: Λ = (λ − λ₀)/λ₀, with the plausibility checks.
+    fn strain_ratios(&mut self, wavelengths_nm: &[f64]) -> Result<(), FrameError> {
+        if wavelengths_nm.len() != self.ratio.len() {
+            return Err(FrameError::WrongLength {
+                expected: self.ratio.len(),
+                got: wavelengths_nm.len(),
+            });
+        }
+        for (c, &value) in wavelengths_nm.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(FrameError::NonFinite { column: c, value });
+            }
+            if !(value >= self.low_nm[c] && value <= self.high_nm[c]) {
+                return Err(FrameError::Implausible {
+                    column: c,
+                    value_nm: value,
+                    low_nm: self.low_nm[c],
+                    high_nm: self.high_nm[c],
+                });
+            }
+            self.ratio[c] = (value - self.reference_nm[c]) * self.inv_reference[c];
+        }
+        Ok(())
+    }
+
+    /// Steps 3–7 per node: B = A⁺Λ, curvature, direction, twist, friction gain, the
+    /// signed curvature vector; and the strain diagnostics.
+    fn node_states(&mut self) {
+        let plan = &self.plan;
+        let mut diagnostics = FrameDiagnostics {
+            strain_limit: plan.strain_limit,
+            ..FrameDiagnostics::default()
+        };
+        let inv_k = 1.0 / plan.strain_coefficient;
+        for (j, node) in plan.nodes.iter().enumerate() {
+            let ratio = &self.ratio[node.columns.clone()];
+            let m = ratio.len();
+            let row = |r: usize| -> f64 {
+                node.pseudo_inverse[r * m..(r + 1) * m]
+                    .iter()
+                    .zip(ratio)
+                    .map(|(p, l)| p * l)
+                    .sum()
+            };
+            let (b1, b2) = (row(0), row(1));
+            let b3 = if node.unknowns == 3 { row(2) } else { 0.0 };
+            let raw_curvature = b1.hypot(b2);
+            let raw_direction = b1.atan2(b2);
+            // κ'·cos φ and κ'·sin φ with φ = φ' − φ_t, without a round trip through angles.
+            let in_plane = b2 * node.twist_cos + b1 * node.twist_sin;
+            let out_of_plane = b1 * node.twist_cos - b2 * node.twist_sin;
+            let gain = if in_plane >= 0.0 {
+                node.gain_positive
+            } else {
+                node.gain_negative
+            };
+            let k = [gain * in_plane, gain * out_of_plane];
+            self.frame.nodes[j] = NodeState {
+                raw_curvature_per_mm: raw_curvature,
+                raw_direction_rad: raw_direction,
+                curvature_per_mm: gain * raw_curvature,
+                direction_rad: wrap_angle(raw_direction - node.twist_rad),
+                curvature_vector: k,
+                temperature_term: b3,
+                sensor_arc_mm: node.arc_position_mm,
+                cdm_arc_mm: 0.0,
+                cdm_curvature_vector: [0.0; 2],
+            };
+            self.along[j] = match plan.geometry {
+                Geometry::Planar => k[0],
+                Geometry::Spatial {
+                    channel_cos,
+                    channel_sin,
+                } => k[0] * channel_cos + k[1] * channel_sin,
+            };
+            diagnostics.max_out_of_plane_per_mm =
+                diagnostics.max_out_of_plane_per_mm.max(k[1].abs());
+            for (i, &l) in ratio.iter().enumerate() {
+                let strain = ((l - b3) * inv_k).abs();
+                if strain > diagnostics.max_strain {
+                    diagnostics.max_strain = strain;
+                    diagnostics.max_strain_column = node.columns.start + i;
+                }
+            }
+        }
+        self.frame.diagnostics = diagnostics;
+    }
+
+    /// Steps 9–10: where each node sits on the manipulator and its curvature there.
+    fn manipulator_nodes(&mut self) -> Result<(), FrameError> {
+        let plan = &self.plan;
+        let d = plan.offset_mm;
+        let n = plan.nodes.len();
+        for j in 0..n {
+            let a = self.along[j];
+            let stretch = 1.0 + d * a;
+            if !(stretch > 0.0) {
+                return Err(FrameError::OffsetExceeded {
+                    node: j,
+                    curvature_per_mm: a,
+                    offset_mm: d,
+                });
+            }
+            let s = plan.nodes[j].arc_position_mm;
+            let s_cm = match plan.mount {
+                // s_cm,j = ∫₀^{s_j} (1 + d·k_ss) ds = s_j + d·Σᵢ W_ji·kᵢ (D3).
+                Mount::TipFixedSliding => {
+                    let w = &plan.arc_weights[j * n..(j + 1) * n];
+                    s + d * w.iter().zip(&self.along).map(|(w, k)| w * k).sum::<f64>()
+                }
+                Mount::Bonded => s,
+            };
+            let state = &mut self.frame.nodes[j];
+            state.cdm_arc_mm = plan.length_mm - s_cm;
+            // Eq. (20) with κ·cos φ → the channel component: κ_cm = k / (1 + d·k).
+            let k = state.curvature_vector;
+            state.cdm_curvature_vector = match plan.geometry {
+                Geometry::Planar => [k[0] / stretch, 0.0],
+                Geometry::Spatial { .. } => [k[0] / stretch, k[1] / stretch],
+            };
+        }
+        Ok(())
+    }
+
+    /// Step 11: the manipulator's curvature profile(s) through the nodes sorted by s'.
+    fn fit_profiles(&mut self) -> Result<(), FrameError> {
+        let nodes = &self.frame.nodes;
+        // Insertion sort: n is small and the order rarely changes between frames.
+        for i in 1..self.order.len() {
+            let mut p = i;
+            while p > 0 && nodes[self.order[p - 1]].cdm_arc_mm > nodes[self.order[p]].cdm_arc_mm {
+                self.order.swap(p - 1, p);
+                p -= 1;
+            }
+        }
+        for (i, &j) in self.order.iter().enumerate() {
+            self.knots[i] = nodes[j].cdm_arc_mm;
+            self.values[i] = nodes[j].cdm_curvature_vector[0];
+            self.values_z[i] = nodes[j].cdm_curvature_vector[1];
+            if i > 0 && !(self.knots[i] > self.knots[i - 1]) {
+                return Err(FrameError::ArcOrder { node: j });
+            }
+        }
+        let (kind, extrapolation) = (self.plan.interpolation, self.plan.extrapolation);
+        let fitted = self
+            .profile
+            .fit(kind, extrapolation, &self.knots, &self.values)
+            .is_ok();
+        let fitted_z = match self.plan.geometry {
+            Geometry::Planar => true,
+            Geometry::Spatial { .. } => self
+                .profile_z
+                .fit(kind, extrapolation, &self.knots, &self.values_z)
+                .is_ok(),
+        };
+        if fitted && fitted_z {
+            Ok(())
+        } else {
+            // Knots are finite and strictly increasing here, values finite: a failed fit
+            // can only mean non-finite curvatures, which the checks above exclude.
+            Err(FrameError::ArcOrder { node: 0 })
+        }
+    }
+
+    /// Steps 12–13, planar: θ(s') = ∫₀^{s'} κ_cm exactly (the spline's antiderivative),
+    /// x = ∫ sin θ, y = ∫ cos θ by Simpson's rule on each output interval. e^{iθ} is
+    /// advanced from point to point by multiplying with e^{iΔθ} (a short series for the
+    /// small Δθ of a fine grid), so a frame costs no trigonometric calls.
+    fn integrate_planar(&mut self) {
+        let samples = self.plan.samples;
+        let length = self.plan.length_mm;
+        let h = self.plan.step_mm();
+        let base = self.profile.antiderivative(0.0);
+        let theta_at = |s: f64| self.profile.antiderivative(s) - base;
+        let (mut cos_t, mut sin_t) = (1.0_f64, 0.0_f64);
+        let (mut theta, mut x, mut y) = (0.0, 0.0, 0.0);
+        let points = &mut self.frame.centerline;
+        points[0] = [0.0, 0.0, 0.0];
+        for (i, point) in points.iter_mut().enumerate().skip(1) {
+            let s_end = if i + 1 == samples {
+                length
+            } else {
+                i as f64 * h
+            };
+            let s_mid = s_end - 0.5 * h;
+            let theta_mid = theta_at(s_mid);
+            let theta_end = theta_at(s_end);
+            let (c1, s1) = cis(theta_mid - theta);
+            let (cos_m, sin_m) = (cos_t * c1 - sin_t * s1, sin_t * c1 + cos_t * s1);
+            let (c2, s2) = cis(theta_end - theta_mid);
+            let (cos_e, sin_e) = (cos_m * c2 - sin_m * s2, sin_m * c2 + cos_m * s2);
+            x += h / 6.0 * (sin_t + 4.0 * sin_m + sin_e);
+            y += h / 6.0 * (cos_t + 4.0 * cos_m + cos_e);
+            *point = [x, y, 0.0];
+            (cos_t, sin_t, theta) = (cos_e, sin_e, theta_end);
+        }
+        let frame = &mut self.frame;
+        frame.tip = [x, y, 0.0];
+        frame.tip_tangent = [sin_t, cos_t, 0.0];
+        frame.tip_angle_rad = theta;
+    }
+
+    /// Steps 12–13, spatial: a rotation-minimising (Bishop) frame (T, N₁, N₂) with
+    /// T' = k₁N₁ + k₂N₂, N₁' = −k₁T, N₂' = −k₂T, advanced over each half step by the
+    /// rotation whose vector is the exact integral of the curvature over the step, and
+    /// the position by Simpson's rule on T.
+    fn integrate_spatial(&mut self) {
+        let samples = self.plan.samples;
+        let length = self.plan.length_mm;
+        let h = self.plan.step_mm();
+        let (base1, base2) = (
+            self.profile.antiderivative(0.0),
+            self.profile_z.antiderivative(0.0),
+        );
+        let mut t = [0.0, 1.0, 0.0];
+        let mut n1 = [1.0, 0.0, 0.0];
+        let mut n2 = [0.0, 0.0, 1.0];
+        let (mut a1, mut a2) = (0.0, 0.0);
+        let mut p = [0.0; 3];
+        self.frame.centerline[0] = p;
+        for i in 1..samples {
+            let s_end = if i + 1 == samples {
+                length
+            } else {
+                i as f64 * h
+            };
+            let t_start = t;
+            let mut t_mid = t;
+            for (half, s) in [(0, s_end - 0.5 * h), (1, s_end)] {
+                let b1 = self.profile.antiderivative(s) - base1;
+                let b2 = self.profile_z.antiderivative(s) - base2;
+                let (o1, o2) = (b1 - a1, b2 - a2);
+                (a1, a2) = (b1, b2);
+                // Rotation vector w = Ω₂·N₁ − Ω₁·N₂ in the current frame.
+                let w = [
+                    o2 * n1[0] - o1 * n2[0],
+                    o2 * n1[1] - o1 * n2[1],
+                    o2 * n1[2] - o1 * n2[2],
+                ];
+                t = rotate(t, w);
+                n1 = rotate(n1, w);
+                n2 = rotate(n2, w);
+                if half == 0 {
+                    t_mid = t;
+                }
+            }
+            for c in 0..3 {
+                p[c] += h / 6.0 * (t_start[c] + 4.0 * t_mid[c] + t[c]);
+            }
+            self.frame.centerline[i] = p;
+        }
+        let frame = &mut self.frame;
+        frame.tip = p;
+        frame.tip_tangent = t;
+        let cross = (t[0] * t[0] + t[2] * t[2]).sqrt();
+        frame.tip_angle_rad = cross.atan2(t[1]);
+    }
+}
+
+/// Rotate `v` by the rotation vector `w` (Rodrigues), stable for small angles:
+/// v' = v + sin α (k×v) + (1 − cos α) k×(k×v), with 1 − cos α = sin²α / (1 + cos α)
+/// for α < π/2 (no cancellation).
+fn rotate(v: [f64; 3], w: [f64; 3]) -> [f64; 3] {
+    let angle = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    if angle == 0.0 {
+        return v;
+    }
+    let k = [w[0] / angle, w[1] / angle, w[2] / angle];
+    let (c, s) = cis(angle);
+    let one_minus_c = if c > 0.0 { s * s / (1.0 + c) } else { 1.0 - c };
+    let kxv = cross(k, v);
+    let kxkxv = cross(k, kxv);
+    [
+        v[0] + s * kxv[0] + one_minus_c * kxkxv[0],
+        v[1] + s * kxv[1] + one_minus_c * kxkxv[1],
+        v[2] + s * kxv[2] + one_minus_c * kxkxv[2],
+    ]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
