@@ -6,6 +6,8 @@
 
 pub mod args;
 pub mod check;
+mod input;
+pub mod reconstruct;
 mod render;
 
 use std::io::{IsTerminal, Write};
@@ -21,6 +23,31 @@ pub const EXIT_OK: u8 = 0;
 pub const EXIT_INVALID: u8 = 1;
 /// Exit status: the command line was wrong (clap's own code for usage errors).
 pub const EXIT_USAGE: u8 = 2;
+
+/// Load, validate and compile a sensor description, rendering its diagnostics on stderr
+/// when it is invalid.
+pub fn load_plan(
+    path: &std::path::Path,
+    samples: Option<usize>,
+) -> Result<bragg_compile::Plan, reconstruct::Fatal> {
+    let checked = check::check_file(path);
+    let color = std::io::stderr().is_terminal();
+    match checked.result {
+        Ok(validated) => {
+            let mut sensor = validated.sensor;
+            if let Some(n) = samples {
+                if n < 2 {
+                    return Err(reconstruct::Fatal(format!(
+                        "--samples {n}: at least 2 output samples are needed (both ends)"
+                    )));
+                }
+                sensor.reconstruction.samples = n;
+            }
+            Ok(bragg_compile::compile(&sensor))
+        }
+        Err(_) => Err(reconstruct::Fatal(checked.text(color))),
+    }
+}
 
 /// Parse the process arguments and run.
 pub fn main() -> ExitCode {
@@ -54,6 +81,48 @@ pub fn run(cli: Cli) -> u8 {
                 }
             }
             status
+        }
+        Command::Compile { sensor, samples } => match load_plan(&sensor, samples) {
+            Ok(plan) => {
+                let _ = std::io::stdout().write_all(plan.describe().as_bytes());
+                EXIT_OK
+            }
+            Err(reconstruct::Fatal(message)) => {
+                eprint!("{message}");
+                EXIT_INVALID
+            }
+        },
+        Command::Reconstruct {
+            sensor,
+            frames,
+            reference,
+            format,
+            samples,
+            output,
+        } => {
+            let request = reconstruct::Request {
+                sensor,
+                frames,
+                reference,
+                format: match format {
+                    args::OutputFormat::Jsonl => reconstruct::OutputFormat::Jsonl,
+                    args::OutputFormat::Csv => reconstruct::OutputFormat::Csv,
+                },
+                samples,
+                output,
+            };
+            match reconstruct::run(&request) {
+                Ok(status) => status,
+                Err(reconstruct::Fatal(message)) => {
+                    let message = message.trim_end();
+                    if message.contains('\n') {
+                        eprintln!("{message}");
+                    } else {
+                        eprintln!("error: {message}");
+                    }
+                    EXIT_INVALID
+                }
+            }
         }
         Command::Schema { output } => {
             let schema = bragg_desc::schema_json();

@@ -1,0 +1,430 @@
+//! `bragg reconstruct`: stream frames of wavelengths through a compiled sensor.
+//!
+//! Input is CSV with a header row: one column per grating named `<fiber id>.<node id>`
+//! (nm), and optionally `frame` (the frame's id) and `time_s`, passed through. Output is
+//! JSON Lines (one object per frame) or a long CSV table. Memory is constant whatever
+//! the input length; each frame is written as soon as it is reconstructed (and flushed
+//! when reading stdin, so `interrogator | bragg reconstruct sensor.yaml -` works live).
+//! A bad row becomes an error record on the output and a line on stderr; the stream goes
+//! on.
+
+use std::fs::File;
+use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use bragg_compile::{Geometry, Plan};
+use bragg_engine::{Engine, Frame, FrameError};
+use serde::Serialize;
+
+use crate::input::{self, Columns, RowError};
+
+/// Exit status: some frames were rejected (the good ones were written).
+pub const EXIT_SOME_REJECTED: u8 = 3;
+
+/// Output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// One JSON object per frame.
+    Jsonl,
+    /// A long table `frame,s_mm,x_mm,y_mm[,z_mm]`.
+    Csv,
+}
+
+/// What `bragg reconstruct` was asked to do.
+pub struct Request {
+    /// The sensor description.
+    pub sensor: PathBuf,
+    /// Frames file; `None` or `-` for stdin.
+    pub frames: Option<PathBuf>,
+    /// Reference wavelengths file (mean of its rows).
+    pub reference: Option<PathBuf>,
+    /// Output format.
+    pub format: OutputFormat,
+    /// Override of the output sample count.
+    pub samples: Option<usize>,
+    /// Output file; stdout if absent.
+    pub output: Option<PathBuf>,
+}
+
+/// A failure that stops the command before or outside frame processing.
+#[derive(Debug)]
+pub struct Fatal(pub String);
+
+/// Run the command; returns the exit status.
+pub fn run(request: &Request) -> Result<u8, Fatal> {
+    let plan = crate::load_plan(&request.sensor, request.samples)?;
+    let mut engine = Engine::new(plan);
+    if let Some(path) = &request.reference {
+        let reference = input::mean_reference(path, engine.plan())?;
+        engine
+            .set_reference(&reference)
+            .map_err(|e| Fatal(format!("{}: {e}", path.display())))?;
+    }
+    let from_stdin = request.frames.as_ref().is_none_or(|p| p.as_os_str() == "-");
+    let reader: Box<dyn Read> = if from_stdin {
+        Box::new(io::stdin().lock())
+    } else {
+        let path = request
+            .frames
+            .as_ref()
+            .map_or(Path::new("-"), PathBuf::as_path);
+        Box::new(
+            File::open(path).map_err(|e| Fatal(format!("cannot read {}: {e}", path.display())))?,
+        )
+    };
+    let writer: Box<dyn Write> = match &request.output {
+        None => Box::new(io::stdout().lock()),
+        Some(path) => Box::new(
+            File::create(path)
+                .map_err(|e| Fatal(format!("cannot write {}: {e}", path.display())))?,
+        ),
+    };
+    let source = if from_stdin {
+        "<stdin>".to_owned()
+    } else {
+        request
+            .frames
+            .as_ref()
+            .map_or_else(String::new, |p| p.display().to_string())
+    };
+    stream(
+        &mut engine,
+        BufReader::new(reader),
+        &mut BufWriter::new(writer),
+        request.format,
+        from_stdin,
+        &source,
+    )
+}
+
+/// Stream frames from `reader` to `writer`. Returns the exit status.
+pub fn stream(
+    engine: &mut Engine,
+    reader: impl BufRead,
+    writer: &mut impl Write,
+    format: OutputFormat,
+    flush_each: bool,
+    source: &str,
+) -> Result<u8, Fatal> {
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(reader);
+    // One copy of the plan for formatting, so frames can borrow the engine.
+    let plan = engine.plan().clone();
+    let plan = &plan;
+    let columns =
+        Columns::from_header(&mut csv, plan).map_err(|e| Fatal(format!("{source}: {e}")))?;
+    let mut record = csv::StringRecord::new();
+    let mut wavelengths = vec![0.0; plan.columns.len()];
+    let mut buffer = Vec::with_capacity(64 * 1024);
+    let mut rejected = 0usize;
+    let mut index = 0usize;
+    let write_err = |e: io::Error| Fatal(format!("cannot write output: {e}"));
+    if format == OutputFormat::Csv {
+        let header: &[u8] = match plan.geometry {
+            Geometry::Planar => b"frame,s_mm,x_mm,y_mm\n",
+            Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm\n",
+        };
+        writer.write_all(header).map_err(write_err)?;
+    }
+    loop {
+        let line = csv.position().line() + 1;
+        match csv.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => {
+                // An unreadable row (invalid UTF-8, I/O): report it and go on.
+                rejected += 1;
+                let id = FrameId::Index(index);
+                report(
+                    writer,
+                    &mut buffer,
+                    format,
+                    &id,
+                    line,
+                    &input::csv_error(&e),
+                )
+                .map_err(write_err)?;
+                index += 1;
+                if csv.is_done() {
+                    break;
+                }
+                continue;
+            }
+        }
+        let line = record.position().map_or(line, |p| p.line());
+        let id = columns.frame_id(&record, index);
+        let time = columns.time(&record);
+        let outcome = columns.parse(&record, &mut wavelengths).and_then(|()| {
+            engine
+                .reconstruct(&wavelengths)
+                .map_err(|e| frame_error(&e, plan))
+        });
+        buffer.clear();
+        match outcome {
+            Ok(frame) => {
+                match format {
+                    OutputFormat::Jsonl => write_json(&mut buffer, plan, frame, &id, time),
+                    OutputFormat::Csv => write_csv(&mut buffer, plan, frame, &id),
+                }
+                writer.write_all(&buffer).map_err(write_err)?;
+            }
+            Err(message) => {
+                rejected += 1;
+                report(writer, &mut buffer, format, &id, line, &message).map_err(write_err)?;
+            }
+        }
+        if flush_each {
+            writer.flush().map_err(write_err)?;
+        }
+        index += 1;
+    }
+    writer.flush().map_err(write_err)?;
+    if rejected > 0 {
+        eprintln!("{source}: {rejected} of {index} frames rejected");
+        Ok(EXIT_SOME_REJECTED)
+    } else {
+        Ok(crate::EXIT_OK)
+    }
+}
+
+/// A frame's id: the `frame` column's value, or its index among the data rows.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FrameId {
+    /// Index of the data row (0-based), when there is no `frame` column.
+    Index(usize),
+    /// An integer id from the `frame` column.
+    Integer(i64),
+    /// Any other id from the `frame` column.
+    Text(String),
+}
+
+impl Serialize for FrameId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            FrameId::Index(i) => s.serialize_u64(*i as u64),
+            FrameId::Integer(i) => s.serialize_i64(*i),
+            FrameId::Text(t) => s.serialize_str(t),
+        }
+    }
+}
+
+impl std::fmt::Display for FrameId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FrameId::Index(i) => write!(f, "{i}"),
+            FrameId::Integer(i) => write!(f, "{i}"),
+            FrameId::Text(t) => write!(f, "{t}"),
+        }
+    }
+}
+
+fn frame_error(e: &FrameError, plan: &Plan) -> RowError {
+    let name = |c: usize| plan.columns.get(c).map_or("?", String::as_str).to_owned();
+    let node = |j: usize| plan.nodes.get(j).map_or("?", |n| n.id.as_str()).to_owned();
+    let text = match *e {
+        FrameError::NonFinite { column, value } => {
+            format!(
+                "column `{}`: wavelength {value} is not a finite number",
+                name(column)
+            )
+        }
+        FrameError::Implausible {
+            column,
+            value_nm,
+            low_nm,
+            high_nm,
+        } => format!(
+            "column `{}`: wavelength {value_nm} nm is outside the grating's plausible window [{low_nm:.3}, {high_nm:.3}] nm (a lost peak?)",
+            name(column)
+        ),
+        FrameError::OffsetExceeded {
+            node: j,
+            curvature_per_mm,
+            offset_mm,
+        } => format!(
+            "node `{}`: curvature {curvature_per_mm:.6} 1/mm bends tighter than the channel offset {offset_mm} mm allows (1 + d·k ≤ 0)",
+            node(j)
+        ),
+        FrameError::ArcOrder { node: j } => format!(
+            "node `{}`: the curvature is too large for the offset mapping (node arc positions on the manipulator cross)",
+            node(j)
+        ),
+        ref other => other.to_string(),
+    };
+    RowError(text)
+}
+
+#[derive(Serialize)]
+struct ErrorRecord<'a> {
+    frame: &'a FrameId,
+    row: u64,
+    error: &'a str,
+}
+
+fn report(
+    writer: &mut impl Write,
+    buffer: &mut Vec<u8>,
+    format: OutputFormat,
+    id: &FrameId,
+    line: u64,
+    message: &RowError,
+) -> io::Result<()> {
+    eprintln!("line {line} (frame {id}): {}", message.0);
+    if format == OutputFormat::Jsonl {
+        buffer.clear();
+        let record = ErrorRecord {
+            frame: id,
+            row: line,
+            error: &message.0,
+        };
+        serde_json::to_writer(&mut *buffer, &record).map_err(io::Error::other)?;
+        buffer.push(b'\n');
+        writer.write_all(buffer)?;
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct NodeOut<'a> {
+    id: &'a str,
+    curvature_per_mm: f64,
+    direction_deg: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    signed_curvature_per_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    curvature_vector_per_mm: Option<[f64; 2]>,
+    cdm_arc_mm: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cdm_curvature_per_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cdm_curvature_vector_per_mm: Option<[f64; 2]>,
+    raw_curvature_per_mm: f64,
+    raw_direction_deg: f64,
+    out_of_plane_per_mm: f64,
+    temperature_term: f64,
+}
+
+#[derive(Serialize)]
+struct Diagnostics<'a> {
+    max_strain: f64,
+    max_strain_column: &'a str,
+    strain_limit: f64,
+    strain_exceeded: bool,
+    max_out_of_plane_per_mm: f64,
+    /// ΔT per node in K (null without a temperature column or with K_T = 0).
+    temperature_k: Vec<Option<f64>>,
+}
+
+#[derive(Serialize)]
+struct FrameOut<'a> {
+    frame: &'a FrameId,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    time_s: Option<f64>,
+    nodes: Vec<NodeOut<'a>>,
+    tip_mm: Point,
+    tip_angle_deg: f64,
+    centerline_mm: Vec<Point>,
+    diagnostics: Diagnostics<'a>,
+}
+
+/// A 2- or 3-vector, serialised as a JSON array.
+#[derive(Clone, Copy)]
+struct Point([f64; 3], bool);
+
+impl Serialize for Point {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        if self.1 {
+            self.0.serialize(s)
+        } else {
+            [self.0[0], self.0[1]].serialize(s)
+        }
+    }
+}
+
+/// Degrees from radians; a negative zero prints as 0.
+fn degrees(rad: f64) -> f64 {
+    rad.to_degrees() + 0.0
+}
+
+fn write_json(buffer: &mut Vec<u8>, plan: &Plan, frame: &Frame, id: &FrameId, time: Option<f64>) {
+    let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
+    let nodes = plan
+        .nodes
+        .iter()
+        .zip(&frame.nodes)
+        .map(|(p, n)| NodeOut {
+            id: &p.id,
+            curvature_per_mm: n.curvature_per_mm,
+            direction_deg: degrees(n.direction_rad),
+            signed_curvature_per_mm: (!spatial).then_some(n.curvature_vector[0]),
+            curvature_vector_per_mm: spatial.then_some(n.curvature_vector),
+            cdm_arc_mm: n.cdm_arc_mm,
+            cdm_curvature_per_mm: (!spatial).then_some(n.cdm_curvature_vector[0]),
+            cdm_curvature_vector_per_mm: spatial.then_some(n.cdm_curvature_vector),
+            raw_curvature_per_mm: n.raw_curvature_per_mm,
+            raw_direction_deg: degrees(n.raw_direction_rad),
+            out_of_plane_per_mm: n.curvature_vector[1],
+            temperature_term: n.temperature_term,
+        })
+        .collect();
+    let kt = plan.temperature_coefficient_per_k;
+    let out = FrameOut {
+        frame: id,
+        time_s: time,
+        nodes,
+        tip_mm: Point(frame.tip, spatial),
+        tip_angle_deg: frame.tip_angle_rad.to_degrees(),
+        centerline_mm: frame
+            .centerline
+            .iter()
+            .map(|&p| Point(p, spatial))
+            .collect(),
+        diagnostics: Diagnostics {
+            max_strain: frame.diagnostics.max_strain,
+            max_strain_column: plan
+                .columns
+                .get(frame.diagnostics.max_strain_column)
+                .map_or("", String::as_str),
+            strain_limit: frame.diagnostics.strain_limit,
+            strain_exceeded: frame.diagnostics.strain_exceeded(),
+            max_out_of_plane_per_mm: frame.diagnostics.max_out_of_plane_per_mm,
+            temperature_k: frame
+                .nodes
+                .iter()
+                .map(|n| (plan.temperature && kt != 0.0).then(|| n.temperature_term / kt))
+                .collect(),
+        },
+    };
+    // Serialising plain numbers and strings into a Vec cannot fail.
+    let _ = serde_json::to_writer(&mut *buffer, &out);
+    buffer.push(b'\n');
+}
+
+fn write_csv(buffer: &mut Vec<u8>, plan: &Plan, frame: &Frame, id: &FrameId) {
+    let h = plan.step_mm();
+    let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
+    let id = csv_field(&id.to_string());
+    for (i, p) in frame.centerline.iter().enumerate() {
+        let s = if i + 1 == frame.centerline.len() {
+            plan.length_mm
+        } else {
+            i as f64 * h
+        };
+        let _ = if spatial {
+            writeln!(buffer, "{id},{s},{},{},{}", p[0], p[1], p[2])
+        } else {
+            writeln!(buffer, "{id},{s},{},{}", p[0], p[1])
+        };
+    }
+}
+
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_owned()
+    }
+}
