@@ -1,0 +1,74 @@
+//! A frame allocates nothing after the engine is built: a counting global allocator.
+#![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition; it only counts
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator; only counts calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn frames_allocate_nothing_after_construction() {
+    for yaml in [common::REFERENCE, common::THREE_FIBER, common::FIVE_NODE] {
+        for spatial in [false, true] {
+            let yaml = if spatial {
+                yaml.replace(
+                    "  kind: planar\n",
+                    "  kind: spatial\n  channel_direction_deg: 20.0\n",
+                )
+            } else {
+                yaml.to_owned()
+            };
+            let s = common::sensor(&yaml);
+            let mut engine = bragg_engine::Engine::new(bragg_compile::compile(&s));
+            let frames: Vec<Vec<f64>> = (0..50)
+                .map(|i| {
+                    let k = 0.001 * f64::from(i) - 0.025;
+                    common::wavelengths(
+                        &s,
+                        &vec![(k.abs(), if k < 0.0 { 3.0 } else { 0.2 }); s.nodes.len()],
+                        2.0,
+                    )
+                })
+                .collect();
+            let bad = vec![0.0; frames[0].len()];
+            let _ = engine.reconstruct(&frames[0]);
+            let before = ALLOCATIONS.load(Ordering::Relaxed);
+            for w in &frames {
+                assert!(engine.reconstruct(w).is_ok());
+                assert!(engine.reconstruct(&bad).is_err());
+            }
+            let after = ALLOCATIONS.load(Ordering::Relaxed);
+            assert_eq!(
+                after - before,
+                0,
+                "{} (spatial: {spatial}) allocated",
+                s.name
+            );
+        }
+    }
+}
