@@ -1,0 +1,17 @@
+//! # bragg-numeric — allocation-free numeric kernels for the per-frame pipeline
+//!
+//! Small, dependency-free building blocks that the real-time shape reconstruction runs at
+//! kHz frame rates inside a budget of a few microseconds: interpolation of scattered samples
+//! (curvatures at the gratings) as a piecewise cubic with its exact derivatives and integrals
+//! ([`spline`], matching MATLAB `spline` and SciPy `CubicSpline`), and advancing a unit
+//! complex number e^{iθ} along a fine grid by a cheap small-angle `cis` ([`rotation`]).
+//! Everything allocates once, at construction, and never on the per-frame path.
+//!
+//! Not for: anything that knows about sensors, cores, gratings, files, units or serde —
+//! that is `bragg-model`'s and the engine's business. This crate sees only `f64` slices.
+
+pub mod rotation;
+pub mod spline;
+
+pub use rotation::{cis, cmul};
+pub use spline::{Extrapolation, PiecewiseCubic, SplineError, SplineKind};
