@@ -13,5 +13,5 @@
 pub mod rotation;
 pub mod spline;
 
-pub use rotation::{cis, cmul};
+pub use rotation::{cis, cmul, renormalize};
 pub use spline::{Extrapolation, PiecewiseCubic, SplineError, SplineKind};

@@ -13,8 +13,10 @@
 //! same end rows, same coefficient formulas, so the results agree to rounding):
 //!
 //! * [`SplineKind::NotAKnot`] — SciPy `bc_type="not-a-knot"`, MATLAB `spline`: C² cubic with
-//!   p‴ also continuous at x_1 and x_{n−2}; n = 3 gives the interpolating parabola, n = 2
-//!   the line, n = 1 the constant.
+//!   p‴ also continuous at x_1 and x_{n−2}; n = 4 gives the single cubic through the four
+//!   points, n = 3 the interpolating parabola, n = 2 the line, n = 1 the constant (for
+//!   n = 3, 4 the polynomial is built from divided differences instead of the slope system,
+//!   which is the same interpolant, exact to rounding even for badly spaced knots).
 //! * [`SplineKind::Natural`] — SciPy `bc_type="natural"`: C² cubic with p″ = 0 at both ends.
 //! * [`SplineKind::Linear`] — the broken line through the points (c2 = c3 = 0).
 //!
@@ -37,9 +39,10 @@
 //! the piecewise polynomial (to rounding), O(1) after locating the pieces.
 //!
 //! Evaluation finds the piece by binary search, or — for the per-frame walk over sorted
-//! grid points — from a hint ([`PiecewiseCubic::locate_from`], the `*_hinted` methods and
-//! [`PiecewiseCubic::eval_many`]), which costs one or two comparisons when the hint is the
-//! previous point's piece.
+//! grid points — from a hint ([`PiecewiseCubic::locate_from`] and the `*_hinted` methods,
+//! one or two comparisons when the hint is the previous point's piece), or fastest, for a
+//! whole slice of points at once ([`PiecewiseCubic::eval_many`],
+//! [`PiecewiseCubic::antiderivative_many`]: a tight loop per piece).
 
 use std::fmt;
 
@@ -48,7 +51,7 @@ use std::fmt;
 pub enum SplineKind {
     /// Not-a-knot cubic spline (MATLAB `spline`, SciPy `CubicSpline(bc_type="not-a-knot")`).
     ///
-    /// For n ≥ 4 the end rows of the slope system are SciPy's, with d = x_2 − x_0 and
+    /// For n ≥ 5 the end rows of the slope system are SciPy's, with d = x_2 − x_0 and
     /// d′ = x_{n−1} − x_{n−3}:
     ///
     /// ```text
@@ -56,8 +59,11 @@ pub enum SplineKind {
     /// d′·s_{n−2} + h_{n−3}·s_{n−1} = (h_{n−2}²·m_{n−3} + (2d′ + h_{n−2})·h_{n−3}·m_{n−2}) / d′
     /// ```
     ///
-    /// which make p‴ continuous at x_1 and x_{n−2}. n = 3 gives the parabola through the
-    /// three points (SciPy's special case), n = 2 the line, n = 1 the constant.
+    /// which make p‴ continuous at x_1 and x_{n−2}. For n = 4 these conditions leave no knot
+    /// at all: the result is the cubic through the four points, computed from divided
+    /// differences (the slope system would cancel in its last pivot when the middle
+    /// interval is short). n = 3 gives the parabola through the three points (SciPy's
+    /// special case), n = 2 the line, n = 1 the constant.
     #[default]
     NotAKnot,
     /// Natural cubic spline, p″(x_0) = p″(x_{n−1}) = 0 (SciPy `bc_type="natural"`):
@@ -355,7 +361,7 @@ impl PiecewiseCubic {
         self.integral_last = f64::NAN;
     }
 
-    /// n = 3 and n = 4 not-a-knot: the single polynomial through all points (p″′ continuous
+    /// n = 3 and n = 4 not-a-knot: the single polynomial through all points (p‴ continuous
     /// at every interior knot, so there are no knots left), built from divided differences
     /// rather than the slope system, which for n = 4 is ill-conditioned when the middle
     /// interval is short (the last Thomas pivot would cancel).
@@ -419,9 +425,13 @@ impl PiecewiseCubic {
 
     /// Thomas algorithm for the slope system, n ≥ 3: `first` = (diagonal, super-diagonal,
     /// right-hand side) of row 0, `last` = (sub-diagonal, diagonal, right-hand side) of row
-    /// n − 1, interior rows as in the module documentation. No pivoting: the interior rows
-    /// are strictly diagonally dominant, and for the not-a-knot first row LAPACK's partial
-    /// pivoting (SciPy's `solve_banded`) makes the same choice.
+    /// n − 1, interior rows as in the module documentation.
+    ///
+    /// No pivoting is needed: the interior rows are strictly diagonally dominant, the
+    /// natural end rows too, and eliminating the not-a-knot first row into the second
+    /// leaves the pivot 2(h_0 + h_1) − d = h_0 + h_1 > h_0, so every later multiplier is
+    /// below 1/2 and, for n ≥ 5, the last pivot stays above h_{n−3}/3 (for n = 4 it can
+    /// cancel, hence [`single_polynomial`](Self::single_polynomial)).
     fn thomas(&mut self, n: usize, first: (f64, f64, f64), last: (f64, f64, f64)) {
         let h = &self.spacing[..n - 1];
         let m = &self.secant[..n - 1];
@@ -731,65 +741,83 @@ impl PiecewiseCubic {
     }
 
     /// The loop of the `*_many` methods: p (or A when `ANTIDERIVATIVE`) at each x.
+    ///
+    /// Locates x's piece (or the held region), then runs a tight inner loop over the
+    /// following points that stay in the same piece: two comparisons and one Horner
+    /// evaluation each. With [`Extrapolation::Constant`] the end pieces are bounded by
+    /// [x_0, x_{n−1}] so that held points leave the inner loop.
     #[inline]
     fn walk<const ANTIDERIVATIVE: bool>(&self, xs: &[f64], out: &mut [f64]) -> usize {
-        let (hold_below, hold_above) = match self.extrapolation {
+        let count = xs.len().min(out.len());
+        let (xs, out) = (&xs[..count], &mut out[..count]);
+        let (outer_left, outer_right) = match self.extrapolation {
             Extrapolation::Extend => (f64::NEG_INFINITY, f64::INFINITY),
-            Extrapolation::Constant => (self.x_first, self.x_last),
+            // x ≤ x_{n−1} ⟺ x < next_up(x_{n−1}) for finite x_{n−1}.
+            Extrapolation::Constant => (self.x_first, self.x_last.next_up()),
         };
         let last = self.pieces - 1;
         let mut piece = 0;
-        let (mut left, mut right) = (f64::NEG_INFINITY, f64::INFINITY);
-        let (mut base, mut c) = (f64::NAN, [f64::NAN; 5]);
-        let mut stale = true;
-        let mut count = 0;
-        for (o, &x) in out.iter_mut().zip(xs) {
-            count += 1;
-            if x < hold_below {
-                *o = if ANTIDERIVATIVE {
-                    self.y_first * (x - self.x_first)
-                } else {
-                    self.y_first
-                };
-                continue;
+        let mut j = 0;
+        while j < count {
+            let x = xs[j];
+            match self.held(x) {
+                Some(Held::Below) => {
+                    out[j] = if ANTIDERIVATIVE {
+                        self.y_first * (x - self.x_first)
+                    } else {
+                        self.y_first
+                    };
+                    j += 1;
+                    continue;
+                }
+                Some(Held::Above) => {
+                    out[j] = if ANTIDERIVATIVE {
+                        self.integral_last + self.y_last * (x - self.x_last)
+                    } else {
+                        self.y_last
+                    };
+                    j += 1;
+                    continue;
+                }
+                None => {}
             }
-            if x > hold_above {
-                *o = if ANTIDERIVATIVE {
-                    self.integral_last + self.y_last * (x - self.x_last)
-                } else {
-                    self.y_last
-                };
-                continue;
-            }
-            // Written so that NaN (all comparisons false) also re-locates.
-            let inside = x >= left && x < right;
-            if stale || !inside {
-                piece = self.locate_from(x, piece);
-                left = if piece == 0 {
-                    f64::NEG_INFINITY
-                } else {
-                    self.knots[piece]
-                };
-                right = if piece == last {
-                    f64::INFINITY
-                } else {
-                    self.knots[piece + 1]
-                };
-                base = self.knots[piece];
-                c = if ANTIDERIVATIVE {
-                    self.primitives[piece]
-                } else {
-                    let [c0, c1, c2, c3] = self.coeffs[piece];
-                    [0.0, c0, c1, c2, c3]
-                };
-                stale = false;
-            }
-            let t = x - base;
-            *o = if ANTIDERIVATIVE {
-                c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * c[4])))
+            piece = self.locate_from(x, piece);
+            let left = if piece == 0 {
+                outer_left
             } else {
-                c[1] + t * (c[2] + t * (c[3] + t * c[4]))
+                self.knots[piece]
             };
+            let right = if piece == last {
+                outer_right
+            } else {
+                self.knots[piece + 1]
+            };
+            let base = self.knots[piece];
+            let c = if ANTIDERIVATIVE {
+                self.primitives[piece]
+            } else {
+                let [c0, c1, c2, c3] = self.coeffs[piece];
+                [0.0, c0, c1, c2, c3]
+            };
+            let poly = |x: f64| {
+                let t = x - base;
+                if ANTIDERIVATIVE {
+                    c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * c[4])))
+                } else {
+                    c[1] + t * (c[2] + t * (c[3] + t * c[4]))
+                }
+            };
+            // x itself may be NaN (then outside every piece): evaluate it here, once.
+            out[j] = poly(x);
+            j += 1;
+            while j < count {
+                let x = xs[j];
+                if !(x >= left && x < right) {
+                    break;
+                }
+                out[j] = poly(x);
+                j += 1;
+            }
         }
         count
     }

@@ -705,6 +705,35 @@ proptest! {
     }
 
     #[test]
+    fn many_equals_pointwise_in_any_order(
+        (x, y) in data(), kind in kind(), ext in extrapolation(),
+        u in prop::collection::vec(-0.5..1.5_f64, 0..40), sort in any::<bool>(), nan in any::<bool>(),
+    ) {
+        let spline = fitted(kind, ext, &x, &y);
+        let (lo, hi) = (x[0], x[x.len() - 1]);
+        let mut xs: Vec<f64> = u.iter().map(|t| lo + t * (hi - lo + 1.0)).collect();
+        xs.extend([lo, hi, hi.next_up(), lo.next_down()]);
+        xs.extend_from_slice(&x);
+        if sort {
+            xs.sort_by(f64::total_cmp);
+        }
+        if nan {
+            xs.insert(xs.len() / 2, f64::NAN);
+        }
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        let mut out = vec![0.0; xs.len()];
+        prop_assert_eq!(spline.eval_many(&xs, &mut out), xs.len());
+        for (&q, &o) in xs.iter().zip(&out) {
+            prop_assert!(same(o, spline.eval(q)), "p({}) = {} by eval_many, {} by eval", q, o, spline.eval(q));
+        }
+        prop_assert_eq!(spline.antiderivative_many(&xs, &mut out), xs.len());
+        for (&q, &o) in xs.iter().zip(&out) {
+            let a = spline.antiderivative(q);
+            prop_assert!(same(o, a), "A({}) = {} by antiderivative_many, {} pointwise", q, o, a);
+        }
+    }
+
+    #[test]
     fn arbitrary_input_errors_instead_of_panicking(
         x in prop::collection::vec(any::<f64>(), 0..10),
         y in prop::collection::vec(any::<f64>(), 0..10),
@@ -723,6 +752,8 @@ proptest! {
             let _ = (spline.antiderivative(q), spline.eval_hinted(q, &mut hint));
             let _ = (spline.integral(q, 0.0), spline.locate_from(q, hint));
         }
+        let mut out = [0.0; 8];
+        let _ = (spline.eval_many(&queries, &mut out), spline.antiderivative_many(&queries, &mut out));
     }
 
     #[test]
