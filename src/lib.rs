@@ -4,9 +4,13 @@
 //! crate (see ARCHITECTURE.md):
 //!
 //! - [`desc`]: the YAML description language and its JSON schema;
-//! - [`model`]: validation, cross-section mechanics and node matrices.
+//! - [`model`]: validation, cross-section mechanics and node matrices;
+//! - [`compile`]: the immutable reconstruction plan;
+//! - [`engine`]: the allocation-free per-frame engine.
 //!
 //! The `bragg` binary of this package is the command-line tool (`bragg --help`).
 
+pub use bragg_compile as compile;
 pub use bragg_desc as desc;
+pub use bragg_engine as engine;
 pub use bragg_model as model;

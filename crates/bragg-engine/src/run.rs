@@ -28,6 +28,16 @@ pub struct Engine {
     values_z: Vec<f64>,
     profile: PiecewiseCubic,
     profile_z: PiecewiseCubic,
+    /// The output grid refined by midpoints: s' = i·h/2, i = 0..2(N−1), ends exact.
+    half_grid: Vec<f64>,
+    /// The output grid s' = i·h, i = 0..N−1, ends exact.
+    grid: Vec<f64>,
+    /// κ_cm on `grid` (planar).
+    kappa: Vec<f64>,
+    /// θ on `grid` (planar) or the first curvature integral on `half_grid` (spatial).
+    theta: Vec<f64>,
+    /// The second curvature integral on `half_grid` (spatial).
+    theta_z: Vec<f64>,
     frame: Frame,
 }
 
@@ -36,6 +46,11 @@ impl Engine {
     pub fn new(plan: Plan) -> Engine {
         let n = plan.nodes.len();
         let columns = plan.columns.len();
+        let points = 2 * plan.samples - 1;
+        let half_step = 0.5 * plan.step_mm();
+        let mut half_grid: Vec<f64> = (0..points).map(|i| i as f64 * half_step).collect();
+        half_grid[points - 1] = plan.length_mm;
+        let grid: Vec<f64> = half_grid.iter().step_by(2).copied().collect();
         let mut engine = Engine {
             reference_nm: vec![0.0; columns],
             inv_reference: vec![0.0; columns],
@@ -49,6 +64,11 @@ impl Engine {
             values_z: vec![0.0; n],
             profile: PiecewiseCubic::with_capacity(n),
             profile_z: PiecewiseCubic::with_capacity(n),
+            half_grid,
+            kappa: vec![0.0; grid.len()],
+            grid,
+            theta: vec![0.0; points],
+            theta_z: vec![0.0; points],
             frame: Frame {
                 nodes: vec![NodeState::default(); n],
                 centerline: vec![[0.0; 3]; plan.samples],
@@ -278,42 +298,50 @@ impl Engine {
         }
     }
 
-    /// Steps 12–13, planar: θ(s') = ∫₀^{s'} κ_cm exactly (the spline's antiderivative),
-    /// x = ∫ sin θ, y = ∫ cos θ by Simpson's rule on each output interval. e^{iθ} is
-    /// advanced from point to point by multiplying with e^{iΔθ} (a short series for the
-    /// small Δθ of a fine grid), so a frame costs no trigonometric calls.
+    /// Steps 12–13, planar: θ(s') = ∫₀^{s'} κ_cm exactly (the spline's antiderivative) and
+    /// κ_cm on the output grid, each in one sorted walk; then x = ∫ sin θ, y = ∫ cos θ by
+    /// the end-corrected trapezoidal rule (Euler–Maclaurin, error O(h⁴) like Simpson's):
+    ///
+    /// ```text
+    /// ∫₀^{s_i} e^{iθ} ds = h·[Σ_{k≤i} e^{iθ_k} − (e^{iθ_0} + e^{iθ_i})/2]
+    ///                    − h²/12·(f'(s_i) − f'(0)),   f' = i·κ·e^{iθ}
+    /// ```
+    ///
+    /// e^{iθ} is carried from point to point by multiplying with e^{iΔθ} (a three-term
+    /// series for the small Δθ of a fine grid), so a frame costs no trigonometric calls.
     fn integrate_planar(&mut self) {
-        let samples = self.plan.samples;
-        let length = self.plan.length_mm;
         let h = self.plan.step_mm();
-        let base = self.profile.antiderivative(0.0);
-        let theta_at = |s: f64| self.profile.antiderivative(s) - base;
+        self.profile
+            .antiderivative_many(&self.grid, &mut self.theta);
+        self.profile.eval_many(&self.grid, &mut self.kappa);
+        let base = self.theta[0];
+        let (theta, kappa) = (&self.theta, &self.kappa);
+        let correction = h * h / 12.0;
         let (mut cos_t, mut sin_t) = (1.0_f64, 0.0_f64);
-        let (mut theta, mut x, mut y) = (0.0, 0.0, 0.0);
+        // Running sums of e^{iθ_k} less half the first term; θ_0 = 0.
+        let (mut sum_c, mut sum_s) = (0.5, 0.0);
+        let (start_x, start_y) = (correction * kappa[0], 0.0);
+        let mut theta_prev = 0.0;
         let points = &mut self.frame.centerline;
         points[0] = [0.0, 0.0, 0.0];
+        let mut tip = [0.0; 3];
         for (i, point) in points.iter_mut().enumerate().skip(1) {
-            let s_end = if i + 1 == samples {
-                length
-            } else {
-                i as f64 * h
-            };
-            let s_mid = s_end - 0.5 * h;
-            let theta_mid = theta_at(s_mid);
-            let theta_end = theta_at(s_end);
-            let (c1, s1) = cis(theta_mid - theta);
-            let (cos_m, sin_m) = (cos_t * c1 - sin_t * s1, sin_t * c1 + cos_t * s1);
-            let (c2, s2) = cis(theta_end - theta_mid);
-            let (cos_e, sin_e) = (cos_m * c2 - sin_m * s2, sin_m * c2 + cos_m * s2);
-            x += h / 6.0 * (sin_t + 4.0 * sin_m + sin_e);
-            y += h / 6.0 * (cos_t + 4.0 * cos_m + cos_e);
+            let theta_i = theta[i] - base;
+            let (c, s) = cis(theta_i - theta_prev);
+            (cos_t, sin_t) = (cos_t * c - sin_t * s, sin_t * c + cos_t * s);
+            sum_c += cos_t;
+            sum_s += sin_t;
+            let k = kappa[i];
+            let x = h * (sum_s - 0.5 * sin_t) + start_x - correction * k * cos_t;
+            let y = h * (sum_c - 0.5 * cos_t) + start_y + correction * k * sin_t;
             *point = [x, y, 0.0];
-            (cos_t, sin_t, theta) = (cos_e, sin_e, theta_end);
+            tip = *point;
+            theta_prev = theta_i;
         }
         let frame = &mut self.frame;
-        frame.tip = [x, y, 0.0];
+        frame.tip = tip;
         frame.tip_tangent = [sin_t, cos_t, 0.0];
-        frame.tip_angle_rad = theta;
+        frame.tip_angle_rad = theta_prev;
     }
 
     /// Steps 12–13, spatial: a rotation-minimising (Bishop) frame (T, N₁, N₂) with
@@ -321,32 +349,23 @@ impl Engine {
     /// rotation whose vector is the exact integral of the curvature over the step, and
     /// the position by Simpson's rule on T.
     fn integrate_spatial(&mut self) {
-        let samples = self.plan.samples;
-        let length = self.plan.length_mm;
         let h = self.plan.step_mm();
-        let (base1, base2) = (
-            self.profile.antiderivative(0.0),
-            self.profile_z.antiderivative(0.0),
-        );
+        self.profile
+            .antiderivative_many(&self.half_grid, &mut self.theta);
+        self.profile_z
+            .antiderivative_many(&self.half_grid, &mut self.theta_z);
         let mut t = [0.0, 1.0, 0.0];
         let mut n1 = [1.0, 0.0, 0.0];
         let mut n2 = [0.0, 0.0, 1.0];
-        let (mut a1, mut a2) = (0.0, 0.0);
         let mut p = [0.0; 3];
-        self.frame.centerline[0] = p;
-        for i in 1..samples {
-            let s_end = if i + 1 == samples {
-                length
-            } else {
-                i as f64 * h
-            };
+        let (first, second) = (&self.theta, &self.theta_z);
+        let points = &mut self.frame.centerline;
+        points[0] = p;
+        for (i, point) in points.iter_mut().enumerate().skip(1) {
             let t_start = t;
             let mut t_mid = t;
-            for (half, s) in [(0, s_end - 0.5 * h), (1, s_end)] {
-                let b1 = self.profile.antiderivative(s) - base1;
-                let b2 = self.profile_z.antiderivative(s) - base2;
-                let (o1, o2) = (b1 - a1, b2 - a2);
-                (a1, a2) = (b1, b2);
+            for q in [2 * i - 1, 2 * i] {
+                let (o1, o2) = (first[q] - first[q - 1], second[q] - second[q - 1]);
                 // Rotation vector w = Ω₂·N₁ − Ω₁·N₂ in the current frame.
                 let w = [
                     o2 * n1[0] - o1 * n2[0],
@@ -356,14 +375,14 @@ impl Engine {
                 t = rotate(t, w);
                 n1 = rotate(n1, w);
                 n2 = rotate(n2, w);
-                if half == 0 {
+                if q == 2 * i - 1 {
                     t_mid = t;
                 }
             }
             for c in 0..3 {
                 p[c] += h / 6.0 * (t_start[c] + 4.0 * t_mid[c] + t[c]);
             }
-            self.frame.centerline[i] = p;
+            *point = p;
         }
         let frame = &mut self.frame;
         frame.tip = p;

@@ -20,6 +20,11 @@
 /// the last place of `sin_cos` (< 2e-16 absolute; tested on a dense sweep).
 pub const SMALL_ANGLE: f64 = 0.25;
 
+/// |δ| at or below which [`cis`] needs only three terms of each series: at δ = 1/64 the
+/// first omitted terms are δ⁸/8! ≈ 8.7e-20 (cosine) and δ⁹/9! ≈ 1.5e-22 (sine). The steps
+/// of a fine grid (κ·h/2 ≈ 0.005 rad for the reference sensor) all fall here.
+pub const TINY_ANGLE: f64 = 1.0 / 64.0;
+
 // Taylor coefficients (−1)^k / (2k)! and (−1)^k / (2k+1)!, k ≥ 1, each a correctly rounded
 // constant division.
 const C2: f64 = -1.0 / 2.0;
@@ -37,7 +42,8 @@ const S13: f64 = 1.0 / 6_227_020_800.0;
 
 /// (cos δ, sin δ).
 ///
-/// For |δ| ≤ [`SMALL_ANGLE`] the truncated Taylor series in z = δ²,
+/// For |δ| ≤ [`TINY_ANGLE`] three terms of each series; for |δ| ≤ [`SMALL_ANGLE`] the
+/// truncated Taylor series in z = δ²,
 ///
 /// ```text
 /// cos δ = 1 + z·(−1/2 + z·(1/4! + z·(−1/6! + z·(1/8! + z·(−1/10! + z/12!)))))
@@ -50,7 +56,12 @@ const S13: f64 = 1.0 / 6_227_020_800.0;
 /// [`f64::sin_cos`] unchanged (bit for bit).
 #[inline]
 pub fn cis(delta: f64) -> (f64, f64) {
-    if delta.abs() <= SMALL_ANGLE {
+    if delta.abs() <= TINY_ANGLE {
+        let z = delta * delta;
+        let pc = z * (C2 + z * (C4 + z * C6));
+        let ps = z * (S3 + z * (S5 + z * S7));
+        (1.0 + pc, (delta + delta * ps).copysign(delta))
+    } else if delta.abs() <= SMALL_ANGLE {
         let z = delta * delta;
         let pc = z * (C2 + z * (C4 + z * (C6 + z * (C8 + z * (C10 + z * C12)))));
         let ps = z * (S3 + z * (S5 + z * (S7 + z * (S9 + z * (S11 + z * S13)))));

@@ -1,0 +1,121 @@
+//! Criterion benchmarks of the pipeline on the shipped sensors.
+//!
+//! `cargo bench --bench pipeline` runs them; `-- --save-baseline main` stores a baseline
+//! and `-- --baseline main` compares against it (see README, "Performance").
+
+use std::hint::black_box;
+
+use bragg::engine::Engine;
+use bragg::model::Sensor;
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+
+const SENSORS: [(&str, &str); 4] = [
+    (
+        "reference-cdm",
+        include_str!("../sensors/reference-cdm.yaml"),
+    ),
+    (
+        "reference-cdm-design",
+        include_str!("../sensors/reference-cdm-design.yaml"),
+    ),
+    (
+        "three-fiber-120",
+        include_str!("../sensors/three-fiber-120.yaml"),
+    ),
+    (
+        "two-fiber-five-node",
+        include_str!("../sensors/two-fiber-five-node.yaml"),
+    ),
+];
+
+fn sensor(yaml: &str) -> Sensor {
+    match bragg::model::load(yaml.as_bytes()) {
+        Ok(v) => v.sensor,
+        Err(d) => panic!("shipped sensor does not validate: {d:?}"),
+    }
+}
+
+/// Frames of in-plane bends from −90° to +90° tip angle, from the strain law (eq. 3–7)
+/// with a little temperature: realistic inputs, different every frame.
+fn frames(s: &Sensor, count: usize) -> Vec<Vec<f64>> {
+    let k = s.optics.strain_coefficient;
+    (0..count)
+        .map(|i| {
+            let tip = -90.0 + 180.0 * i as f64 / (count.max(2) - 1) as f64;
+            let kappa = tip.to_radians() / s.manipulator.flexible_length_mm;
+            let mut w = Vec::new();
+            for (j, node) in s.nodes.iter().enumerate() {
+                let phi = 0.01 * j as f64;
+                for core in &node.cores {
+                    let l = core.lever_arm;
+                    let ratio = k * kappa * (l.x * phi.cos() - l.y * phi.sin()) + 6.45e-6 * 0.5;
+                    w.push(core.reference_wavelength_nm * (1.0 + ratio));
+                }
+            }
+            w
+        })
+        .collect()
+}
+
+fn per_frame(c: &mut Criterion) {
+    let mut group = c.benchmark_group("reconstruct");
+    for (name, yaml) in SENSORS {
+        for samples in [351, 101] {
+            let mut s = sensor(yaml);
+            s.reconstruction.samples = samples;
+            let mut engine = Engine::new(bragg::compile::compile(&s));
+            let frames = frames(&s, 64);
+            let mut i = 0;
+            group.bench_function(BenchmarkId::new(name, samples), |b| {
+                b.iter(|| {
+                    i = (i + 1) % frames.len();
+                    let frame = engine
+                        .reconstruct(black_box(&frames[i]))
+                        .expect("good frame");
+                    black_box(frame.tip);
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+fn batch(c: &mut Criterion) {
+    let mut group = c.benchmark_group("batch");
+    let s = sensor(SENSORS[0].1);
+    let mut engine = Engine::new(bragg::compile::compile(&s));
+    let frames = frames(&s, 10_000);
+    group.throughput(Throughput::Elements(frames.len() as u64));
+    group.sample_size(20);
+    group.bench_function("reference-cdm/351", |b| {
+        b.iter(|| {
+            let mut sum = 0.0;
+            for w in &frames {
+                sum += engine.reconstruct(black_box(w)).expect("good frame").tip[0];
+            }
+            black_box(sum)
+        })
+    });
+    group.finish();
+}
+
+fn compile_and_validate(c: &mut Criterion) {
+    let mut group = c.benchmark_group("build");
+    for (name, yaml) in SENSORS {
+        let s = sensor(yaml);
+        group.bench_function(BenchmarkId::new("compile", name), |b| {
+            b.iter(|| black_box(bragg::compile::compile(black_box(&s))))
+        });
+        group.bench_function(BenchmarkId::new("parse+validate", name), |b| {
+            b.iter(|| black_box(bragg::model::load(black_box(yaml.as_bytes())).is_ok()))
+        });
+        group.bench_function(BenchmarkId::new("engine-new", name), |b| {
+            let plan = bragg::compile::compile(&s);
+            b.iter(|| black_box(Engine::new(black_box(plan.clone()))))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, per_frame, batch, compile_and_validate);
+criterion_main!(benches);
