@@ -38,7 +38,9 @@ proptest! {
                 let step = ((pair[1][0] - pair[0][0]).powi(2)
                     + (pair[1][1] - pair[0][1]).powi(2)
                     + (pair[1][2] - pair[0][2]).powi(2)).sqrt();
-                prop_assert!(step.is_finite() && step <= h * (1.0 + 1e-9));
+                // A chord is never longer than its arc, up to the quadrature error, which
+                // grows like (κh)⁴/720: still ~1e-9 at κ = 0.3 1/mm, beyond any fiber.
+                prop_assert!(step.is_finite() && step <= h * (1.0 + 1e-6));
                 length += step;
             }
             // A chord of an arc of angle a is shorter by about a²/24 relative.
