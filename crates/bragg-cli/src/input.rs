@@ -1,12 +1,72 @@
 //! Frame CSV input: header mapping, row parsing and reference files.
 
 use std::collections::HashMap;
-use std::io::Read;
+use std::io::{self, BufRead, Read};
 use std::path::Path;
 
 use bragg_compile::Plan;
 
 use crate::reconstruct::{Fatal, FrameId};
+
+/// A reader that hands out at most one input line per `read` and counts the lines.
+///
+/// The CSV reader only refills its buffer when it is empty, so right after it returns a
+/// record, [`LineCounter::line`] is the line that record ended on — whatever the line
+/// terminator (LF or CRLF) and however many blank lines (which the CSV reader skips)
+/// came before it. The header is line 1.
+#[derive(Debug)]
+pub struct LineCounter<R> {
+    inner: R,
+    line: u64,
+    at_line_start: bool,
+}
+
+impl<R: BufRead> LineCounter<R> {
+    /// Count the lines of `inner`.
+    pub fn new(inner: R) -> LineCounter<R> {
+        LineCounter {
+            inner,
+            line: 0,
+            at_line_start: true,
+        }
+    }
+
+    /// The (1-based) line of the last byte handed out; 0 before the first.
+    pub fn line(&self) -> u64 {
+        self.line
+    }
+}
+
+impl<R: BufRead> Read for LineCounter<R> {
+    fn read(&mut self, out: &mut [u8]) -> io::Result<usize> {
+        let buf = self.inner.fill_buf()?;
+        if buf.is_empty() || out.is_empty() {
+            return Ok(0);
+        }
+        let end = buf
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(buf.len(), |i| i + 1);
+        let n = end.min(out.len());
+        out[..n].copy_from_slice(&buf[..n]);
+        if self.at_line_start {
+            self.line += 1;
+        }
+        self.at_line_start = buf[n - 1] == b'\n';
+        self.inner.consume(n);
+        Ok(n)
+    }
+}
+
+/// The line a record started on, given the line it ended on (quoted fields may hold
+/// line breaks).
+pub fn start_line(end_line: u64, record: &csv::ByteRecord) -> u64 {
+    let breaks = record
+        .iter()
+        .map(|f| f.iter().filter(|&&b| b == b'\n').count() as u64)
+        .sum::<u64>();
+    end_line.saturating_sub(breaks).max(1)
+}
 
 /// Why one row was rejected (the message of its error record).
 #[derive(Debug, Clone, PartialEq)]
@@ -102,6 +162,29 @@ impl Columns {
         }
     }
 
+    /// The frame id of a record that is not valid UTF-8 text (the `frame` field may still
+    /// be).
+    pub fn frame_id_bytes(&self, record: &csv::ByteRecord, index: usize) -> FrameId {
+        match self.frame.and_then(|f| record.get(f)) {
+            Some(bytes) => match std::str::from_utf8(bytes) {
+                Ok("") | Err(_) => FrameId::Index(index),
+                Ok(text) => text
+                    .parse::<i64>()
+                    .map_or_else(|_| FrameId::Text(text.to_owned()), FrameId::Integer),
+            },
+            None => FrameId::Index(index),
+        }
+    }
+
+    /// The message for a row that is not valid UTF-8 text, naming the column.
+    pub fn utf8_error(&self, e: &csv::FromUtf8Error) -> RowError {
+        let field = e.utf8_error().field();
+        RowError(match self.names.get(field) {
+            Some(name) => format!("column `{name}`: the value is not valid UTF-8 text"),
+            None => format!("field {}: the value is not valid UTF-8 text", field + 1),
+        })
+    }
+
     /// The `time_s` value of a record, if present and numeric.
     pub fn time(&self, record: &csv::StringRecord) -> Option<f64> {
         self.time
@@ -160,7 +243,7 @@ pub fn mean_reference(path: &Path, plan: &Plan) -> Result<Vec<f64>, Fatal> {
     let mut csv = csv::ReaderBuilder::new()
         .flexible(true)
         .trim(csv::Trim::All)
-        .from_reader(std::io::BufReader::new(file));
+        .from_reader(LineCounter::new(std::io::BufReader::new(file)));
     let columns =
         Columns::from_header(&mut csv, plan).map_err(|e| Fatal(format!("{where_}: {e}")))?;
     let mut sum = vec![0.0; plan.columns.len()];
@@ -171,9 +254,12 @@ pub fn mean_reference(path: &Path, plan: &Plan) -> Result<Vec<f64>, Fatal> {
         match csv.read_record(&mut record) {
             Ok(false) => break,
             Ok(true) => {}
-            Err(e) => return Err(Fatal(format!("{where_}: {}", csv_error(&e).0))),
+            Err(e) => {
+                let line = csv.get_ref().line();
+                return Err(Fatal(format!("{where_}: line {line}: {}", csv_error(&e).0)));
+            }
         }
-        let line = record.position().map_or(0, csv::Position::line);
+        let line = start_line(csv.get_ref().line(), record.as_byte_record());
         columns
             .parse(&record, &mut row)
             .map_err(|e| Fatal(format!("{where_}: line {line}: {}", e.0)))?;

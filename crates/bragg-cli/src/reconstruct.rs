@@ -16,7 +16,7 @@ use bragg_compile::{Geometry, Plan};
 use bragg_engine::{Engine, Frame, FrameError};
 use serde::Serialize;
 
-use crate::input::{self, Columns, RowError};
+use crate::input::{self, Columns, LineCounter, RowError};
 
 /// Exit status: some frames were rejected (the good ones were written).
 pub const EXIT_SOME_REJECTED: u8 = 3;
@@ -52,13 +52,26 @@ pub struct Fatal(pub String);
 
 /// Run the command; returns the exit status.
 pub fn run(request: &Request) -> Result<u8, Fatal> {
+    // A sample count below 2 is a usage error (exit 2), whatever the description says.
+    if let Some(n) = request.samples.filter(|&n| n < 2) {
+        eprintln!("error: --samples {n}: at least 2 output samples are needed (both ends)");
+        return Ok(crate::EXIT_USAGE);
+    }
     let plan = crate::load_plan(&request.sensor, request.samples)?;
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
         let reference = input::mean_reference(path, engine.plan())?;
-        engine
-            .set_reference(&reference)
-            .map_err(|e| Fatal(format!("{}: {e}", path.display())))?;
+        engine.set_reference(&reference).map_err(|e| {
+            let message = match e {
+                // Name the column, as frame errors do (the engine only knows its index).
+                FrameError::BadReference { column, value_nm } => format!(
+                    "column `{}`: the mean reference wavelength {value_nm} nm is not a finite positive number",
+                    engine.plan().columns.get(column).map_or("?", String::as_str)
+                ),
+                other => other.to_string(),
+            };
+            Fatal(format!("{}: {message}", path.display()))
+        })?;
     }
     let from_stdin = request.frames.as_ref().is_none_or(|p| p.as_os_str() == "-");
     let reader: Box<dyn Read> = if from_stdin {
@@ -109,14 +122,16 @@ pub fn stream(
     let mut csv = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(reader);
+        // Fields are trimmed below, once the record's line breaks have been counted.
+        .trim(csv::Trim::Headers)
+        .from_reader(LineCounter::new(reader));
     // One copy of the plan for formatting, so frames can borrow the engine.
     let plan = engine.plan().clone();
     let plan = &plan;
     let columns =
         Columns::from_header(&mut csv, plan).map_err(|e| Fatal(format!("{source}: {e}")))?;
-    let mut record = csv::StringRecord::new();
+    // Rows are read as bytes, so a row that is not UTF-8 still has its line and frame id.
+    let mut bytes = csv::ByteRecord::new();
     let mut wavelengths = vec![0.0; plan.columns.len()];
     let mut buffer = Vec::with_capacity(64 * 1024);
     let mut rejected = 0usize;
@@ -130,14 +145,14 @@ pub fn stream(
         writer.write_all(header).map_err(write_err)?;
     }
     loop {
-        let line = csv.position().line() + 1;
-        match csv.read_record(&mut record) {
+        match csv.read_byte_record(&mut bytes) {
             Ok(false) => break,
             Ok(true) => {}
             Err(e) => {
-                // An unreadable row (invalid UTF-8, I/O): report it and go on.
+                // An unreadable row (I/O): report it and go on.
                 rejected += 1;
                 let id = FrameId::Index(index);
+                let line = csv.get_ref().line();
                 report(
                     writer,
                     &mut buffer,
@@ -154,7 +169,23 @@ pub fn stream(
                 continue;
             }
         }
-        let line = record.position().map_or(line, |p| p.line());
+        let line = input::start_line(csv.get_ref().line(), &bytes);
+        bytes.trim();
+        let record = match csv::StringRecord::from_byte_record(bytes) {
+            Ok(record) => record,
+            Err(e) => {
+                rejected += 1;
+                let message = columns.utf8_error(&e);
+                bytes = e.into_byte_record();
+                let id = columns.frame_id_bytes(&bytes, index);
+                report(writer, &mut buffer, format, &id, line, &message).map_err(write_err)?;
+                if flush_each {
+                    writer.flush().map_err(write_err)?;
+                }
+                index += 1;
+                continue;
+            }
+        };
         let id = columns.frame_id(&record, index);
         let time = columns.time(&record);
         let outcome = columns.parse(&record, &mut wavelengths).and_then(|()| {
@@ -162,6 +193,7 @@ pub fn stream(
                 .reconstruct(&wavelengths)
                 .map_err(|e| frame_error(&e, plan))
         });
+        bytes = record.into_byte_record();
         buffer.clear();
         match outcome {
             Ok(frame) => {
@@ -272,7 +304,17 @@ fn report(
     line: u64,
     message: &RowError,
 ) -> io::Result<()> {
-    eprintln!("line {line} (frame {id}): {}", message.0);
+    // One line per bad row on stderr, even when a quoted value holds a line break.
+    let text = format!("line {line} (frame {id}): {}", message.0);
+    let mut escaped = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() {
+            escaped.extend(c.escape_default());
+        } else {
+            escaped.push(c);
+        }
+    }
+    eprintln!("{escaped}");
     if format == OutputFormat::Jsonl {
         buffer.clear();
         let record = ErrorRecord {
