@@ -136,10 +136,10 @@ pub(crate) fn from_yaml_error(err: &serde_yaml_ng::Error) -> Diagnostic {
     });
     let mut text = err.to_string();
     if let Some(loc) = location {
-        let suffix = format!(" at line {} column {}", loc.line, loc.column);
-        if let Some(stripped) = text.strip_suffix(&suffix) {
-            text = stripped.to_owned();
-        }
+        // The position is reported separately. libyaml's scanner messages carry it in the
+        // middle (`… at line 9 column 1, while scanning …`), not only at the end.
+        let at = format!(" at line {} column {}", loc.line, loc.column);
+        text = text.replacen(&at, "", 1);
     }
     let (path, message) = split_path(&text);
     let hint = hint_for(message);
@@ -163,7 +163,44 @@ fn split_path(text: &str) -> (&str, &str) {
 }
 
 fn hint_for(message: &str) -> Option<&'static str> {
-    if message.starts_with("unknown field") {
+    let expects_number = [
+        "expected f64",
+        "expected u32",
+        "expected u64",
+        "expected i64",
+    ]
+    .iter()
+    .any(|e| message.ends_with(e));
+    if message.starts_with("invalid type") && message.ends_with("expected struct SensorDescription")
+    {
+        Some(
+            "a sensor description is a mapping of `key: value` lines: `name`, `sensor_length_mm`, `optics`, `cross_section`, `fibers`, `nodes`, `manipulator`",
+        )
+    } else if expects_number && out_of_range_number(message) {
+        Some("this number is too large for a 64-bit float (about ±1.8e308)")
+    } else if message.starts_with("invalid type: floating point")
+        && message.ends_with("expected u32")
+    {
+        Some("a whole number is expected here")
+    } else if message.starts_with("invalid type") && expects_number {
+        Some("numbers are plain decimals without units (the unit is in the key name)")
+    } else if message.ends_with("expected a string")
+        && ["integer", "floating point", "boolean", "unit value"]
+            .iter()
+            .any(|found| message.starts_with(&format!("invalid type: {found}")))
+    {
+        Some("quote text that YAML would read as a number, a boolean or null: `\"123\"`")
+    } else if message.starts_with("invalid type")
+        && (message.contains("expected a mapping") || message.contains("expected struct"))
+    {
+        Some("expected `key: value` pairs here (a block of indented lines or `{ key: value }`)")
+    } else if message.contains("tab character") {
+        Some("indent with spaces: YAML does not allow tabs for indentation")
+    } else if message.contains("more than one document") {
+        Some("a file holds one sensor description: remove the `---` separator and what follows")
+    } else if message.contains("takes no other fields") {
+        Some("remove it, or choose the `kind` that has this field")
+    } else if message.starts_with("unknown field") {
         Some(
             "check the spelling; units are part of key names (`diameter_mm`, `youngs_modulus_gpa`, `angle_deg`)",
         )
@@ -171,8 +208,6 @@ fn hint_for(message: &str) -> Option<&'static str> {
         Some("this field has no default: physical quantities are never assumed")
     } else if message.starts_with("unknown variant") {
         Some("alternatives are tagged by `kind`; use one of the listed names")
-    } else if message.starts_with("invalid type") {
-        Some("numbers are plain decimals without units (the unit is in the key name)")
     } else if message.contains("recursion limit") || message.contains("repetition limit") {
         Some("the document nests or repeats aliases far deeper than any sensor needs")
     } else if message.starts_with("duplicate") {
@@ -180,6 +215,16 @@ fn hint_for(message: &str) -> Option<&'static str> {
     } else {
         None
     }
+}
+
+/// Is this `invalid type: string "…"` error about a number beyond the f64 range (which
+/// YAML then reads as a string)?
+fn out_of_range_number(message: &str) -> bool {
+    message
+        .strip_prefix("invalid type: string \"")
+        .and_then(|rest| rest.split_once('"'))
+        .and_then(|(s, _)| s.parse::<f64>().ok())
+        .is_some_and(f64::is_infinite)
 }
 
 #[cfg(test)]
@@ -199,6 +244,34 @@ mod tests {
         );
         assert_eq!(Location::from_index(text, 0).line, 1);
         assert_eq!(Location::from_index(text, 99).index, text.len());
+    }
+
+    #[test]
+    fn hints_match_what_was_found_and_expected() {
+        let hint = |m| hint_for(m).unwrap_or_default();
+        assert!(hint("invalid type: string \"40 mm\", expected f64").contains("without units"));
+        assert!(hint("invalid type: string \"1e400\", expected f64").contains("too large"));
+        assert!(hint("invalid type: string \"1e40\", expected f64").contains("without units"));
+        assert!(hint("invalid type: floating point `3.5`, expected u32").contains("whole"));
+        assert!(
+            hint("invalid type: sequence, expected struct SensorDescription").contains("mapping")
+        );
+        assert!(hint("invalid type: boolean `true`, expected a string").contains("quote"));
+        // Not the number or quoting hints for a list where text belongs.
+        assert_eq!(hint_for("invalid type: sequence, expected a string"), None);
+        assert!(hint("found a tab character that violates indentation").contains("spaces"));
+    }
+
+    #[test]
+    fn the_location_is_removed_from_inside_the_message() {
+        let err = serde_yaml_ng::from_str::<serde_yaml_ng::Value>("x:\n  a: 1\n\tb: 2\n")
+            .expect_err("a tab");
+        // libyaml puts the position mid-message: `… at line 3 column 1, while scanning …`.
+        assert!(err.to_string().contains(" at line 3 column 1,"), "{err}");
+        let d = from_yaml_error(&err);
+        assert_eq!(d.location.map(|l| (l.line, l.column)), Some((3, 1)));
+        assert!(!d.message.contains(" at line 3 column 1"), "{}", d.message);
+        assert!(d.message.contains("while scanning"), "{}", d.message);
     }
 
     #[test]

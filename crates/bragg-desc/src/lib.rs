@@ -11,6 +11,7 @@
 //! the model's job, and it reports them with the same [`Diagnostic`] type.
 
 mod diagnostic;
+mod located;
 mod types;
 
 pub use diagnostic::{Diagnostic, Location, Severity};
@@ -37,12 +38,21 @@ pub fn parse(bytes: &[u8]) -> Result<SensorDescription, Diagnostic> {
             .at(location));
         }
     };
-    if text.trim().is_empty() {
+    let only_comments = text.lines().all(|line| {
+        let line = line.trim();
+        line.is_empty() || line.starts_with('#')
+    });
+    if only_comments {
+        let what = if text.trim().is_empty() {
+            "the file is empty"
+        } else {
+            "the file has only comments"
+        };
         return Err(Diagnostic::error(
             "",
-            "the file is empty",
+            what,
             Some(
-                "expected a sensor description: a mapping with `name`, `optics`, `cross_section`, `fibers`, `nodes` and `manipulator`",
+                "expected a sensor description: a mapping with `name`, `sensor_length_mm`, `optics`, `cross_section`, `fibers`, `nodes` and `manipulator`",
             ),
         ));
     }

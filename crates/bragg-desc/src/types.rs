@@ -38,6 +38,7 @@ pub struct SensorDescription {
     /// The active areas (nodes): arc positions, lever arms and compensation.
     pub nodes: Vec<Node>,
     /// The manipulator the sensor sits in and how it is mounted.
+    #[serde(deserialize_with = "crate::located::tagged")]
     pub manipulator: Manipulator,
     /// Reconstruction choices; each has a standard default.
     #[serde(default)]
@@ -49,6 +50,7 @@ pub struct SensorDescription {
 #[serde(deny_unknown_fields)]
 pub struct Optics {
     /// Strain response K_ε, given directly or through the photo-elastic coefficient.
+    #[serde(deserialize_with = "crate::located::tagged")]
     pub strain_response: StrainResponse,
     /// Temperature coefficient K_T, relative wavelength shift per kelvin, in 1/K.
     pub temperature_coefficient_per_k: f64,
@@ -98,6 +100,7 @@ pub enum TemperatureCompensation {
 pub struct CrossSection {
     /// Circular elements. A hole removes material from its host; a solid or core adds its
     /// own. Elements may sit inside a host (a fiber in a lumen), which is checked.
+    #[serde(deserialize_with = "crate::located::tagged_seq")]
     pub elements: Vec<Element>,
 }
 
@@ -198,6 +201,7 @@ pub struct Node {
     /// Arc position of the node centre, measured from the sensor's distal tip, in mm.
     pub arc_position_mm: f64,
     /// Lever arm of each core about the neutral axis at this node.
+    #[serde(deserialize_with = "crate::located::tagged")]
     pub lever_arms: LeverArms,
     /// Friction and twist compensation of this node (eqs. 12–13).
     pub compensation: Compensation,
@@ -252,6 +256,7 @@ pub struct PolarArm {
 #[serde(deny_unknown_fields)]
 pub struct Compensation {
     /// Friction gain applied to the raw curvature (eq. 12).
+    #[serde(deserialize_with = "crate::located::tagged")]
     pub friction: Friction,
     /// Twist offset φ_t subtracted from the raw bending direction (eq. 13), in degrees.
     pub twist_offset_deg: f64,

@@ -613,7 +613,12 @@ impl Validator {
                         && (s - half < -GEOMETRY_TOLERANCE_MM
                             || s + half > length + GEOMETRY_TOLERANCE_MM)
                     {
-                        self.error(format!("fibers[{k}].gratings"), format!("the grating of fiber `{}` at node `{}` spans {} to {} mm, outside the sensor (0 to {length} mm)", d.fibers[k].id, n.id, s - half, s + half), "");
+                        let gi = d.fibers[k]
+                            .gratings
+                            .iter()
+                            .position(|other| std::ptr::eq(other, g))
+                            .unwrap_or_default();
+                        self.error(format!("fibers[{k}].gratings[{gi}]"), format!("the grating of fiber `{}` at node `{}` spans {} to {} mm, outside the sensor (0 to {length} mm)", d.fibers[k].id, n.id, s - half, s + half), "");
                     }
                 }
             }
@@ -630,10 +635,9 @@ impl Validator {
                 } => {
                     let p = self.gain(&format!("{base}.compensation.friction.positive"), p);
                     let q = self.gain(&format!("{base}.compensation.friction.negative"), q);
-                    Some(FrictionGains {
-                        positive: p?,
-                        negative: q?,
-                    })
+                    // Not `p?`: that would return from `nodes` and skip the later nodes.
+                    p.zip(q)
+                        .map(|(positive, negative)| FrictionGains { positive, negative })
                 }
             };
             let twist = self.finite(
@@ -645,11 +649,19 @@ impl Validator {
             let system = match (&arms, optics) {
                 (Some((arms, _)), Some(o)) if !arms.is_empty() => {
                     let sys = analyse(node_matrix(arms, o.strain_coefficient, o.temperature));
+                    // Rank of the bending columns alone: with a temperature column of ones
+                    // the whole matrix can have rank 2 while κ·sin φ is not observable.
+                    let bending_rank = analyse(node_matrix(
+                        arms,
+                        o.strain_coefficient,
+                        TemperatureModel::None,
+                    ))
+                    .map_or(0, |b| b.rank);
                     match sys {
-                        Some(sys) if sys.rank < 2 => {
+                        Some(_) if bending_rank < 2 => {
                             self.error(
                                 format!("{base}.lever_arms"),
-                                format!("the matrix of node `{}` has rank {}: curvature and direction cannot both be measured here", n.id, sys.rank),
+                                format!("the matrix of node `{}` has bending rank {bending_rank} (columns κ·sin φ, κ·cos φ): curvature and direction cannot both be measured here", n.id),
                                 "a node needs at least two cores whose lever arms are not parallel (not on one line through the neutral axis)",
                             );
                             None
