@@ -35,8 +35,8 @@ pub enum Command {
     Compile {
         /// Sensor description (YAML).
         sensor: PathBuf,
-        /// Override the description's output sample count.
-        #[arg(long)]
+        /// Override the description's output sample count (at least 2).
+        #[arg(long, value_parser = parse_samples)]
         samples: Option<usize>,
     },
     /// Reconstruct shapes from frames of wavelengths (CSV: one column per grating,
@@ -56,8 +56,8 @@ pub enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value_t = OutputFormat::Jsonl)]
         format: OutputFormat,
-        /// Override the description's output sample count.
-        #[arg(long)]
+        /// Override the description's output sample count (at least 2).
+        #[arg(long, value_parser = parse_samples)]
         samples: Option<usize>,
         /// Output file; stdout if absent.
         #[arg(short, long)]
@@ -87,4 +87,15 @@ pub enum OutputFormat {
     Jsonl,
     /// A long table `frame,s_mm,x_mm,y_mm[,z_mm]`.
     Csv,
+}
+
+/// `--samples`: an integer ≥ 2 (both ends of the centreline).
+fn parse_samples(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if n >= 2 => Ok(n),
+        Ok(n) => Err(format!(
+            "at least 2 output samples are needed (both ends), got {n}"
+        )),
+        Err(e) => Err(format!("not a whole number: {e}")),
+    }
 }

@@ -53,10 +53,6 @@ pub struct Fatal(pub String);
 /// Run the command; returns the exit status.
 pub fn run(request: &Request) -> Result<u8, Fatal> {
     // A sample count below 2 is a usage error (exit 2), whatever the description says.
-    if let Some(n) = request.samples.filter(|&n| n < 2) {
-        eprintln!("error: --samples {n}: at least 2 output samples are needed (both ends)");
-        return Ok(crate::EXIT_USAGE);
-    }
     let plan = crate::load_plan(&request.sensor, request.samples)?;
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
@@ -399,17 +395,17 @@ fn write_json(buffer: &mut Vec<u8>, plan: &Plan, frame: &Frame, id: &FrameId, ti
         .zip(&frame.nodes)
         .map(|(p, n)| NodeOut {
             id: &p.id,
-            curvature_per_mm: n.curvature_per_mm,
+            curvature_per_mm: n.curvature_per_mm + 0.0,
             direction_deg: degrees(n.direction_rad),
-            signed_curvature_per_mm: (!spatial).then_some(n.curvature_vector[0]),
+            signed_curvature_per_mm: (!spatial).then_some(n.curvature_vector[0] + 0.0),
             curvature_vector_per_mm: spatial.then_some(n.curvature_vector),
             cdm_arc_mm: n.cdm_arc_mm,
             cdm_curvature_per_mm: (!spatial).then_some(n.cdm_curvature_vector[0]),
             cdm_curvature_vector_per_mm: spatial.then_some(n.cdm_curvature_vector),
             raw_curvature_per_mm: n.raw_curvature_per_mm,
             raw_direction_deg: degrees(n.raw_direction_rad),
-            out_of_plane_per_mm: n.curvature_vector[1],
-            temperature_term: n.temperature_term,
+            out_of_plane_per_mm: n.curvature_vector[1] + 0.0,
+            temperature_term: n.temperature_term + 0.0,
         })
         .collect();
     let kt = plan.temperature_coefficient_per_k;

@@ -184,7 +184,7 @@ impl Plan {
             for r in 0..n.unknowns {
                 let row: Vec<String> = n.pseudo_inverse[r * m..(r + 1) * m]
                     .iter()
-                    .map(|v| format!("{:>14.9}", v + 0.0))
+                    .map(|&v| format!("{:>14.9}", tidy(v)))
                     .collect();
                 let label = ["B1 = κ'·sin φ'", "B2 = κ'·cos φ'", "B3 = K_T·ΔT"][r];
                 let _ = writeln!(out, "    {label:<15} = [{} ]·Λ", row.join(""));
@@ -195,12 +195,17 @@ impl Plan {
         for j in 0..n {
             let row: Vec<String> = self.arc_weights[j * n..(j + 1) * n]
                 .iter()
-                .map(|v| format!("{:>14.9}", v + 0.0))
+                .map(|&v| format!("{:>14.9}", tidy(v)))
                 .collect();
             let _ = writeln!(out, "    {:<15} = [{} ]·k", self.nodes[j].id, row.join(""));
         }
         out
     }
+}
+
+/// A value for a 9-decimal table: round-off below the last digit prints as 0, not −0.
+fn tidy(v: f64) -> f64 {
+    if v.abs() < 5e-10 { 0.0 } else { v }
 }
 
 /// Compile a validated sensor into a plan.
