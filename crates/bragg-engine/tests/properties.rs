@@ -57,8 +57,10 @@ proptest! {
         let mirrored: Vec<(f64, f64)> = readings.iter().map(|&(a, p)| (a, p + PI)).collect();
         let a = engine.reconstruct(&wavelengths(&s, &readings, 0.0)).expect("frame").clone();
         let b = engine.reconstruct(&wavelengths(&s, &mirrored, 0.0)).expect("frame");
+        // Wavelengths λ₀(1 ± Λ) round differently on each side: Λ carries ~1e-16/|Λ|
+        // relative error, ~1e-13 here, which the 35 mm curve turns into ~1e-12 mm.
         for (p, q) in a.centerline.iter().zip(&b.centerline) {
-            prop_assert!((p[0] + q[0]).abs() < 1e-12 && (p[1] - q[1]).abs() < 1e-12);
+            prop_assert!((p[0] + q[0]).abs() < 1e-10 && (p[1] - q[1]).abs() < 1e-10);
         }
     }
 
