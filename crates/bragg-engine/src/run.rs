@@ -87,6 +87,13 @@ impl Engine {
         &self.plan
     }
 
+    /// The last frame [`reconstruct`](Self::reconstruct) produced (borrow it together with
+    /// [`plan`](Self::plan) to label the results). After a rejected frame its contents are
+    /// unspecified.
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+
     /// The reference wavelengths λ₀ in use, nm, in column order.
     pub fn reference_nm(&self) -> &[f64] {
         &self.reference_nm
