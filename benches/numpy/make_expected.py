@@ -1,0 +1,177 @@
+"""Build the NumPy cross-check fixtures in tests/fixtures/numpy/.
+
+For each sensor, a fixed set of frames is synthesised from the strain law
+(d(lambda)/lambda0 = K_eps * kappa' * (lx cos phi' - lz sin phi') + K_T * dT per core) and
+reconstructed by the independent NumPy pipeline (pipeline.py):
+
+- frames*.csv: `frame,<fiber>.<node>,...` (grouped by node, fibers within a node), the
+  wavelengths in nm printed with repr (round-trip exact);
+- expected*.json: per frame the per-node quantities, the tip, the tip angle and the
+  centreline at every sample.
+
+Run from anywhere:  python3 benches/numpy/make_expected.py
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import scipy
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+sys.path.insert(0, str(HERE))
+
+from pipeline import Pipeline, cdm_bend, forward_wavelengths, in_plane_raw  # noqa: E402
+
+OUT = ROOT / "tests" / "fixtures" / "numpy"
+
+# |cos(phi)| below this: the gain C_p/C_n is chosen by round-off (RM D2: a heated straight
+# sensor reads phi near -90 deg); kappa' below this: the direction is undefined.
+GAIN_AMBIGUOUS_COS = 1e-9
+DIRECTION_UNDEFINED_KAPPA = 1e-14
+
+
+def reference_frames(pipe):
+    """The frames for the three-node reference sensor."""
+    frames = [
+        ("straight", pipe.lam0.copy()),
+        ("heated +10 K", forward_wavelengths(pipe, 0.0, 0.0, 10.0)),
+    ]
+    for a in (-90.0, -45.0, 30.0, 90.0):
+        frames.append((f"CDM bend {a:+.0f} deg", cdm_bend(pipe, a)))
+    # S shape: the proximal node (AA3, s = 25 mm) bends one way, the distal (AA1) the other
+    kr, pr = in_plane_raw(pipe, [-0.030, 0.0025, 0.035])
+    frames.append(("S shape", forward_wavelengths(pipe, kr, pr)))
+    # random-ish: out-of-plane directions and a different temperature at each node
+    frames.append(
+        (
+            "random-ish bend",
+            forward_wavelengths(
+                pipe,
+                [0.021, 0.034, 0.012],
+                np.radians([12.0, -23.0, 161.0]),
+                [3.5, -1.25, 6.0],
+            ),
+        )
+    )
+    return frames
+
+
+def five_node_frames(pipe):
+    """The same kinds of frame for the five-node layout."""
+    frames = [
+        ("straight", pipe.lam0.copy()),
+        ("heated +10 K", forward_wavelengths(pipe, 0.0, 0.0, 10.0)),
+    ]
+    for a in (-90.0, -45.0, 30.0, 90.0):
+        frames.append((f"CDM bend {a:+.0f} deg", cdm_bend(pipe, a)))
+    s = pipe.s
+    # k from -0.032 at the distal node to +0.038 at the proximal one, no node at zero
+    kr, pr = in_plane_raw(pipe, 0.003 - 0.035 * np.cos(math.pi * (s - s[0]) / (s[-1] - s[0])))
+    frames.append(("S shape", forward_wavelengths(pipe, kr, pr)))
+    frames.append(
+        (
+            "random-ish bend",
+            forward_wavelengths(
+                pipe,
+                [0.018, 0.031, 0.026, 0.009, 0.022],
+                np.radians([8.0, -17.0, 24.0, 171.0, -4.0]),
+                [2.0, -1.5, 4.25, 0.5, -3.0],
+            ),
+        )
+    )
+    return frames
+
+
+def expected_frame(pipe, index, name, lam):
+    r = pipe.reconstruct(lam)
+    nodes = []
+    for j, (n, st) in enumerate(zip(pipe.nodes, r["nodes"])):
+        cos_phi = math.cos(st["phi"])
+        nodes.append(
+            {
+                "id": n["id"],
+                "kappa_raw_per_mm": st["kappa_raw"],
+                "phi_raw_rad": st["phi_raw"],
+                "phi_raw_deg": math.degrees(st["phi_raw"]),
+                "kappa_per_mm": st["kappa"],
+                "phi_rad": st["phi"],
+                "phi_deg": math.degrees(st["phi"]),
+                "gain": st["gain"],
+                "gain_ambiguous": bool(abs(cos_phi) < GAIN_AMBIGUOUS_COS),
+                "direction_defined": bool(st["kappa_raw"] >= DIRECTION_UNDEFINED_KAPPA),
+                "k_per_mm": st["k"],
+                "out_of_plane_per_mm": st["out_of_plane"],
+                "s_cdm_mm": float(r["s_cm"][j]),
+                "s_prime_mm": float(r["s_prime"][j]),
+                "kappa_cm_per_mm": float(r["kappa_cm"][j]),
+            }
+        )
+    return {
+        "frame": index,
+        "name": name,
+        "nodes": nodes,
+        "tip_mm": [r["tip"][0], r["tip"][1]],
+        "tip_angle_rad": r["tip_angle"],
+        "tip_angle_deg": math.degrees(r["tip_angle"]),
+        "centerline_mm": [[float(x), float(y)] for x, y in zip(r["x"], r["y"])],
+    }
+
+
+def write(sensor_rel, frames_fn, csv_name, json_name):
+    pipe = Pipeline(ROOT / sensor_rel)
+    frames = frames_fn(pipe)
+    with open(OUT / csv_name, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(["frame", *pipe.columns])
+        for i, (_, lam) in enumerate(frames):
+            w.writerow([i, *[repr(float(v)) for v in lam]])
+    # the batched path must agree with the per-frame path on the fixture frames
+    if len(pipe.nodes) == 3:
+        batch = pipe.reconstruct_batch(np.array([lam for _, lam in frames]))
+    doc = {
+        "generator": "benches/numpy/make_expected.py (independent NumPy/SciPy pipeline)",
+        "sensor": sensor_rel,
+        "frames_csv": csv_name,
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "columns": pipe.columns,
+        "samples": pipe.samples,
+        "s_grid_mm": [float(v) for v in pipe.grid],
+        "gain_ambiguous_cos_below": GAIN_AMBIGUOUS_COS,
+        "direction_undefined_kappa_below": DIRECTION_UNDEFINED_KAPPA,
+        "frames": [],
+    }
+    for i, (name, lam) in enumerate(frames):
+        e = expected_frame(pipe, i, name, lam)
+        if len(pipe.nodes) == 3:
+            c = np.array(e["centerline_mm"])
+            dev = np.max(np.hypot(batch["x"][i] - c[:, 0], batch["y"][i] - c[:, 1]))
+            assert dev < 1e-12, (name, dev)
+        doc["frames"].append(e)
+    with open(OUT / json_name, "w", encoding="utf-8") as f:
+        json.dump(doc, f, indent=1)
+        f.write("\n")
+    print(f"{sensor_rel}: {len(frames)} frames -> {csv_name}, {json_name}")
+    for e in doc["frames"]:
+        amb = [n["id"] for n in e["nodes"] if n["gain_ambiguous"] or not n["direction_defined"]]
+        print(
+            f"  {e['frame']}: {e['name']:18s} tip ({e['tip_mm'][0]:+9.5f}, {e['tip_mm'][1]:9.5f}) mm"
+            f"  {e['tip_angle_deg']:+9.4f} deg" + (f"  round-off-ambiguous gain/direction at {amb}" if amb else "")
+        )
+
+
+def main():
+    OUT.mkdir(parents=True, exist_ok=True)
+    write("sensors/reference-cdm.yaml", reference_frames, "frames.csv", "expected.json")
+    write("sensors/two-fiber-five-node.yaml", five_node_frames, "frames-five-node.csv", "expected-five-node.json")
+
+
+if __name__ == "__main__":
+    main()
