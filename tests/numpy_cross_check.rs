@@ -5,10 +5,10 @@
 //!
 //! Two independent implementations of steps 1–13 must agree to round-off: node
 //! quantities to 1e-12 (relative for curvatures, absolute in rad and mm), centreline
-//! points to 1e-9 mm. Node quantities do agree to round-off (≤ 4e-17 1/mm, 6e-14 rad);
-//! the centreline differs by up to 9.4e-10 mm, which is the truncation error of the
-//! engine's O(h⁴) quadrature on the 0.1 mm output grid (the NumPy pipeline integrates to
-//! 1e-14 mm; see benches/numpy/README.md), well inside the reference model's 1e-6 mm.
+//! points to 1e-11 mm. Node quantities do agree to round-off (≤ 4e-17 1/mm, 6e-14 rad);
+//! the centreline agrees to below 1e-12 mm since the engine's quadrature carries the h⁴
+//! Euler–Maclaurin term (O(h⁶); with only the h² term it differed by 9.4e-10 mm — the
+//! NumPy pipeline integrates to 1e-14 mm, see benches/numpy/README.md).
 //!
 //! Round-off-ambiguous cases are compared for what is defined: a node with κ' = 0 has no
 //! direction; a node with |cos φ| < 1e-9 (a heated straight sensor, RM D2) may take either
@@ -34,7 +34,7 @@ const ANGLE_ABS: f64 = 1e-12;
 /// Absolute tolerance of arc positions, mm.
 const ARC_ABS: f64 = 1e-12;
 /// Absolute tolerance of centreline points and the tip, mm.
-const POINT_ABS: f64 = 1e-9;
+const POINT_ABS: f64 = 1e-11;
 /// Absolute tolerance of the tip angle, rad.
 const TIP_ANGLE_ABS: f64 = 1e-11;
 

@@ -4,7 +4,7 @@ use bragg_compile::Mount;
 use bragg_compile::{Geometry, Plan};
 use bragg_model::math::wrap_angle;
 use bragg_numeric::rotation::cis;
-use bragg_numeric::spline::PiecewiseCubic;
+use bragg_numeric::spline::{Jet, PiecewiseCubic};
 
 use crate::error::FrameError;
 use crate::frame::{Frame, FrameDiagnostics, NodeState};
@@ -32,8 +32,8 @@ pub struct Engine {
     half_grid: Vec<f64>,
     /// The output grid s' = i·h, i = 0..N−1, ends exact.
     grid: Vec<f64>,
-    /// κ_cm on `grid` (planar).
-    kappa: Vec<f64>,
+    /// θ, κ_cm, κ_cm' and κ_cm'' on `grid` (planar).
+    jets: Vec<Jet>,
     /// θ on `grid` (planar) or the first curvature integral on `half_grid` (spatial).
     theta: Vec<f64>,
     /// The second curvature integral on `half_grid` (spatial).
@@ -65,7 +65,7 @@ impl Engine {
             profile: PiecewiseCubic::with_capacity(n),
             profile_z: PiecewiseCubic::with_capacity(n),
             half_grid,
-            kappa: vec![0.0; grid.len()],
+            jets: vec![Jet::default(); grid.len()],
             grid,
             theta: vec![0.0; points],
             theta_z: vec![0.0; points],
@@ -305,42 +305,50 @@ impl Engine {
         }
     }
 
-    /// Steps 12–13, planar: θ(s') = ∫₀^{s'} κ_cm exactly (the spline's antiderivative) and
-    /// κ_cm on the output grid, each in one sorted walk; then x = ∫ sin θ, y = ∫ cos θ by
-    /// the end-corrected trapezoidal rule (Euler–Maclaurin, error O(h⁴) like Simpson's):
+    /// Steps 12–13, planar: θ(s') = ∫₀^{s'} κ_cm exactly (the spline's antiderivative),
+    /// with κ_cm, κ_cm' and κ_cm'' on the output grid in one sorted walk; then
+    /// x = ∫ sin θ, y = ∫ cos θ by the Euler–Maclaurin corrected trapezoidal rule with
+    /// f = e^{iθ}:
     ///
     /// ```text
-    /// ∫₀^{s_i} e^{iθ} ds = h·[Σ_{k≤i} e^{iθ_k} − (e^{iθ_0} + e^{iθ_i})/2]
-    ///                    − h²/12·(f'(s_i) − f'(0)),   f' = i·κ·e^{iθ}
+    /// ∫₀^{s_i} f = h·[Σ_{k≤i} f_k − (f_0 + f_i)/2] − h²/12·(f'_i − f'_0) + h⁴/720·(f'''_i − f'''_0)
+    /// f' = iκ·f,   f''' = (i(κ'' − κ³) − 3κκ')·f
     /// ```
     ///
-    /// e^{iθ} is carried from point to point by multiplying with e^{iΔθ} (a three-term
-    /// series for the small Δθ of a fine grid), so a frame costs no trigonometric calls.
+    /// whose error is O(h⁶) (≈1e-13 mm at the reference grid). e^{iθ} is carried from point
+    /// to point by multiplying with e^{iΔθ} (a three-term series for the small Δθ of a fine
+    /// grid), so a frame costs no trigonometric calls.
     fn integrate_planar(&mut self) {
         let h = self.plan.step_mm();
-        self.profile
-            .antiderivative_many(&self.grid, &mut self.theta);
-        self.profile.eval_many(&self.grid, &mut self.kappa);
-        let base = self.theta[0];
-        let (theta, kappa) = (&self.theta, &self.kappa);
-        let correction = h * h / 12.0;
+        self.profile.jet_many(&self.grid, &mut self.jets);
+        let jets = &self.jets;
+        let base = jets[0].integral;
+        let c2 = h * h / 12.0;
+        let c4 = h * h * h * h / 720.0;
+        // f' and f''' of f = e^{iθ} as (re, im), from the jet and (cos θ, sin θ).
+        let ends = |j: &Jet, c: f64, s: f64| -> ((f64, f64), (f64, f64)) {
+            let k = j.value;
+            let (a, b) = (-3.0 * k * j.slope, j.curvature - k * k * k);
+            ((-k * s, k * c), (a * c - b * s, a * s + b * c))
+        };
+        let (d1_0, d3_0) = ends(&jets[0], 1.0, 0.0);
         let (mut cos_t, mut sin_t) = (1.0_f64, 0.0_f64);
-        // Running sums of e^{iθ_k} less half the first term; θ_0 = 0.
+        // Running sums of f_k less half the first term; θ_0 = 0.
         let (mut sum_c, mut sum_s) = (0.5, 0.0);
-        let (start_x, start_y) = (correction * kappa[0], 0.0);
         let mut theta_prev = 0.0;
         let points = &mut self.frame.centerline;
         points[0] = [0.0, 0.0, 0.0];
         let mut tip = [0.0; 3];
         for (i, point) in points.iter_mut().enumerate().skip(1) {
-            let theta_i = theta[i] - base;
+            let jet = &jets[i];
+            let theta_i = jet.integral - base;
             let (c, s) = cis(theta_i - theta_prev);
             (cos_t, sin_t) = (cos_t * c - sin_t * s, sin_t * c + cos_t * s);
             sum_c += cos_t;
             sum_s += sin_t;
-            let k = kappa[i];
-            let x = h * (sum_s - 0.5 * sin_t) + start_x - correction * k * cos_t;
-            let y = h * (sum_c - 0.5 * cos_t) + start_y + correction * k * sin_t;
+            let (d1, d3) = ends(jet, cos_t, sin_t);
+            let y = h * (sum_c - 0.5 * cos_t) - c2 * (d1.0 - d1_0.0) + c4 * (d3.0 - d3_0.0);
+            let x = h * (sum_s - 0.5 * sin_t) - c2 * (d1.1 - d1_0.1) + c4 * (d3.1 - d3_0.1);
             *point = [x, y, 0.0];
             tip = *point;
             theta_prev = theta_i;

@@ -70,9 +70,9 @@ fn d2_signed_curvature_follows_an_s_shape_where_eq_16_cannot() {
         let y = gauss(|u| s_theta(u).cos(), 0.0, sp, 200);
         worst = worst.max((p[0] - x).hypot(p[1] - y));
     }
-    // The end-corrected trapezoid's next Euler–Maclaurin term, h⁴/720·|Δf'''| with
-    // |f'''| ≲ κ³ for κ up to 0.16 1/mm here, bounds the quadrature error near 1e-9 mm.
-    assert!(worst < 5e-9, "D2 reconstruction error {worst:e} mm");
+    // The quadrature is O(h⁶) (Euler–Maclaurin through the h⁴ term): far below 1e-11 mm
+    // even with κ up to 0.16 1/mm here.
+    assert!(worst < 1e-11, "D2 reconstruction error {worst:e} mm");
 
     // Eq. (16) literally: θ from the unsigned curvature, the whole x-integral multiplied
     // by cos φ(s) with φ interpolated through the nodes' directions.

@@ -23,8 +23,8 @@ fn in_plane_readings_give_the_planar_centreline() {
     let w = wavelengths(&planar, &readings, 3.0);
     let fa = a.reconstruct(&w).expect("planar").clone();
     let fb = b.reconstruct(&w).expect("spatial");
-    // Two quadratures (planar: end-corrected trapezoid; spatial: Simpson on the Bishop
-    // frame), both O(h⁴): they agree to a picometre-scale fraction of the nanometre.
+    // Two quadratures (planar: Euler–Maclaurin, O(h⁶); spatial: Simpson on the Bishop
+    // frame, O(h⁴)): they agree to Simpson's error, well below a nanometre.
     for (p, q) in fa.centerline.iter().zip(&fb.centerline) {
         for c in 0..3 {
             assert!((p[c] - q[c]).abs() < 1e-9, "{p:?} {q:?}");

@@ -14,4 +14,4 @@ pub mod rotation;
 pub mod spline;
 
 pub use rotation::{cis, cmul, renormalize};
-pub use spline::{Extrapolation, PiecewiseCubic, SplineError, SplineKind};
+pub use spline::{Extrapolation, Jet, PiecewiseCubic, SplineError, SplineKind};

@@ -740,6 +740,83 @@ impl PiecewiseCubic {
         self.walk::<true>(xs, out)
     }
 
+    /// Evaluate the antiderivative, value, slope and second derivative at every x of `xs`
+    /// into `out` in one walk (see [`eval_many`](Self::eval_many)); returns how many were
+    /// written. Each component equals the corresponding single-point method.
+    ///
+    /// For the per-frame quadrature, which needs θ = A, κ = p, κ' and κ'' on one grid.
+    pub fn jet_many(&self, xs: &[f64], out: &mut [Jet]) -> usize {
+        let count = xs.len().min(out.len());
+        let (xs, out) = (&xs[..count], &mut out[..count]);
+        let (outer_left, outer_right) = match self.extrapolation {
+            Extrapolation::Extend => (f64::NEG_INFINITY, f64::INFINITY),
+            Extrapolation::Constant => (self.x_first, self.x_last.next_up()),
+        };
+        let last = self.pieces - 1;
+        let mut piece = 0;
+        let mut j = 0;
+        while j < count {
+            let x = xs[j];
+            match self.held(x) {
+                Some(Held::Below) => {
+                    out[j] = Jet {
+                        integral: self.y_first * (x - self.x_first),
+                        value: self.y_first,
+                        slope: 0.0,
+                        curvature: 0.0,
+                    };
+                    j += 1;
+                    continue;
+                }
+                Some(Held::Above) => {
+                    out[j] = Jet {
+                        integral: self.integral_last + self.y_last * (x - self.x_last),
+                        value: self.y_last,
+                        slope: 0.0,
+                        curvature: 0.0,
+                    };
+                    j += 1;
+                    continue;
+                }
+                None => {}
+            }
+            piece = self.locate_from(x, piece);
+            let left = if piece == 0 {
+                outer_left
+            } else {
+                self.knots[piece]
+            };
+            let right = if piece == last {
+                outer_right
+            } else {
+                self.knots[piece + 1]
+            };
+            let base = self.knots[piece];
+            let [c0, c1, c2, c3] = self.coeffs[piece];
+            let p = self.primitives[piece];
+            let jet = |x: f64| {
+                let t = x - base;
+                Jet {
+                    integral: p[0] + t * (p[1] + t * (p[2] + t * (p[3] + t * p[4]))),
+                    value: c0 + t * (c1 + t * (c2 + t * c3)),
+                    slope: c1 + t * (2.0 * c2 + t * (3.0 * c3)),
+                    curvature: 2.0 * c2 + t * (6.0 * c3),
+                }
+            };
+            out[j] = jet(x);
+            j += 1;
+            while j < count {
+                let x = xs[j];
+                if !(x >= left && x < right) {
+                    break;
+                }
+                out[j] = jet(x);
+                j += 1;
+            }
+        }
+        count
+    }
+
     /// The loop of the `*_many` methods: p (or A when `ANTIDERIVATIVE`) at each x.
     ///
     /// Locates x's piece (or the held region), then runs a tight inner loop over the
@@ -821,6 +898,19 @@ impl PiecewiseCubic {
         }
         count
     }
+}
+
+/// The antiderivative, value and first two derivatives of a spline at one point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Jet {
+    /// A(x) = ∫_{x_0}^{x} p.
+    pub integral: f64,
+    /// p(x).
+    pub value: f64,
+    /// p'(x).
+    pub slope: f64,
+    /// p''(x).
+    pub curvature: f64,
 }
 
 /// Which end value [`Extrapolation::Constant`] holds.

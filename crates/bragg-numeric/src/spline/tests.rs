@@ -779,3 +779,28 @@ proptest! {
         let _ = (spline.eval(q), spline.derivative(q), spline.integral(q, x[0]));
     }
 }
+
+#[test]
+fn jet_many_equals_the_single_point_methods() {
+    let x = [0.0, 1.0, 2.5, 3.0, 4.5];
+    let y = [0.3, -1.0, 0.7, 2.0, -0.4];
+    let xs: Vec<f64> = (0..200).map(|i| -2.0 + 0.045 * i as f64).collect();
+    for kind in [
+        SplineKind::NotAKnot,
+        SplineKind::Natural,
+        SplineKind::Linear,
+    ] {
+        for extrapolation in [Extrapolation::Extend, Extrapolation::Constant] {
+            let mut s = PiecewiseCubic::with_capacity(8);
+            s.fit(kind, extrapolation, &x, &y).expect("fit");
+            let mut jets = vec![Jet::default(); xs.len()];
+            assert_eq!(s.jet_many(&xs, &mut jets), xs.len());
+            for (&x, j) in xs.iter().zip(&jets) {
+                assert_eq!(j.integral.to_bits(), s.antiderivative(x).to_bits(), "{x}");
+                assert_eq!(j.value.to_bits(), s.eval(x).to_bits(), "{x}");
+                assert!((j.slope - s.derivative(x)).abs() < 1e-12, "{x}");
+                assert!((j.curvature - s.second_derivative(x)).abs() < 1e-12, "{x}");
+            }
+        }
+    }
+}
