@@ -63,6 +63,65 @@ pub enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Simulate frames of wavelengths for a named family of manipulator shapes (the
+    /// forward model), in the input format of `bragg reconstruct`.
+    ///
+    /// Exit status: 0 written; 1 unusable input or a shape the sensor cannot follow; 2 usage.
+    Simulate {
+        /// Sensor description (YAML): its gratings name the columns.
+        sensor: PathBuf,
+        /// Shape family.
+        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(bragg_sim::SHAPES))]
+        shape: String,
+        /// Frames (the family's sweep is spread over them, ends included).
+        #[arg(long, default_value_t = 19, value_parser = parse_steps)]
+        steps: usize,
+        /// Gaussian interrogator noise σ added to every wavelength, pm.
+        #[arg(long, default_value_t = 0.0, value_parser = parse_noise)]
+        noise_pm: f64,
+        /// Temperature change of every grating against the reference, K.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = parse_finite)]
+        temperature_k: f64,
+        /// Average each grating's strain over its length (default: the value at its centre).
+        #[arg(long)]
+        grating_average: bool,
+        /// The sensor that makes the wavelengths (miscalibrated geometry, gains, twist);
+        /// default: SENSOR itself.
+        #[arg(long)]
+        truth_sensor: Option<PathBuf>,
+        /// Seed of the noise and of `random-smooth` shapes.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Frames CSV to write.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Truth JSON to write (centrelines, tips, node values) for `bragg evaluate`.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Straight-reference CSV to write: one row, with noise if any.
+        #[arg(long)]
+        reference_out: Option<PathBuf>,
+    },
+    /// Reconstruct simulated frames and report shape and tip errors against the truth
+    /// (the paper's Tables IV–V).
+    ///
+    /// Exit status: 0 every frame evaluated; 3 some frames rejected by the engine; 1
+    /// unusable input; 2 usage.
+    Evaluate {
+        /// Sensor description (YAML) to reconstruct with.
+        sensor: PathBuf,
+        /// Frames CSV (from `bragg simulate`).
+        frames: PathBuf,
+        /// Truth JSON (from `bragg simulate --truth`).
+        #[arg(long)]
+        truth: PathBuf,
+        /// Reference wavelengths CSV: the mean of its rows replaces the description's.
+        #[arg(long)]
+        reference: Option<PathBuf>,
+        /// Report format.
+        #[arg(long, value_enum, default_value_t = ReportFormat::Md)]
+        format: ReportFormat,
+    },
     /// Write the JSON schema of the description language.
     Schema {
         /// Directory to write `sensor.schema.json` into; stdout if absent.
@@ -97,5 +156,43 @@ fn parse_samples(text: &str) -> Result<usize, String> {
             "at least 2 output samples are needed (both ends), got {n}"
         )),
         Err(e) => Err(format!("not a whole number: {e}")),
+    }
+}
+
+/// Report format of `bragg evaluate`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ReportFormat {
+    /// Markdown tables, laid out like the paper's Tables IV–V.
+    Md,
+    /// One JSON object `{"frames": [...], "overall": {...}}`.
+    Json,
+}
+
+/// `--steps`: an integer ≥ 1.
+fn parse_steps(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        Ok(_) => Err("at least one frame is needed".to_owned()),
+        Err(e) => Err(format!("not a whole number: {e}")),
+    }
+}
+
+/// A finite number.
+fn parse_finite(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("a finite number is needed, got {v}")),
+        Err(e) => Err(format!("not a number: {e}")),
+    }
+}
+
+/// `--noise-pm`: a finite number ≥ 0.
+fn parse_noise(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v >= 0.0 && v.is_finite() => Ok(v),
+        Ok(v) => Err(format!(
+            "a standard deviation is finite and non-negative, got {v}"
+        )),
+        Err(e) => Err(format!("not a number: {e}")),
     }
 }

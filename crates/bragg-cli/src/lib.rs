@@ -6,9 +6,11 @@
 
 pub mod args;
 pub mod check;
+pub mod evaluate;
 mod input;
 pub mod reconstruct;
 mod render;
+pub mod simulate;
 
 use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
@@ -124,6 +126,53 @@ pub fn run(cli: Cli) -> u8 {
                 }
             }
         }
+        Command::Simulate {
+            sensor,
+            shape,
+            steps,
+            noise_pm,
+            temperature_k,
+            grating_average,
+            truth_sensor,
+            seed,
+            output,
+            truth,
+            reference_out,
+        } => {
+            let request = simulate::Request {
+                sensor,
+                shape,
+                steps,
+                noise_pm,
+                temperature_k,
+                grating_average,
+                truth_sensor,
+                seed,
+                output,
+                truth,
+                reference_out,
+            };
+            report_fatal(simulate::run(&request))
+        }
+        Command::Evaluate {
+            sensor,
+            frames,
+            truth,
+            reference,
+            format,
+        } => {
+            let request = evaluate::Request {
+                sensor,
+                frames,
+                truth,
+                reference,
+                format: match format {
+                    args::ReportFormat::Md => evaluate::ReportFormat::Markdown,
+                    args::ReportFormat::Json => evaluate::ReportFormat::Json,
+                },
+            };
+            report_fatal(evaluate::run(&request))
+        }
         Command::Schema { output } => {
             let schema = bragg_desc::schema_json();
             match output {
@@ -147,6 +196,23 @@ pub fn run(cli: Cli) -> u8 {
                     }
                 }
             }
+        }
+    }
+}
+
+/// The status of a command that may fail outright: a fatal error is printed on stderr
+/// (rendered diagnostics as they are, anything else as `error: …`) and exits 1.
+fn report_fatal(result: Result<u8, reconstruct::Fatal>) -> u8 {
+    match result {
+        Ok(status) => status,
+        Err(reconstruct::Fatal(message)) => {
+            let message = message.trim_end();
+            if message.contains('\n') {
+                eprintln!("{message}");
+            } else {
+                eprintln!("error: {message}");
+            }
+            EXIT_INVALID
         }
     }
 }

@@ -1,0 +1,398 @@
+//! `bragg evaluate`: reconstruct frames and compare them with the truth `bragg simulate`
+//! wrote, as in the paper's Tables IV–V.
+//!
+//! Shape error: for every ground-truth centreline point, its distance to the reconstructed
+//! centreline (the nearest point of the polyline); per frame its mean, population standard
+//! deviation and maximum. Tip error: the distance between the tips. Overall: the mean,
+//! population standard deviation and maximum of all point errors of all frames, and the
+//! mean and population standard deviation of the tip errors. Frames the engine rejects
+//! are listed with their reason and left out of the overall figures (exit status 3).
+//!
+//! JSON (`--format json`):
+//!
+//! ```json
+//! {
+//!   "frames": [
+//!     { "frame": 0, "tip_angle_deg": -90.0, "shape_mean_mm": 0.001, "shape_std_mm": 0.0008,
+//!       "shape_max_mm": 0.0058, "tip_error_mm": 0.0058 },
+//!     { "frame": 7, "error": "…why the engine rejected it…" }
+//!   ],
+//!   "overall": { "shape_mean_mm": …, "shape_std_mm": …, "shape_max_mm": …,
+//!                "tip_mean_mm": …, "tip_std_mm": … }
+//! }
+//! ```
+//!
+//! The overall figures are `null` when no frame could be evaluated.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use bragg_engine::{Engine, FrameError};
+use bragg_sim::FrameMetrics;
+use serde::{Deserialize, Serialize};
+
+use crate::input::{self, Columns, LineCounter};
+use crate::reconstruct::{EXIT_SOME_REJECTED, Fatal, FrameId};
+
+/// Report format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReportFormat {
+    /// Markdown tables.
+    Markdown,
+    /// One JSON object.
+    Json,
+}
+
+/// What `bragg evaluate` was asked to do.
+#[derive(Debug, Clone)]
+pub struct Request {
+    /// The sensor description used to reconstruct.
+    pub sensor: PathBuf,
+    /// Frames CSV.
+    pub frames: PathBuf,
+    /// Truth JSON from `bragg simulate --truth`.
+    pub truth: PathBuf,
+    /// Reference wavelengths CSV (mean of its rows).
+    pub reference: Option<PathBuf>,
+    /// Report format.
+    pub format: ReportFormat,
+}
+
+#[derive(Deserialize)]
+struct TruthIn {
+    frames: Vec<TruthFrameIn>,
+}
+
+#[derive(Deserialize)]
+struct TruthFrameIn {
+    frame: serde_json::Value,
+    centerline_mm: Vec<Vec<f64>>,
+    tip_mm: Vec<f64>,
+    tip_angle_deg: f64,
+}
+
+/// A point of the truth file: [x, y] or [x, y, z].
+fn point(values: &[f64], what: &str) -> Result<[f64; 3], String> {
+    match *values {
+        [x, y] => Ok([x, y, 0.0]),
+        [x, y, z] => Ok([x, y, z]),
+        _ => Err(format!(
+            "{what}: a point needs 2 or 3 coordinates, found {}",
+            values.len()
+        )),
+    }
+}
+
+/// A frame id of the truth file as the frames CSV would spell it.
+fn truth_id(value: &serde_json::Value) -> String {
+    match value {
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+struct TruthFrame {
+    centerline: Vec<[f64; 3]>,
+    tip: [f64; 3],
+    tip_angle_deg: f64,
+}
+
+fn read_truth(path: &std::path::Path) -> Result<HashMap<String, TruthFrame>, Fatal> {
+    let where_ = path.display();
+    let bytes = std::fs::read(path).map_err(|e| Fatal(format!("cannot read {where_}: {e}")))?;
+    let parsed: TruthIn = serde_json::from_slice(&bytes).map_err(|e| {
+        Fatal(format!(
+            "{where_}: not a truth file of `bragg simulate`: {e}"
+        ))
+    })?;
+    let mut frames = HashMap::new();
+    for (i, f) in parsed.frames.into_iter().enumerate() {
+        let id = truth_id(&f.frame);
+        let centerline = f
+            .centerline_mm
+            .iter()
+            .map(|p| point(p, &format!("frames[{i}].centerline_mm")))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| Fatal(format!("{where_}: {e}")))?;
+        if centerline.is_empty() {
+            return Err(Fatal(format!(
+                "{where_}: frames[{i}].centerline_mm is empty"
+            )));
+        }
+        let tip = point(&f.tip_mm, &format!("frames[{i}].tip_mm"))
+            .map_err(|e| Fatal(format!("{where_}: {e}")))?;
+        let frame = TruthFrame {
+            centerline,
+            tip,
+            tip_angle_deg: f.tip_angle_deg,
+        };
+        if frames.insert(id.clone(), frame).is_some() {
+            return Err(Fatal(format!("{where_}: frame {id} appears twice")));
+        }
+    }
+    Ok(frames)
+}
+
+#[derive(Serialize)]
+#[serde(untagged)]
+enum FrameOut {
+    Good {
+        frame: FrameId,
+        tip_angle_deg: f64,
+        shape_mean_mm: f64,
+        shape_std_mm: f64,
+        shape_max_mm: f64,
+        tip_error_mm: f64,
+    },
+    Rejected {
+        frame: FrameId,
+        error: String,
+    },
+}
+
+#[derive(Serialize)]
+struct OverallOut {
+    shape_mean_mm: Option<f64>,
+    shape_std_mm: Option<f64>,
+    shape_max_mm: Option<f64>,
+    tip_mean_mm: Option<f64>,
+    tip_std_mm: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct Report {
+    frames: Vec<FrameOut>,
+    overall: OverallOut,
+}
+
+fn engine_error(e: &FrameError, plan: &bragg_compile::Plan) -> String {
+    match *e {
+        FrameError::Implausible { column, .. } | FrameError::NonFinite { column, .. } => format!(
+            "column `{}`: {e}",
+            plan.columns.get(column).map_or("?", String::as_str)
+        ),
+        FrameError::OffsetExceeded { node, .. } | FrameError::ArcOrder { node } => format!(
+            "node `{}`: {e}",
+            plan.nodes.get(node).map_or("?", |n| n.id.as_str())
+        ),
+        _ => e.to_string(),
+    }
+}
+
+/// Run the command; returns the exit status.
+pub fn run(request: &Request) -> Result<u8, Fatal> {
+    let plan = crate::load_plan(&request.sensor, None)?;
+    let truth = read_truth(&request.truth)?;
+    let mut engine = Engine::new(plan);
+    if let Some(path) = &request.reference {
+        let reference = input::mean_reference(path, engine.plan())?;
+        engine.set_reference(&reference).map_err(|e| {
+            Fatal(format!(
+                "{}: {}",
+                path.display(),
+                engine_error(&e, engine.plan())
+            ))
+        })?;
+    }
+    let plan = engine.plan().clone();
+    let where_ = request.frames.display();
+    let file = std::fs::File::open(&request.frames)
+        .map_err(|e| Fatal(format!("cannot read {where_}: {e}")))?;
+    let mut csv = csv::ReaderBuilder::new()
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(LineCounter::new(std::io::BufReader::new(file)));
+    let columns =
+        Columns::from_header(&mut csv, &plan).map_err(|e| Fatal(format!("{where_}: {e}")))?;
+    let mut record = csv::StringRecord::new();
+    let mut wavelengths = vec![0.0; plan.columns.len()];
+    let mut out = Vec::new();
+    let mut good: Vec<FrameMetrics> = Vec::new();
+    let mut index = 0usize;
+    loop {
+        match csv.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => {
+                let line = csv.get_ref().line();
+                return Err(Fatal(format!(
+                    "{where_}: line {line}: {}",
+                    input::csv_error(&e).0
+                )));
+            }
+        }
+        let line = input::start_line(csv.get_ref().line(), record.as_byte_record());
+        let id = columns.frame_id(&record, index);
+        index += 1;
+        let Some(expected) = truth.get(&id.to_string()) else {
+            return Err(Fatal(format!(
+                "{where_}: line {line}: frame {id} is not in the truth file {}",
+                request.truth.display()
+            )));
+        };
+        let outcome = columns
+            .parse(&record, &mut wavelengths)
+            .map_err(|e| e.0)
+            .and_then(|()| {
+                engine
+                    .reconstruct(&wavelengths)
+                    .map_err(|e| engine_error(&e, &plan))
+            });
+        match outcome {
+            Ok(frame) => {
+                let m = bragg_sim::frame_metrics(
+                    &expected.centerline,
+                    expected.tip,
+                    &frame.centerline,
+                    frame.tip,
+                );
+                good.push(m);
+                out.push(FrameOut::Good {
+                    frame: id,
+                    tip_angle_deg: expected.tip_angle_deg,
+                    shape_mean_mm: m.shape_mean_mm,
+                    shape_std_mm: m.shape_std_mm,
+                    shape_max_mm: m.shape_max_mm,
+                    tip_error_mm: m.tip_mm,
+                });
+            }
+            Err(message) => {
+                eprintln!("{where_}: line {line} (frame {id}): {message}");
+                out.push(FrameOut::Rejected {
+                    frame: id,
+                    error: message,
+                });
+            }
+        }
+    }
+    let rejected = out.len() - good.len();
+    let overall = (!good.is_empty()).then(|| bragg_sim::overall(&good));
+    let report = Report {
+        frames: out,
+        overall: OverallOut {
+            shape_mean_mm: overall.map(|o| o.shape_mean_mm),
+            shape_std_mm: overall.map(|o| o.shape_std_mm),
+            shape_max_mm: overall.map(|o| o.shape_max_mm),
+            tip_mean_mm: overall.map(|o| o.tip_mean_mm),
+            tip_std_mm: overall.map(|o| o.tip_std_mm),
+        },
+    };
+    let text = match request.format {
+        ReportFormat::Json => {
+            let mut text = serde_json::to_string_pretty(&report)
+                .map_err(|e| Fatal(format!("cannot format the report: {e}")))?;
+            text.push('\n');
+            text
+        }
+        ReportFormat::Markdown => markdown(&report, &plan.name, &request.frames, &good),
+    };
+    let mut stdout = std::io::stdout().lock();
+    // Stdout closed (e.g. piped into `head`): nothing more to say.
+    let _ = stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush());
+    if rejected > 0 {
+        eprintln!(
+            "{where_}: {rejected} of {} frames rejected",
+            report.frames.len()
+        );
+        Ok(EXIT_SOME_REJECTED)
+    } else {
+        Ok(crate::EXIT_OK)
+    }
+}
+
+/// A length in mm for a table: four decimals, or three significant digits below 10⁻³.
+fn mm(v: f64) -> String {
+    if v != 0.0 && v.abs() < 1e-3 {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+fn markdown(
+    report: &Report,
+    sensor: &str,
+    frames: &std::path::Path,
+    good: &[FrameMetrics],
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# Shape and tip errors: `{sensor}` on {}\n",
+        frames.display()
+    );
+    let _ = writeln!(
+        s,
+        "Shape error: distance of each true centreline point to the reconstructed centreline; \
+         tip error: distance between the tips. All in mm; standard deviations are population \
+         (÷ n).\n"
+    );
+    let _ = writeln!(s, "## Per frame\n");
+    let _ = writeln!(
+        s,
+        "| frame | tip angle (°) | shape mean | shape std | shape max | tip error |"
+    );
+    let _ = writeln!(s, "| ---: | ---: | ---: | ---: | ---: | ---: |");
+    for f in &report.frames {
+        match f {
+            FrameOut::Good {
+                frame,
+                tip_angle_deg,
+                shape_mean_mm,
+                shape_std_mm,
+                shape_max_mm,
+                tip_error_mm,
+            } => {
+                let _ = writeln!(
+                    s,
+                    "| {frame} | {tip_angle_deg:.1} | {} | {} | {} | {} |",
+                    mm(*shape_mean_mm),
+                    mm(*shape_std_mm),
+                    mm(*shape_max_mm),
+                    mm(*tip_error_mm)
+                );
+            }
+            FrameOut::Rejected { frame, error } => {
+                let error = error.replace('|', "\\|");
+                let _ = writeln!(s, "| {frame} | rejected: {error} | | | | |");
+            }
+        }
+    }
+    let points: usize = good.iter().map(|f| f.points).sum();
+    let _ = writeln!(
+        s,
+        "\n## Overall ({} of {} frames, {points} points)\n",
+        good.len(),
+        report.frames.len()
+    );
+    let _ = writeln!(s, "| shape mean ± std | shape max | tip mean ± std |");
+    let _ = writeln!(s, "| ---: | ---: | ---: |");
+    let o = &report.overall;
+    match (
+        o.shape_mean_mm,
+        o.shape_std_mm,
+        o.shape_max_mm,
+        o.tip_mean_mm,
+        o.tip_std_mm,
+    ) {
+        (Some(a), Some(b), Some(c), Some(d), Some(e)) => {
+            let _ = writeln!(
+                s,
+                "| {} ± {} | {} | {} ± {} |",
+                mm(a),
+                mm(b),
+                mm(c),
+                mm(d),
+                mm(e)
+            );
+        }
+        _ => {
+            let _ = writeln!(s, "| – | – | – |");
+        }
+    }
+    s
+}

@@ -1,0 +1,284 @@
+//! `bragg simulate`: frames of wavelengths from a named family of manipulator shapes,
+//! through the forward model of `bragg-sim`.
+//!
+//! The frames file is exactly the input of `bragg reconstruct`: a header
+//! `frame,<fiber id>.<node id>,…` in the engine's column order, then one row per frame.
+//! The wavelengths come from the *truth* sensor (`--truth-sensor`, else the sensor
+//! itself), whose gratings must be the sensor's; shapes use the truth sensor's flexible
+//! length and output samples. Noise (`--noise-pm`) is seeded (`--seed`): the same command
+//! writes the same files on every platform.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use bragg_model::{ManipulatorKind, Sensor};
+use bragg_sim::{ForwardOptions, Noise, Temperature};
+use serde::Serialize;
+
+use crate::reconstruct::Fatal;
+
+/// What `bragg simulate` was asked to do.
+#[derive(Debug, Clone)]
+pub struct Request {
+    /// The sensor description (its columns name the output).
+    pub sensor: PathBuf,
+    /// Shape family, one of [`bragg_sim::SHAPES`].
+    pub shape: String,
+    /// Frames.
+    pub steps: usize,
+    /// Interrogator noise σ, pm.
+    pub noise_pm: f64,
+    /// Uniform temperature change of every grating, K.
+    pub temperature_k: f64,
+    /// Average the strain over each grating's length.
+    pub grating_average: bool,
+    /// The sensor that makes the wavelengths, if not `sensor`.
+    pub truth_sensor: Option<PathBuf>,
+    /// Seed of the noise and the random shapes.
+    pub seed: u64,
+    /// Frames CSV to write.
+    pub output: PathBuf,
+    /// Truth JSON to write.
+    pub truth: Option<PathBuf>,
+    /// Straight-reference CSV to write.
+    pub reference_out: Option<PathBuf>,
+}
+
+/// The truth file (`--truth`), read back by `bragg evaluate`. Its shape:
+///
+/// ```json
+/// {
+///   "sensor": "reference-cdm",         // the truth sensor's name
+///   "shape": "constant", "steps": 19, "seed": 0, "noise_pm": 0.0,
+///   "temperature_k": 0.0, "grating_average": false,
+///   "length_mm": 35.0, "samples": 351,
+///   "frames": [
+///     {
+///       "frame": 0,                    // the `frame` column of the frames CSV
+///       "centerline_mm": [[0.0, 0.0], [x, y], …],   // [x, y, z] if spatial
+///       "tip_mm": [x, y],
+///       "tip_angle_deg": -90.0,        // signed, in the bending plane
+///       "nodes": [
+///         { "id": "aa1", "sensor_arc_mm": 5.0, "cdm_arc_mm": 29.44,
+///           "cdm_curvature_per_mm": -0.0449, "sensor_curvature_per_mm": -0.0405,
+///           "temperature_k": 0.0 },
+///         …
+///       ]
+///     },
+///     …
+///   ]
+/// }
+/// ```
+///
+/// Centreline points are at s' = i·L/(samples − 1) in the manipulator frame {cm_p}, mm.
+#[derive(Debug, Serialize)]
+pub struct TruthFile {
+    /// Name of the truth sensor.
+    pub sensor: String,
+    /// Shape family.
+    pub shape: String,
+    /// Frames.
+    pub steps: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Noise σ, pm.
+    pub noise_pm: f64,
+    /// Temperature change, K.
+    pub temperature_k: f64,
+    /// Strain averaged over the gratings?
+    pub grating_average: bool,
+    /// Flexible length L, mm.
+    pub length_mm: f64,
+    /// Centreline points per frame.
+    pub samples: usize,
+    /// One entry per frame, in frame order.
+    pub frames: Vec<TruthFrame>,
+}
+
+/// One frame of the truth file.
+#[derive(Debug, Serialize)]
+pub struct TruthFrame {
+    /// Frame id (the frames CSV's `frame` column).
+    pub frame: usize,
+    /// Centreline, mm: [x, y] (planar) or [x, y, z] (spatial).
+    pub centerline_mm: Vec<Vec<f64>>,
+    /// Tip, mm.
+    pub tip_mm: Vec<f64>,
+    /// Signed tip angle in the bending plane, degrees.
+    pub tip_angle_deg: f64,
+    /// Per node.
+    pub nodes: Vec<TruthNode>,
+}
+
+/// One node of a truth frame.
+#[derive(Debug, Serialize)]
+pub struct TruthNode {
+    /// Node id.
+    pub id: String,
+    /// s_j from the sensor tip, mm.
+    pub sensor_arc_mm: f64,
+    /// s'_j on the manipulator from its proximal end, mm.
+    pub cdm_arc_mm: f64,
+    /// κ_cm(s'_j), 1/mm.
+    pub cdm_curvature_per_mm: f64,
+    /// k_j = κ_cm/(1 − d·κ_cm), 1/mm.
+    pub sensor_curvature_per_mm: f64,
+    /// ΔT, K.
+    pub temperature_k: f64,
+}
+
+/// Load and validate a sensor description, rendering its diagnostics when it is invalid.
+fn load_sensor(path: &Path) -> Result<Sensor, Fatal> {
+    let checked = crate::check::check_file(path);
+    let color = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    match checked.result {
+        Ok(validated) => Ok(validated.sensor),
+        Err(_) => Err(Fatal(checked.text(color))),
+    }
+}
+
+fn write_err(path: &Path) -> impl Fn(std::io::Error) -> Fatal + '_ {
+    move |e| Fatal(format!("cannot write {}: {e}", path.display()))
+}
+
+fn create(path: &Path) -> Result<BufWriter<File>, Fatal> {
+    File::create(path)
+        .map(BufWriter::new)
+        .map_err(write_err(path))
+}
+
+/// A CSV row of wavelengths, shortest round-trip formatting.
+fn row(out: &mut impl Write, id: Option<usize>, values: &[f64]) -> std::io::Result<()> {
+    let mut line = String::new();
+    if let Some(id) = id {
+        line.push_str(&id.to_string());
+    }
+    for (i, v) in values.iter().enumerate() {
+        if i > 0 || id.is_some() {
+            line.push(',');
+        }
+        line.push_str(&v.to_string());
+    }
+    line.push('\n');
+    out.write_all(line.as_bytes())
+}
+
+/// Run the command; returns the exit status.
+pub fn run(request: &Request) -> Result<u8, Fatal> {
+    let sensor = load_sensor(&request.sensor)?;
+    let truth_sensor = match &request.truth_sensor {
+        Some(path) => load_sensor(path)?,
+        None => sensor.clone(),
+    };
+    let columns = bragg_sim::columns(&sensor);
+    let truth_columns = bragg_sim::columns(&truth_sensor);
+    if columns != truth_columns {
+        return Err(Fatal(format!(
+            "the truth sensor's gratings [{}] are not the sensor's [{}]",
+            truth_columns.join(", "),
+            columns.join(", ")
+        )));
+    }
+    for (what, value) in [
+        ("--noise-pm", request.noise_pm),
+        ("--temperature-k", request.temperature_k),
+    ] {
+        if !value.is_finite() {
+            return Err(Fatal(format!("{what} {value}: not a finite number")));
+        }
+    }
+    let length = truth_sensor.manipulator.flexible_length_mm;
+    let bound = (std::f64::consts::FRAC_PI_2 / length).min(bragg_sim::strain_bound(&truth_sensor));
+    let profiles =
+        bragg_sim::family_with(&request.shape, request.steps, length, request.seed, bound)
+            .map_err(|e| Fatal(e.to_string()))?;
+    let options = ForwardOptions {
+        temperature: Temperature::Uniform(request.temperature_k),
+        grating_average: request.grating_average,
+    };
+    let mut noise = Noise::new(request.noise_pm, request.seed, bragg_sim::FRAME_STREAM)
+        .map_err(|e| Fatal(e.to_string()))?;
+    let spatial = matches!(
+        truth_sensor.manipulator.kind,
+        ManipulatorKind::Spatial { .. }
+    );
+    let point = |p: [f64; 3]| -> Vec<f64> {
+        if spatial {
+            p.to_vec()
+        } else {
+            vec![p[0], p[1]]
+        }
+    };
+
+    let mut frames_out = create(&request.output)?;
+    let werr = write_err(&request.output);
+    frames_out
+        .write_all(format!("frame,{}\n", columns.join(",")).as_bytes())
+        .map_err(&werr)?;
+    let mut truth_frames = Vec::with_capacity(profiles.len());
+    for (i, profile) in profiles.iter().enumerate() {
+        let mut sim = bragg_sim::simulate(&truth_sensor, profile, &options)
+            .map_err(|e| Fatal(format!("shape `{}`, frame {i}: {e}", request.shape)))?;
+        noise.apply(&mut sim.wavelengths_nm);
+        row(&mut frames_out, Some(i), &sim.wavelengths_nm).map_err(&werr)?;
+        if request.truth.is_some() {
+            let t = sim.truth;
+            truth_frames.push(TruthFrame {
+                frame: i,
+                centerline_mm: t.centerline.iter().map(|&p| point(p)).collect(),
+                tip_mm: point(t.tip),
+                tip_angle_deg: t.tip_angle_rad.to_degrees(),
+                nodes: t
+                    .nodes
+                    .into_iter()
+                    .map(|n| TruthNode {
+                        id: n.id,
+                        sensor_arc_mm: n.sensor_arc_mm,
+                        cdm_arc_mm: n.cdm_arc_mm,
+                        cdm_curvature_per_mm: n.cdm_curvature_per_mm,
+                        sensor_curvature_per_mm: n.sensor_curvature_per_mm,
+                        temperature_k: n.temperature_k,
+                    })
+                    .collect(),
+            });
+        }
+    }
+    frames_out.flush().map_err(&werr)?;
+
+    if let Some(path) = &request.truth {
+        let file = TruthFile {
+            sensor: truth_sensor.name.clone(),
+            shape: request.shape.clone(),
+            steps: request.steps,
+            seed: request.seed,
+            noise_pm: request.noise_pm,
+            temperature_k: request.temperature_k,
+            grating_average: request.grating_average,
+            length_mm: length,
+            samples: truth_sensor.reconstruction.samples,
+            frames: truth_frames,
+        };
+        let mut out = create(path)?;
+        serde_json::to_writer(&mut out, &file)
+            .map_err(|e| Fatal(format!("cannot write {}: {e}", path.display())))?;
+        out.write_all(b"\n")
+            .and_then(|()| out.flush())
+            .map_err(write_err(path))?;
+    }
+
+    if let Some(path) = &request.reference_out {
+        // The straight sensor at the reference temperature, with its own noise stream.
+        let mut reference = bragg_sim::straight_reference(&truth_sensor);
+        let mut noise = Noise::new(request.noise_pm, request.seed, bragg_sim::REFERENCE_STREAM)
+            .map_err(|e| Fatal(e.to_string()))?;
+        noise.apply(&mut reference);
+        let mut out = create(path)?;
+        let werr = write_err(path);
+        out.write_all(format!("{}\n", columns.join(",")).as_bytes())
+            .map_err(&werr)?;
+        row(&mut out, None, &reference).map_err(&werr)?;
+        out.flush().map_err(&werr)?;
+    }
+    Ok(crate::EXIT_OK)
+}
