@@ -388,3 +388,61 @@ fn metrics_of_a_reconstruction_with_a_coarser_grid() {
     assert_eq!(m.points, 351);
     assert!(m.shape_max_mm < 1e-12 && m.tip_mm < 1e-12);
 }
+
+#[test]
+fn grating_average_on_the_sliding_mount_against_a_brute_force_mean() {
+    // Sliding mount, κ = a + b·u: a sensor point at arc s sits where
+    // (L − u)(1 − da) − db(L² − u²)/2 = s (a quadratic in u); the strain is proportional
+    // to k = κ/(1 − dκ). A 20 000-point midpoint rule over the grating gives the mean.
+    let sensor = load(&sensor_text("reference-cdm-design"));
+    let (l, d) = (35.0, 2.45);
+    let (a, b) = (0.005, 0.05 / l);
+    let profile = Profile::Linear {
+        base_per_mm: a,
+        slope_per_mm2: b,
+    };
+    let placed = |s: f64| {
+        let (qa, qb) = (d * b / 2.0, -(1.0 - d * a));
+        let qc = l * (1.0 - d * a) - d * b * l * l / 2.0 - s;
+        let disc = (qb * qb - 4.0 * qa * qc).sqrt();
+        [(-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa)]
+            .into_iter()
+            .find(|r| (0.0..=l).contains(r))
+            .expect("on the manipulator")
+    };
+    let k_at = |s: f64| {
+        let kappa = a + b * placed(s);
+        kappa / (1.0 - d * kappa)
+    };
+    let point = simulate(&sensor, &profile, &ForwardOptions::default()).expect("point");
+    let averaged = simulate(
+        &sensor,
+        &profile,
+        &ForwardOptions {
+            grating_average: true,
+            ..ForwardOptions::default()
+        },
+    )
+    .expect("averaged");
+    let mut c = 0;
+    for node in &sensor.nodes {
+        let s = node.arc_position_mm;
+        for core in &node.cores {
+            let half = 0.5 * core.grating_length_mm;
+            let n = 20_000;
+            let mean = (0..n)
+                .map(|i| k_at(s - half + (i as f64 + 0.5) * 2.0 * half / n as f64))
+                .sum::<f64>()
+                / n as f64;
+            let l0 = core.reference_wavelength_nm;
+            let ratio = (averaged.wavelengths_nm[c] - l0) / (point.wavelengths_nm[c] - l0);
+            // Midpoint rule error ~ h²/24·k'' ≈ 1e-12 relative here.
+            assert!(
+                (ratio - mean / k_at(s)).abs() < 1e-9,
+                "{ratio} vs {}",
+                mean / k_at(s)
+            );
+            c += 1;
+        }
+    }
+}
