@@ -118,12 +118,19 @@ pub fn matrix(
             grooves: n,
         }));
     }
-    finish(
-        Kind::Matrix,
-        calibrated,
-        fitted,
-        jig,
-        validation,
-        Vec::new(),
-    )
+    let mut notes = Vec::new();
+    let out_of_plane = observations
+        .iter()
+        .any(|o| !o.groove.is_in_plane() && o.groove.curvature_per_mm() != 0.0);
+    for node in &sensor.nodes {
+        let unknowns = node.system.matrix.ncols();
+        if out_of_plane && node.cores.len() < unknowns {
+            notes.push(format!(
+                "node `{}`: the matrix fits the jig, but with {} cores and {unknowns} unknowns B = A⁺Λ reads most of an out-of-plane bend as temperature: the errors on out-of-plane grooves are the model's (minimum-norm projection), not the fit's",
+                node.id,
+                node.cores.len()
+            ));
+        }
+    }
+    finish(Kind::Matrix, calibrated, fitted, jig, validation, notes)
 }

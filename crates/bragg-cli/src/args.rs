@@ -122,6 +122,12 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = ReportFormat::Md)]
         format: ReportFormat,
     },
+    /// Calibrate a sensor from jig data (paper §IV-C) and write the calibrated
+    /// description (validated; a provenance note appended). The report goes to stdout.
+    ///
+    /// Exit status: 0 written; 1 unusable input or a calibration that cannot be done; 2 usage.
+    #[command(subcommand)]
+    Calibrate(CalibrateCommand),
     /// Write the JSON schema of the description language.
     Schema {
         /// Directory to write `sensor.schema.json` into; stdout if absent.
@@ -195,4 +201,41 @@ fn parse_noise(text: &str) -> Result<f64, String> {
         )),
         Err(e) => Err(format!("not a number: {e}")),
     }
+}
+
+/// What `bragg calibrate` fits.
+#[derive(Debug, Subcommand)]
+pub enum CalibrateCommand {
+    /// Polar lever arms r, α per core (eq. 21, Levenberg–Marquardt), the sensor alone in
+    /// the grooves; reports residuals, standard errors and identifiability.
+    Geometry(CalibrateArgs),
+    /// The node matrices' bending columns (linear least squares), the sensor alone in
+    /// grooves of at least two bending directions; writes Cartesian lever arms.
+    Matrix(CalibrateArgs),
+    /// Friction gains C_p, C_n (eq. 22), the manipulator with the sensor in its channel
+    /// in in-plane grooves.
+    Gains(CalibrateArgs),
+    /// Twist offsets (circular mean of φ' − φ_gt), the sensor alone in in-plane grooves.
+    Twist(CalibrateArgs),
+}
+
+/// Inputs and output of `bragg calibrate`.
+#[derive(Debug, clap::Args)]
+pub struct CalibrateArgs {
+    /// Sensor description (YAML) to start from.
+    pub sensor: PathBuf,
+    /// Jig CSV: `groove_deg` (signed), `arc_length_mm`, optional `direction_deg` (default 0)
+    /// and `trial`, and one column per grating `<fiber id>.<node id>` (nm). Trials at one
+    /// groove are averaged.
+    pub jig: PathBuf,
+    /// Reference wavelengths CSV (the straight sensor, same grating columns): the mean of
+    /// its rows; default the description's reference wavelengths.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// A second jig CSV to validate the calibrated sensor on.
+    #[arg(long)]
+    pub validate: Option<PathBuf>,
+    /// The calibrated description to write (YAML).
+    #[arg(short, long)]
+    pub output: PathBuf,
 }

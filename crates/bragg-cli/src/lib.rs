@@ -5,6 +5,7 @@
 //! physics lives in the library crates; nothing here computes a number the model does not.
 
 pub mod args;
+pub mod calibrate;
 pub mod check;
 pub mod evaluate;
 mod input;
@@ -172,6 +173,22 @@ pub fn run(cli: Cli) -> u8 {
                 },
             };
             report_fatal(evaluate::run(&request))
+        }
+        Command::Calibrate(what) => {
+            let (kind, a) = match what {
+                args::CalibrateCommand::Geometry(a) => (bragg_calibrate::Kind::Geometry, a),
+                args::CalibrateCommand::Matrix(a) => (bragg_calibrate::Kind::Matrix, a),
+                args::CalibrateCommand::Gains(a) => (bragg_calibrate::Kind::Gains, a),
+                args::CalibrateCommand::Twist(a) => (bragg_calibrate::Kind::Twist, a),
+            };
+            report_fatal(calibrate::run(&calibrate::Request {
+                kind,
+                sensor: a.sensor,
+                jig: a.jig,
+                reference: a.reference,
+                validate: a.validate,
+                output: a.output,
+            }))
         }
         Command::Schema { output } => {
             let schema = bragg_desc::schema_json();

@@ -1,0 +1,644 @@
+//! `bragg calibrate geometry | matrix | gains | twist`: fit a sensor's calibrated values
+//! from jig data (paper §IV-C) and write the calibrated description.
+//!
+//! Jig CSV, one row per trial: `groove_deg` (the groove's whole bend angle, signed: +
+//! bends toward positive deflection), `arc_length_mm` (35 in the paper), optionally
+//! `direction_deg` (the bending direction in the sensor frame, default 0) and `trial`
+//! (ignored), and one column per grating `<fiber id>.<node id>` in nm, in any order.
+//! Trials at one groove (same angle, arc length and direction) are averaged. The
+//! reference wavelengths are the mean of the `--reference` rows (same grating columns,
+//! optionally `frame`, `time_s`, `trial`), else the description's.
+//!
+//! The written file is the input description with the fitted values in place and a
+//! provenance note appended; it is validated before it is written. The report goes to
+//! stdout. The numbers all come from `bragg-calibrate`; this module reads, maps, writes
+//! and formats.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::io::{IsTerminal, Write as _};
+use std::path::{Path, PathBuf};
+
+use bragg_calibrate::{
+    Calibration, ErrorStats, Evaluation, Fitted, GeometryFit, Groove, Jig, Kind, MatrixFit,
+};
+use bragg_desc as desc;
+use bragg_model::Sensor;
+
+use crate::reconstruct::Fatal;
+
+/// The first line of every written description, as in the shipped sensors.
+pub const SCHEMA_LINE: &str = "# yaml-language-server: $schema=../schemas/sensor.schema.json";
+
+/// What `bragg calibrate` was asked to do.
+#[derive(Debug, Clone)]
+pub struct Request {
+    /// What to fit.
+    pub kind: Kind,
+    /// The description to start from.
+    pub sensor: PathBuf,
+    /// The jig CSV to fit.
+    pub jig: PathBuf,
+    /// Reference wavelengths CSV (mean of its rows).
+    pub reference: Option<PathBuf>,
+    /// A jig CSV to validate the calibrated sensor on.
+    pub validate: Option<PathBuf>,
+    /// Where to write the calibrated description.
+    pub output: PathBuf,
+}
+
+/// Run the command: 0 on success; a [`Fatal`] (exit 1) for unusable input or a
+/// calibration that cannot be done.
+pub fn run(request: &Request) -> Result<u8, Fatal> {
+    let color = std::io::stderr().is_terminal();
+    let checked = crate::check::check_file(&request.sensor);
+    let sensor = match &checked.result {
+        Ok(v) => v.sensor.clone(),
+        Err(_) => return Err(Fatal(checked.text(color))),
+    };
+    let mut description = checked
+        .text
+        .as_deref()
+        .map(|t| desc::parse(t.as_bytes()))
+        .and_then(Result::ok)
+        .ok_or_else(|| Fatal(format!("{}: cannot parse", request.sensor.display())))?;
+    let columns: Vec<String> = Jig::columns(&sensor).into_iter().map(|c| c.name).collect();
+    let reference = match &request.reference {
+        Some(path) => mean_reference(path, &columns)?,
+        None => Jig::reference_wavelengths(&sensor),
+    };
+    let (jig, rows) = read_jig(&request.jig, &sensor, &columns, &reference)?;
+    let validation = request
+        .validate
+        .as_ref()
+        .map(|p| read_jig(p, &sensor, &columns, &reference).map(|(j, _)| (p, j)))
+        .transpose()?;
+    let calibration = bragg_calibrate::calibrate(
+        request.kind,
+        &sensor,
+        &jig,
+        validation.as_ref().map(|(_, j)| j),
+    )
+    .map_err(|e| {
+        let mut m = format!("error: {}: {e}", request.jig.display());
+        if let Some(h) = e.hint() {
+            let _ = write!(m, "\n  hint: {h}");
+        }
+        Fatal(m)
+    })?;
+    write_back(&mut description, &sensor, &calibration)?;
+    description.provenance.push(provenance(request, &jig, rows));
+    let yaml = serde_yaml_ng::to_string(&description)
+        .map_err(|e| Fatal(format!("cannot write the description as YAML: {e}")))?;
+    let text = format!(
+        "{SCHEMA_LINE}\n#\n# Written by `bragg calibrate {}` from {}; see the last provenance note.\n{yaml}",
+        request.kind.name(),
+        file_name(&request.sensor)
+    );
+    check_written(&text, &request.output, &calibration.sensor, color)?;
+    std::fs::write(&request.output, &text)
+        .map_err(|e| Fatal(format!("cannot write {}: {e}", request.output.display())))?;
+    let mut report = render_report(request, &calibration, &jig, rows);
+    let _ = writeln!(report, "wrote {}", request.output.display());
+    let _ = std::io::stdout().write_all(report.as_bytes());
+    Ok(crate::EXIT_OK)
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// A table read from CSV: the field index of each grating column and of each named
+/// extra column, and the records with their line numbers.
+struct Table {
+    gratings: Vec<usize>,
+    extras: HashMap<&'static str, usize>,
+    records: Vec<(u64, csv::StringRecord)>,
+}
+
+/// Read `path`: every grating column once, the `required` extra columns, any of the
+/// `optional` ones, nothing else.
+fn read_table(
+    path: &Path,
+    columns: &[String],
+    required: &[&'static str],
+    optional: &[&'static str],
+) -> Result<Table, Fatal> {
+    let where_ = path.display();
+    let file =
+        std::fs::File::open(path).map_err(|e| Fatal(format!("cannot read {where_}: {e}")))?;
+    let mut csv = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(std::io::BufReader::new(file));
+    let header = csv
+        .headers()
+        .map_err(|e| Fatal(format!("{where_}: cannot read the header row: {e}")))?
+        .clone();
+    let expected = || {
+        let mut all: Vec<String> = required.iter().map(|s| format!("`{s}`")).collect();
+        all.extend(columns.iter().map(|c| format!("`{c}`")));
+        let mut text = all.join(", ");
+        if !optional.is_empty() {
+            let opt: Vec<String> = optional.iter().map(|s| format!("`{s}`")).collect();
+            let _ = write!(text, " and optionally {}", opt.join(", "));
+        }
+        text
+    };
+    if header.is_empty() || (header.len() == 1 && header[0].is_empty()) {
+        return Err(Fatal(format!(
+            "{where_}: the file is empty; expected a header row with {}",
+            expected()
+        )));
+    }
+    let mut gratings = vec![usize::MAX; columns.len()];
+    let mut extras = HashMap::new();
+    let mut seen: HashMap<&str, usize> = HashMap::new();
+    for (f, name) in header.iter().enumerate() {
+        if let Some(&first) = seen.get(name) {
+            return Err(Fatal(format!(
+                "{where_}: column `{name}` appears twice in the header (fields {} and {})",
+                first + 1,
+                f + 1
+            )));
+        }
+        seen.insert(name, f);
+        if let Some(extra) = required.iter().chain(optional).find(|&&e| e == name) {
+            extras.insert(*extra, f);
+        } else if let Some(c) = columns.iter().position(|c| c == name) {
+            gratings[c] = f;
+        } else {
+            return Err(Fatal(format!(
+                "{where_}: unknown column `{name}` (field {}); expected {}",
+                f + 1,
+                expected()
+            )));
+        }
+    }
+    let missing: Vec<String> = required
+        .iter()
+        .filter(|r| !extras.contains_key(*r))
+        .map(|r| format!("`{r}`"))
+        .chain(
+            columns
+                .iter()
+                .zip(&gratings)
+                .filter(|&(_, &f)| f == usize::MAX)
+                .map(|(c, _)| format!("`{c}`")),
+        )
+        .collect();
+    if !missing.is_empty() {
+        return Err(Fatal(format!(
+            "{where_}: missing column{} {}",
+            if missing.len() == 1 { "" } else { "s" },
+            missing.join(", ")
+        )));
+    }
+    let mut records = Vec::new();
+    for record in csv.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map_or(0, csv::Position::line);
+            Fatal(format!("{where_}: line {line}: {e}"))
+        })?;
+        let line = record.position().map_or(0, csv::Position::line);
+        records.push((line, record));
+    }
+    if records.is_empty() {
+        return Err(Fatal(format!("{where_}: no data rows")));
+    }
+    Ok(Table {
+        gratings,
+        extras,
+        records,
+    })
+}
+
+/// A finite number from field `f` of a record, or a message naming line and column.
+fn number(
+    where_: &str,
+    line: u64,
+    record: &csv::StringRecord,
+    f: usize,
+    name: &str,
+) -> Result<f64, Fatal> {
+    let text = record.get(f).unwrap_or("");
+    if text.is_empty() {
+        return Err(Fatal(format!(
+            "{where_}: line {line}: column `{name}`: empty value"
+        )));
+    }
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(Fatal(format!(
+            "{where_}: line {line}: column `{name}`: `{text}` is not a finite number"
+        ))),
+    }
+}
+
+fn wavelengths(
+    where_: &str,
+    table: &Table,
+    line: u64,
+    record: &csv::StringRecord,
+    columns: &[String],
+) -> Result<Vec<f64>, Fatal> {
+    table
+        .gratings
+        .iter()
+        .zip(columns)
+        .map(|(&f, name)| number(where_, line, record, f, name))
+        .collect()
+}
+
+/// The mean of the rows of a reference file, in jig column order.
+fn mean_reference(path: &Path, columns: &[String]) -> Result<Vec<f64>, Fatal> {
+    let where_ = path.display().to_string();
+    let table = read_table(path, columns, &[], &["frame", "time_s", "trial"])?;
+    let mut sum = vec![0.0; columns.len()];
+    for (line, record) in &table.records {
+        for (s, v) in sum
+            .iter_mut()
+            .zip(wavelengths(&where_, &table, *line, record, columns)?)
+        {
+            *s += v;
+        }
+    }
+    let n = table.records.len() as f64;
+    Ok(sum.into_iter().map(|s| s / n).collect())
+}
+
+/// Read a jig CSV into a [`Jig`] (trials averaged); also returns the number of rows.
+fn read_jig(
+    path: &Path,
+    sensor: &Sensor,
+    columns: &[String],
+    reference: &[f64],
+) -> Result<(Jig, usize), Fatal> {
+    let where_ = path.display().to_string();
+    let table = read_table(
+        path,
+        columns,
+        &["groove_deg", "arc_length_mm"],
+        &["direction_deg", "trial"],
+    )?;
+    let mut rows = Vec::with_capacity(table.records.len());
+    for (line, record) in &table.records {
+        let field = |name: &str| table.extras.get(name).copied();
+        let groove_deg = number(
+            &where_,
+            *line,
+            record,
+            table.extras["groove_deg"],
+            "groove_deg",
+        )?;
+        let arc = number(
+            &where_,
+            *line,
+            record,
+            table.extras["arc_length_mm"],
+            "arc_length_mm",
+        )?;
+        if !(arc > 0.0) {
+            return Err(Fatal(format!(
+                "{where_}: line {line}: column `arc_length_mm`: {arc} is not greater than zero"
+            )));
+        }
+        let direction = match field("direction_deg") {
+            Some(f) if !record.get(f).unwrap_or("").is_empty() => {
+                number(&where_, *line, record, f, "direction_deg")?
+            }
+            _ => 0.0,
+        };
+        let groove = Groove::new(groove_deg, arc).with_direction(direction);
+        rows.push((
+            groove,
+            wavelengths(&where_, &table, *line, record, columns)?,
+        ));
+    }
+    let n = rows.len();
+    let jig = Jig::from_wavelengths(sensor, rows, reference)
+        .map_err(|e| Fatal(format!("{where_}: {e}")))?;
+    Ok((jig, n))
+}
+
+/// Put the fitted values into the description.
+fn write_back(
+    d: &mut desc::SensorDescription,
+    sensor: &Sensor,
+    cal: &Calibration,
+) -> Result<(), Fatal> {
+    let fiber = |k: usize| sensor.fibers[k].id.clone();
+    for node in &cal.nodes {
+        let target = d
+            .nodes
+            .get_mut(node.node)
+            .filter(|n| n.id == node.id)
+            .ok_or_else(|| Fatal(format!("node `{}` is not in the description", node.id)))?;
+        match &node.fitted {
+            Fitted::Geometry(g) => {
+                target.lever_arms = desc::LeverArms::Polar {
+                    cores: g
+                        .arms
+                        .iter()
+                        .map(|a| desc::PolarArm {
+                            fiber: fiber(a.fiber),
+                            radius_mm: a.radius_mm,
+                            angle_deg: a.angle_deg(),
+                        })
+                        .collect(),
+                };
+            }
+            Fitted::Matrix(m) => {
+                target.lever_arms = desc::LeverArms::Cartesian {
+                    cores: sensor.nodes[node.node]
+                        .cores
+                        .iter()
+                        .zip(&m.lever_arms)
+                        .map(|(c, a)| desc::CartesianArm {
+                            fiber: fiber(c.fiber),
+                            lever_x_mm: a.x,
+                            lever_z_mm: a.y,
+                        })
+                        .collect(),
+                };
+            }
+            Fitted::Gains(g) => {
+                target.compensation.friction = desc::Friction::PerSign {
+                    positive: g.gains.positive,
+                    negative: g.gains.negative,
+                };
+            }
+            Fitted::Twist(t) => {
+                target.compensation.twist_offset_deg = t.offset_rad.to_degrees();
+            }
+        }
+    }
+    Ok(())
+}
+
+fn what(kind: Kind) -> &'static str {
+    match kind {
+        Kind::Geometry => "node geometry r, α (eq. 21)",
+        Kind::Matrix => "node matrix bending columns (Cartesian lever arms)",
+        Kind::Gains => "friction gains C_p, C_n (eq. 22)",
+        Kind::Twist => "twist offsets",
+    }
+}
+
+fn provenance(request: &Request, jig: &Jig, rows: usize) -> String {
+    let mut note = format!(
+        "Calibrated {} with `bragg calibrate {}` from {} ({} grooves, {rows} rows)",
+        what(request.kind),
+        request.kind.name(),
+        file_name(&request.jig),
+        jig.observations().len()
+    );
+    match &request.reference {
+        Some(r) => {
+            let _ = write!(note, ", reference wavelengths from {}", file_name(r));
+        }
+        None => note.push_str(", against the description's reference wavelengths"),
+    }
+    if let Some(v) = &request.validate {
+        let _ = write!(note, "; validated on {}", file_name(v));
+    }
+    note
+}
+
+/// Validate the text about to be written, and check that it gives the model the
+/// calibration computed (node matrices, gains, twists).
+fn check_written(text: &str, output: &Path, expected: &Sensor, color: bool) -> Result<(), Fatal> {
+    match bragg_model::load(text.as_bytes()) {
+        Err(diagnostics) => {
+            let file = output.display().to_string();
+            let mut m = format!(
+                "error: the calibrated description does not validate; {} not written:\n",
+                output.display()
+            );
+            for d in diagnostics.iter().filter(|d| d.is_error()) {
+                m.push_str(&crate::render::render(&file, Some(text), d, color));
+            }
+            Err(Fatal(m))
+        }
+        Ok(v) => {
+            for (a, b) in v.sensor.nodes.iter().zip(&expected.nodes) {
+                let scale = b.system.matrix.norm().max(1.0);
+                let same = (a.system.matrix.clone() - &b.system.matrix).norm() <= 1e-12 * scale
+                    && (a.friction.positive - b.friction.positive).abs() <= 1e-12
+                    && (a.friction.negative - b.friction.negative).abs() <= 1e-12
+                    && (a.twist_offset_rad - b.twist_offset_rad).abs() <= 1e-12;
+                if !same {
+                    return Err(Fatal(format!(
+                        "internal error: node `{}` of the written description differs from the calibration; {} not written",
+                        a.id,
+                        output.display()
+                    )));
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+fn stats_line(out: &mut String, label: &str, s: &ErrorStats) {
+    let _ = writeln!(
+        out,
+        "  {label:<11}|κ err| {:.3e} ± {:.3e} 1/mm (max {:.3e}, bias {:+.3e}), |φ err| {:.3e} ± {:.3e}° (max {:.3e}°), {} grooves",
+        s.curvature_mean_per_mm,
+        s.curvature_std_per_mm,
+        s.curvature_max_per_mm,
+        s.curvature_bias_per_mm,
+        s.direction_mean_deg(),
+        s.direction_std_deg(),
+        s.direction_max_rad.to_degrees(),
+        s.grooves
+    );
+}
+
+fn evaluation_lines(out: &mut String, fit: &Evaluation, validation: Option<&Evaluation>) {
+    stats_line(out, "fit:", &fit.stats);
+    if let Some(v) = validation {
+        stats_line(out, "validation:", &v.stats);
+    }
+}
+
+fn geometry_lines(out: &mut String, sensor: &Sensor, g: &GeometryFit) {
+    for (k, (a, s)) in g.arms.iter().zip(&g.start).enumerate() {
+        let se = g
+            .standard_errors
+            .as_ref()
+            .and_then(|e| e.get(k))
+            .map_or_else(
+                || " (standard errors: not identifiable)".to_owned(),
+                |e| {
+                    format!(
+                        " ± {:.2e} mm, ± {:.2e}°",
+                        e.radius_mm,
+                        e.angle_rad.to_degrees()
+                    )
+                },
+            );
+        let _ = writeln!(
+            out,
+            "  {}: r {:.6} → {:.6} mm, α {:.4}° → {:.4}°{se}",
+            sensor.fibers[a.fiber].id,
+            s.radius_mm,
+            a.radius_mm,
+            s.angle_deg(),
+            a.angle_deg()
+        );
+    }
+    let id = &g.identifiability;
+    let values = |v: &[f64]| {
+        v.iter()
+            .map(|s| format!("{s:.3e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let _ = writeln!(
+        out,
+        "  residual RMS {:.3e} 1/mm; solver: {} after {} evaluations{}",
+        g.residual_rms_per_mm,
+        g.termination,
+        g.evaluations,
+        if g.converged { "" } else { " (not converged)" }
+    );
+    let _ = writeln!(
+        out,
+        "  Jacobian w.r.t. lever arms: singular values {}; rank {} of {}, condition {:.3e}",
+        values(&id.singular_values),
+        id.rank,
+        id.parameters,
+        id.condition_number
+    );
+    let _ = writeln!(
+        out,
+        "  at ideal data (noise-free strain law): singular values {}; rank {} of {} — {}",
+        values(&id.structural_singular_values),
+        id.structural_rank,
+        id.parameters,
+        if id.is_identifiable() {
+            "identifiable"
+        } else {
+            "NOT identifiable"
+        }
+    );
+    for c in &id.fixed {
+        let se = c
+            .standard_error_mm
+            .map_or_else(String::new, |e| format!(" ± {e:.2e}"));
+        let _ = writeln!(
+            out,
+            "    fixed: {} = {:.6} mm{se}",
+            id.describe(c),
+            c.value_mm
+        );
+    }
+    for c in &id.free {
+        let _ = writeln!(
+            out,
+            "    free:  {} = {:.6} mm (kept from the start)",
+            id.describe(c),
+            c.value_mm
+        );
+    }
+}
+
+fn matrix_lines(out: &mut String, sensor: &Sensor, j: usize, m: &MatrixFit) {
+    let node = &sensor.nodes[j];
+    for (k, core) in node.cores.iter().enumerate() {
+        let se = m.standard_errors.as_ref().map_or_else(String::new, |e| {
+            format!(" ± ({:.2e}, {:.2e})", e[(k, 0)], e[(k, 1)])
+        });
+        let _ = writeln!(
+            out,
+            "  {}: row [{:+.6}, {:+.6}] → [{:+.6}, {:+.6}]{se}; ℓ = ({:+.6}, {:+.6}) mm; residual RMS {:.3} pm",
+            sensor.fibers[core.fiber].id,
+            m.previous[(k, 0)],
+            m.previous[(k, 1)],
+            m.matrix[(k, 0)],
+            m.matrix[(k, 1)],
+            m.lever_arms[k].x,
+            m.lever_arms[k].y,
+            m.residual_rms[k] * core.reference_wavelength_nm * 1e3
+        );
+    }
+    let _ = writeln!(
+        out,
+        "  design [κ sin φ, κ cos φ] over {} grooves: singular values {:.3e}, {:.3e} 1/mm, condition {:.3}",
+        m.grooves,
+        m.design_singular_values.first().copied().unwrap_or(0.0),
+        m.design_singular_values.get(1).copied().unwrap_or(0.0),
+        m.design_condition_number
+    );
+}
+
+/// The text report.
+fn render_report(request: &Request, cal: &Calibration, jig: &Jig, rows: usize) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "bragg calibrate {}: {} — {} from {} ({} grooves, {rows} rows){}",
+        cal.kind.name(),
+        cal.sensor.name,
+        what(cal.kind),
+        request.jig.display(),
+        jig.observations().len(),
+        request
+            .validate
+            .as_ref()
+            .map_or_else(String::new, |v| format!("; validation {}", v.display()))
+    );
+    for node in &cal.nodes {
+        let _ = writeln!(out, "node {}", node.id);
+        match &node.fitted {
+            Fitted::Geometry(g) => geometry_lines(&mut out, &cal.sensor, g),
+            Fitted::Matrix(m) => matrix_lines(&mut out, &cal.sensor, node.node, m),
+            Fitted::Gains(g) => {
+                for (name, fit, was, now) in [
+                    ("C_p", g.positive, g.previous.positive, g.gains.positive),
+                    ("C_n", g.negative, g.previous.negative, g.gains.negative),
+                ] {
+                    match fit {
+                        Some(f) => {
+                            let se = f
+                                .standard_error
+                                .map_or_else(String::new, |e| format!(" ± {e:.2e}"));
+                            let _ = writeln!(
+                                out,
+                                "  {name} {was:.6} → {now:.6}{se} ({} grooves, residual RMS {:.3e} 1/mm)",
+                                f.grooves, f.residual_rms_per_mm
+                            );
+                        }
+                        None => {
+                            let _ = writeln!(out, "  {name} {now:.6} (kept: no grooves)");
+                        }
+                    }
+                }
+            }
+            Fitted::Twist(t) => {
+                let _ = writeln!(
+                    out,
+                    "  φ_t {:.6}° → {:.6}° ({} grooves, circular std {:.4}°); dφ'/dφ = {:.5}",
+                    t.previous_rad.to_degrees(),
+                    t.offset_rad.to_degrees(),
+                    t.grooves,
+                    t.circular_std_rad.to_degrees(),
+                    t.sensitivity
+                );
+            }
+        }
+        evaluation_lines(&mut out, &node.fit, node.validation.as_ref());
+    }
+    let _ = writeln!(out, "all nodes");
+    stats_line(&mut out, "fit:", &cal.fit);
+    if let Some(v) = &cal.validation {
+        stats_line(&mut out, "validation:", v);
+    }
+    for n in &cal.notes {
+        let _ = writeln!(out, "note: {n}");
+    }
+    out
+}

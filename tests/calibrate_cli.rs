@@ -1,0 +1,302 @@
+//! `bragg calibrate`, end to end through the binary: a jig CSV written from the strain
+//! law for known friction gains (the paper's Table III) on the design sensor, whose
+//! symmetric cores make B = A⁺Λ read an in-plane bend exactly, so the gains must come
+//! back to round-off; the written description validates, starts with the schema line,
+//! carries the gains and a provenance note and is otherwise the input; trials are
+//! averaged and `--reference` replaces the description's reference wavelengths; bad
+//! input exits 1 with a message and writes nothing.
+//!
+//! Expected numbers come from the strain law and Table III, never from the program.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_bragg");
+const SCHEMA_LINE: &str = "# yaml-language-server: $schema=../schemas/sensor.schema.json";
+/// Table III: (C_p, C_n) per node.
+const TABLE_III: [(f64, f64); 3] = [(1.024, 0.917), (0.945, 0.836), (0.985, 0.655)];
+const OFFSET_MM: f64 = 2.45;
+const K_EPS: f64 = 0.78;
+
+fn repo(relative: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(relative)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("calibrate_cli");
+    std::fs::create_dir_all(&dir).expect("create the scratch directory");
+    let path = dir.join(name);
+    let _ = std::fs::remove_file(&path);
+    path
+}
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+fn bragg(args: &[&std::ffi::OsStr]) -> Run {
+    let output = Command::new(BIN).args(args).output().expect("run bragg");
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "bragg panicked:\n{stderr}");
+    Run {
+        code: output.status.code().expect("bragg exited normally"),
+        stdout: String::from_utf8_lossy(&output.stdout).into_owned(),
+        stderr,
+    }
+}
+
+fn os<P: AsRef<std::ffi::OsStr> + ?Sized>(p: &P) -> &std::ffi::OsStr {
+    p.as_ref()
+}
+
+/// The design sensor's gratings: (column name, reference λ₀ nm, lever arm (ℓx, ℓz)).
+fn gratings() -> Vec<(String, f64, (f64, f64))> {
+    let bytes = std::fs::read(repo("sensors/reference-cdm-design.yaml")).expect("read");
+    let sensor = bragg_model::load(&bytes).expect("valid").sensor;
+    sensor
+        .nodes
+        .iter()
+        .flat_map(|n| {
+            let fibers = &sensor.fibers;
+            n.cores.iter().map(move |c| {
+                (
+                    format!("{}.{}", fibers[c.fiber].id, n.id),
+                    c.reference_wavelength_nm,
+                    (c.lever_arm.x, c.lever_arm.y),
+                )
+            })
+        })
+        .collect()
+}
+
+/// A jig CSV for the manipulator in in-plane grooves: the sensor has k = κ_g/(1 − d κ_g)
+/// and, with friction gain C, its gratings read κ' = |k|/C at φ' = 0 or π. Columns in a
+/// shuffled order, no `direction_deg`; each groove `trials` times with offsets that
+/// average to zero; wavelengths against `reference` (per column).
+fn write_jig(path: &Path, grooves: &[f64], trials: usize, reference: &[f64]) {
+    let g = gratings();
+    let order = [3, 0, 5, 1, 4, 2];
+    let mut text = String::from("trial,");
+    for &c in &order {
+        let _ = write!(text, "{},", g[c].0);
+    }
+    text.push_str("arc_length_mm,groove_deg\n");
+    for &groove in grooves {
+        let kg = groove.to_radians() / 35.0;
+        let k = kg / (1.0 - OFFSET_MM * kg);
+        for t in 0..trials {
+            let _ = write!(text, "{t},");
+            for &c in &order {
+                let (cp, cn) = TABLE_III[c / 2];
+                let (kappa, phi) = if k >= 0.0 {
+                    (k / cp, 0.0f64)
+                } else {
+                    (-k / cn, std::f64::consts::PI)
+                };
+                let (x, z) = g[c].2;
+                let strain = K_EPS * kappa * (x * phi.cos() - z * phi.sin());
+                // Trial offsets ±1 pm that cancel in the mean.
+                let offset = if trials > 1 {
+                    1e-3 * if t % 2 == 0 { 1.0 } else { -1.0 }
+                } else {
+                    0.0
+                };
+                let _ = write!(text, "{},", reference[c] * (1.0 + strain) + offset);
+            }
+            let _ = writeln!(text, "35,{groove}");
+        }
+    }
+    std::fs::write(path, text).expect("write the jig");
+}
+
+fn grooves(from: i32, to: i32) -> Vec<f64> {
+    (from..=to).step_by(10).map(f64::from).collect()
+}
+
+#[test]
+fn gains_end_to_end() {
+    let input = repo("sensors/reference-cdm-design.yaml");
+    let reference: Vec<f64> = gratings().iter().map(|g| g.1).collect();
+    let (jig, val, out) = (
+        scratch("gains.csv"),
+        scratch("gains-val.csv"),
+        scratch("out.yaml"),
+    );
+    write_jig(&jig, &grooves(-90, 90), 2, &reference);
+    write_jig(&val, &grooves(-85, 85), 1, &reference);
+    let run = bragg(&[
+        os("calibrate"),
+        os("gains"),
+        os(&input),
+        os(&jig),
+        os("--validate"),
+        os(&val),
+        os("-o"),
+        os(&out),
+    ]);
+    assert_eq!(run.code, 0, "stderr:\n{}", run.stderr);
+    assert!(
+        run.stdout.contains("node aa2") && run.stdout.contains("C_n"),
+        "{}",
+        run.stdout
+    );
+    assert!(run.stdout.contains("validation:"), "{}", run.stdout);
+    assert!(
+        run.stdout.contains("(19 grooves, 38 rows)"),
+        "{}",
+        run.stdout
+    );
+
+    let text = std::fs::read_to_string(&out).expect("written");
+    assert_eq!(text.lines().next(), Some(SCHEMA_LINE));
+    let validated = bragg_model::load(text.as_bytes()).expect("the written file validates");
+    for (node, (cp, cn)) in validated.sensor.nodes.iter().zip(TABLE_III) {
+        assert!(
+            (node.friction.positive - cp).abs() < 1e-6,
+            "{}: {:?}",
+            node.id,
+            node.friction
+        );
+        assert!(
+            (node.friction.negative - cn).abs() < 1e-6,
+            "{}: {:?}",
+            node.id,
+            node.friction
+        );
+    }
+    // Otherwise the input: put the old gains back and drop the new note.
+    let before = bragg_desc::parse(&std::fs::read(&input).expect("read")).expect("parses");
+    let mut after = bragg_desc::parse(text.as_bytes()).expect("parses");
+    let note = after.provenance.pop().expect("a provenance note");
+    assert!(
+        note.contains("bragg calibrate gains") && note.contains("gains.csv"),
+        "{note}"
+    );
+    assert!(note.contains("gains-val.csv"), "{note}");
+    for (a, b) in after.nodes.iter_mut().zip(&before.nodes) {
+        assert!(matches!(
+            a.compensation.friction,
+            bragg_desc::Friction::PerSign { .. }
+        ));
+        a.compensation.friction = b.compensation.friction;
+    }
+    assert_eq!(after, before);
+    // And `bragg check` agrees.
+    assert_eq!(bragg(&[os("check"), os(&out)]).code, 0);
+}
+
+/// `--reference`: the mean of its rows replaces the description's reference wavelengths.
+/// The jig is made against a reference 0.2 nm above the description's (its two rows
+/// average to it); read against the description's instead, the gains would be off.
+#[test]
+fn reference_file_replaces_the_description_reference() {
+    let input = repo("sensors/reference-cdm-design.yaml");
+    let g = gratings();
+    let shifted: Vec<f64> = g.iter().map(|g| g.1 + 0.2).collect();
+    let (jig, refs, out) = (
+        scratch("ref-jig.csv"),
+        scratch("ref.csv"),
+        scratch("ref-out.yaml"),
+    );
+    write_jig(&jig, &grooves(-90, 90), 3, &shifted);
+    let mut text = String::from("frame,");
+    text.push_str(&g.iter().map(|g| g.0.clone()).collect::<Vec<_>>().join(","));
+    text.push('\n');
+    for (frame, delta) in [(0, 0.05), (1, -0.05)] {
+        let row: Vec<String> = shifted.iter().map(|l| format!("{}", l + delta)).collect();
+        let _ = writeln!(text, "{frame},{}", row.join(","));
+    }
+    std::fs::write(&refs, text).expect("write the reference");
+    let run = bragg(&[
+        os("calibrate"),
+        os("gains"),
+        os(&input),
+        os(&jig),
+        os("--reference"),
+        os(&refs),
+        os("-o"),
+        os(&out),
+    ]);
+    assert_eq!(run.code, 0, "stderr:\n{}", run.stderr);
+    let validated = bragg_model::load(&std::fs::read(&out).expect("written")).expect("valid");
+    for (node, (cp, cn)) in validated.sensor.nodes.iter().zip(TABLE_III) {
+        assert!(
+            (node.friction.positive - cp).abs() < 1e-6,
+            "{:?}",
+            node.friction
+        );
+        assert!(
+            (node.friction.negative - cn).abs() < 1e-6,
+            "{:?}",
+            node.friction
+        );
+    }
+    let note = bragg_desc::parse(&std::fs::read(&out).expect("written"))
+        .expect("parses")
+        .provenance
+        .pop()
+        .expect("note");
+    assert!(
+        note.contains("reference wavelengths from ref.csv"),
+        "{note}"
+    );
+}
+
+#[test]
+fn unusable_input_exits_1_and_writes_nothing() {
+    let input = repo("sensors/reference-cdm-design.yaml");
+    let reference: Vec<f64> = gratings().iter().map(|g| g.1).collect();
+    let jig = scratch("bad-jig.csv");
+    write_jig(&jig, &grooves(-90, 90), 1, &reference);
+    // In-plane grooves cannot fix a node matrix: an error with a hint.
+    let out = scratch("bad-out.yaml");
+    let run = bragg(&[
+        os("calibrate"),
+        os("matrix"),
+        os(&input),
+        os(&jig),
+        os("-o"),
+        os(&out),
+    ]);
+    assert_eq!(run.code, 1);
+    assert!(
+        run.stderr.contains("one direction") && run.stderr.contains("hint"),
+        "{}",
+        run.stderr
+    );
+    assert!(!out.exists());
+    // A missing grating column is named.
+    let text = std::fs::read_to_string(&jig).expect("read");
+    let cut: String = text
+        .lines()
+        .map(|l| l.split(',').filter(|_| true).collect::<Vec<_>>())
+        .map(|f| {
+            let mut f = f;
+            f.remove(1);
+            f.join(",") + "\n"
+        })
+        .collect();
+    let short = scratch("short-jig.csv");
+    std::fs::write(&short, cut).expect("write");
+    let run = bragg(&[
+        os("calibrate"),
+        os("gains"),
+        os(&input),
+        os(&short),
+        os("-o"),
+        os(&out),
+    ]);
+    assert_eq!(run.code, 1);
+    assert!(
+        run.stderr.contains("missing column `f2.aa2`"),
+        "{}",
+        run.stderr
+    );
+    assert!(!out.exists());
+    // `-o` is required: a usage error.
+    let run = bragg(&[os("calibrate"), os("gains"), os(&input), os(&jig)]);
+    assert_eq!(run.code, 2);
+}
