@@ -23,6 +23,43 @@ fn jig_columns_are_node_by_node_in_fiber_order() {
     );
 }
 
+/// Trials at one groove are averaged (−0° and 0° are one groove); grooves keep the order
+/// of their first trial; a row of the wrong length is an error naming it.
+#[test]
+fn jig_averages_trials() {
+    let s = sensor(REFERENCE, |_| {});
+    let g = bragg_calibrate::Groove::new(30.0, ARC_MM);
+    let z = bragg_calibrate::Groove::new(-0.0, ARC_MM);
+    let rows = vec![
+        (g, vec![1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3]),
+        (z, vec![0.0; 6]),
+        (g, vec![3e-3, 2e-3, 1e-3, 0.0, -1e-3, -2e-3]),
+        (bragg_calibrate::Groove::new(0.0, ARC_MM), vec![2e-6; 6]),
+    ];
+    let jig = Jig::from_strain(&s, rows).expect("jig");
+    let o = jig.observations();
+    assert_eq!(o.len(), 2);
+    assert_eq!((o[0].trials, o[1].trials), (2, 2));
+    let expected = [2e-3, 2e-3, 2e-3, 2e-3, 2e-3, 2e-3];
+    assert!(
+        o[0].strain
+            .iter()
+            .zip(expected)
+            .all(|(a, b)| (a - b).abs() < 1e-18)
+    );
+    assert!(o[1].strain.iter().all(|a| (a - 1e-6).abs() < 1e-18));
+    assert_eq!(jig.node_strain(&o[0], 1), &o[0].strain[2..4]);
+    let err = Jig::from_strain(&s, vec![(g, vec![0.0; 5])]).expect_err("short row");
+    assert!(matches!(
+        err,
+        CalibrationError::Columns {
+            index: 0,
+            expected: 6,
+            found: 5
+        }
+    ));
+}
+
 /// Noise-free grooves in two directions give back A_j = [−K ℓz, K ℓx, 1] of Table II to
 /// round-off, starting from the design sensor (other lever arms entirely).
 #[test]
