@@ -43,8 +43,18 @@
 //! Grooves in a second direction (say 90°) bring ℓz into the data. Without a temperature
 //! column that makes all four parameters identifiable. With it and two cores, no lever
 //! arms reproduce an out-of-plane bend — the minimum-norm solution reads most of it as
-//! temperature — so the fit has rank 4 but cannot match the jig; the node matrix fit
-//! ([`crate::matrix`]) is the well-posed calibration for such data.
+//! temperature (a real twist moves φ' by only ~K_ε²ℓz² of itself) — and a fit only runs
+//! off to lever arms of a millimetre that read nothing out of plane, so [`geometry`]
+//! refuses such a jig ([`CalibrationError::Underdetermined`]); the node matrix fit
+//! ([`crate::matrix`]) is the well-posed calibration for it.
+//!
+//! # Solver
+//!
+//! Levenberg–Marquardt (the `levenberg-marquardt` crate) over (r_k, α_k), with a weak pull
+//! toward the starting lever arms so that, where the grooves leave combinations free, the
+//! fit takes the lever arms nearest the start; then minimum-norm Gauss–Newton steps
+//! without the pull, over the structurally fixed directions only, to remove the pull's
+//! bias. An identifiable node ends at the plain least-squares optimum.
 
 use bragg_model::math::{DMat, Vec2, wrap_angle};
 use bragg_model::node_matrix::node_matrix;
