@@ -128,6 +128,43 @@ pub enum Command {
     /// Exit status: 0 written; 1 unusable input or a calibration that cannot be done; 2 usage.
     #[command(subcommand)]
     Calibrate(CalibrateCommand),
+    /// Run the paper's experiments on the embedded reference sensor, simulated: the
+    /// calibration protocol, free bending and straightening under noise, obstacles and
+    /// contacts — printed as analogues of Tables II–V beside the paper's figures.
+    Demo {
+        /// Interrogator noise levels, pm (free bending runs at each).
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.0, 1.0, 5.0])]
+        noise_pm: Vec<f64>,
+        /// Noisy trials per shape (the paper sampled five times per step).
+        #[arg(long, default_value_t = 5)]
+        trials: usize,
+        /// Seed of the noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// SVG of reconstructed against true centrelines.
+        #[arg(long, default_value = "bragg-demo.svg")]
+        svg: PathBuf,
+        /// Do not write the SVG.
+        #[arg(long)]
+        no_svg: bool,
+    },
+    /// Time the compiled pipeline in memory on synthetic frames (no file I/O).
+    Bench {
+        /// Sensor description (YAML).
+        sensor: PathBuf,
+        /// Frames per run.
+        #[arg(long, default_value_t = 10_000)]
+        frames: usize,
+        /// Override the description's output sample count (at least 2).
+        #[arg(long, value_parser = parse_samples)]
+        samples: Option<usize>,
+        /// Timed runs (the median is reported).
+        #[arg(long, default_value_t = 7)]
+        runs: usize,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
     /// Write the JSON schema of the description language.
     Schema {
         /// Directory to write `sensor.schema.json` into; stdout if absent.

@@ -5,8 +5,11 @@
 //! physics lives in the library crates; nothing here computes a number the model does not.
 
 pub mod args;
+pub mod bench;
 pub mod calibrate;
 pub mod check;
+pub mod demo;
+mod demo_calibration;
 pub mod evaluate;
 mod input;
 pub mod reconstruct;
@@ -189,6 +192,79 @@ pub fn run(cli: Cli) -> u8 {
                 validate: a.validate,
                 output: a.output,
             }))
+        }
+        Command::Demo {
+            noise_pm,
+            trials,
+            seed,
+            svg,
+            no_svg,
+        } => {
+            let request = demo::Request {
+                noise_pm,
+                trials,
+                seed,
+                svg: (!no_svg).then_some(svg),
+            };
+            let result = demo::report(&request).and_then(|(text, drawn)| {
+                if let Some(path) = &request.svg {
+                    demo::plot(path, &drawn)?;
+                }
+                Ok(text)
+            });
+            match result {
+                Ok(text) => {
+                    let _ = std::io::stdout().write_all(text.as_bytes());
+                    if let Some(path) = &request.svg {
+                        eprintln!("wrote {}", path.display());
+                    }
+                    EXIT_OK
+                }
+                Err(reconstruct::Fatal(message)) => {
+                    eprintln!("error: {message}");
+                    EXIT_INVALID
+                }
+            }
+        }
+        Command::Bench {
+            sensor,
+            frames,
+            samples,
+            runs,
+            format,
+        } => {
+            let checked = check::check_file(&sensor);
+            let Ok(validated) = checked.result else {
+                eprint!("{}", checked.text(std::io::stderr().is_terminal()));
+                return EXIT_INVALID;
+            };
+            let mut model = validated.sensor;
+            if let Some(n) = samples {
+                model.reconstruction.samples = n;
+            }
+            match bench::run(&model, frames, runs) {
+                Ok(report) => {
+                    let text = match format {
+                        Format::Json => serde_json::to_string(&report)
+                            .unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}")),
+                        Format::Text => format!(
+                            "{}: {} frames × {} runs, {} samples: {:.3} µs per frame, {:.0} frames/s (median run)",
+                            report.sensor,
+                            report.frames,
+                            report.runs,
+                            report.samples,
+                            report.us_per_frame,
+                            report.frames_per_s
+                        ),
+                    };
+                    println!("{text}");
+                    EXIT_OK
+                }
+                Err(reconstruct::Fatal(message)) => {
+                    eprintln!("error: {message}");
+                    EXIT_INVALID
+                }
+            }
         }
         Command::Schema { output } => {
             let schema = bragg_desc::schema_json();

@@ -1,0 +1,90 @@
+//! `bragg bench`: time the compiled pipeline in memory, without file I/O.
+//!
+//! Frames are synthesised from the strain law (eqs. 3–7) for in-plane bends swept from −90°
+//! to +90° of tip angle with a small common-mode temperature, so consecutive frames differ
+//! as an interrogator's do. The engine runs every frame once per run; the figure is the
+//! median over runs. JSON contract (`--format json`):
+//! `{"frames", "samples", "frames_per_s", "us_per_frame"}`.
+
+use std::time::Instant;
+
+use bragg_engine::Engine;
+use bragg_model::Sensor;
+use serde::Serialize;
+
+use crate::reconstruct::Fatal;
+
+/// The figures of one `bragg bench`.
+#[derive(Debug, Serialize)]
+pub struct BenchReport {
+    /// Sensor name.
+    pub sensor: String,
+    /// Frames per run.
+    pub frames: usize,
+    /// Output samples per frame.
+    pub samples: usize,
+    /// Runs timed (the median is reported).
+    pub runs: usize,
+    /// Frames per second, median run.
+    pub frames_per_s: f64,
+    /// Microseconds per frame, median run.
+    pub us_per_frame: f64,
+}
+
+/// Synthetic frames for `sensor`: in-plane bends from −90° to +90° of tip angle.
+pub fn frames(sensor: &Sensor, count: usize) -> Vec<Vec<f64>> {
+    let k = sensor.optics.strain_coefficient;
+    let kt = sensor.optics.temperature_coefficient_per_k;
+    let length = sensor.manipulator.flexible_length_mm;
+    (0..count)
+        .map(|i| {
+            let tip = -90.0 + 180.0 * i as f64 / (count.max(2) - 1) as f64;
+            let kappa = tip.to_radians() / length;
+            sensor
+                .nodes
+                .iter()
+                .flat_map(|node| {
+                    node.cores.iter().map(move |core| {
+                        let ratio = k * kappa * core.lever_arm.x + kt * 0.5;
+                        core.reference_wavelength_nm * (1.0 + ratio)
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Time `runs` passes over `count` frames.
+pub fn run(sensor: &Sensor, count: usize, runs: usize) -> Result<BenchReport, Fatal> {
+    let mut engine = Engine::new(bragg_compile::compile(sensor));
+    let frames = frames(sensor, count.max(1));
+    // Warm up caches and branch predictors, and check every frame is accepted.
+    for w in &frames {
+        engine
+            .reconstruct(w)
+            .map_err(|e| Fatal(format!("synthetic frame rejected: {e}")))?;
+    }
+    let mut per_frame: Vec<f64> = (0..runs.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            let mut sum = 0.0;
+            for w in &frames {
+                if let Ok(frame) = engine.reconstruct(w) {
+                    sum += frame.tip[0];
+                }
+            }
+            std::hint::black_box(sum);
+            start.elapsed().as_secs_f64() / frames.len() as f64
+        })
+        .collect();
+    per_frame.sort_by(f64::total_cmp);
+    let median = per_frame[per_frame.len() / 2];
+    Ok(BenchReport {
+        sensor: sensor.name.clone(),
+        frames: frames.len(),
+        samples: sensor.reconstruction.samples,
+        runs: per_frame.len(),
+        frames_per_s: 1.0 / median,
+        us_per_frame: median * 1e6,
+    })
+}
