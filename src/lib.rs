@@ -6,11 +6,15 @@
 //! - [`desc`]: the YAML description language and its JSON schema;
 //! - [`model`]: validation, cross-section mechanics and node matrices;
 //! - [`compile`]: the immutable reconstruction plan;
-//! - [`engine`]: the allocation-free per-frame engine.
+//! - [`engine`]: the allocation-free per-frame engine;
+//! - [`sim`]: the forward model, shape families and error metrics;
+//! - [`calibrate`]: calibration from jig data.
 //!
 //! The `bragg` binary of this package is the command-line tool (`bragg --help`).
 
+pub use bragg_calibrate as calibrate;
 pub use bragg_compile as compile;
 pub use bragg_desc as desc;
 pub use bragg_engine as engine;
 pub use bragg_model as model;
+pub use bragg_sim as sim;
