@@ -9,7 +9,11 @@
 fn main() {
     let noise_pm: Vec<f64> = std::env::args()
         .nth(1)
-        .map(|list| list.split(',').filter_map(|v| v.trim().parse().ok()).collect())
+        .map(|list| {
+            list.split(',')
+                .filter_map(|v| v.trim().parse().ok())
+                .collect()
+        })
         .unwrap_or_else(|| vec![0.0, 1.0, 5.0]);
     let request = bragg_cli::demo::Request {
         noise_pm,
