@@ -122,6 +122,47 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = ReportFormat::Md)]
         format: ReportFormat,
     },
+    /// Put candidate layouts side by side on the same case suite: shape and tip errors
+    /// under noise, temperature leakage, noise sensitivity, strain-limit curvature, node
+    /// condition, time per frame — or why a layout cannot carry a case.
+    ///
+    /// Each layout reconstructs its own forward model's frames; cases are made for each
+    /// layout's flexible length. Exit status: 0 compared; 1 an invalid description or
+    /// unwritable plot; 2 usage.
+    Compare {
+        /// Sensor descriptions (YAML), one per layout.
+        #[arg(required = true)]
+        sensors: Vec<PathBuf>,
+        /// Cases (shape families), comma-separated; default: constant, s-curve,
+        /// obstacle-proximal, -middle, -distal, contact-proximal, -middle, -distal,
+        /// random-smooth.
+        #[arg(long, value_delimiter = ',',
+              value_parser = clap::builder::PossibleValuesParser::new(bragg_sim::SHAPES))]
+        cases: Vec<String>,
+        /// Frames per case (the family's sweep, ends included).
+        #[arg(long, default_value_t = 7, value_parser = parse_steps)]
+        steps: usize,
+        /// Interrogator noise levels σ, pm, comma-separated; the first is the noise of
+        /// the case errors, every level > 0 gets a noise-sensitivity figure.
+        #[arg(long, value_delimiter = ',', default_value = "1", value_parser = parse_noise)]
+        noise_pm: Vec<f64>,
+        /// Temperature changes of the leakage test on a straight sensor, K, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "10", allow_negative_numbers = true,
+              value_parser = parse_temperature_change)]
+        temperature_k: Vec<f64>,
+        /// Noisy trials per frame (σ > 0).
+        #[arg(long, default_value_t = 20, value_parser = parse_steps)]
+        trials: usize,
+        /// Seed of the noise and of `random-smooth` shapes.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Report format.
+        #[arg(long, value_enum, default_value_t = CompareFormat::Md)]
+        format: CompareFormat,
+        /// Also write an SVG bar chart of the mean tip error per case, by layout.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Calibrate a sensor from jig data (paper §IV-C) and write the calibrated
     /// description (validated; a provenance note appended). The report goes to stdout.
     ///
@@ -275,4 +316,26 @@ pub struct CalibrateArgs {
     /// The calibrated description to write (YAML).
     #[arg(short, long)]
     pub output: PathBuf,
+}
+
+/// Report format of `bragg compare`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CompareFormat {
+    /// Markdown tables: the layouts, then tip and shape errors per case.
+    Md,
+    /// One JSON object `{"settings": {...}, "layouts": [...]}`.
+    Json,
+    /// One row per layout × case.
+    Csv,
+}
+
+/// `--temperature-k` of `bragg compare`: a finite number other than 0.
+fn parse_temperature_change(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v != 0.0 => Ok(v),
+        Ok(v) => Err(format!(
+            "a finite temperature change other than 0 is needed, got {v}"
+        )),
+        Err(e) => Err(format!("not a number: {e}")),
+    }
 }

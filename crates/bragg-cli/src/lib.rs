@@ -8,6 +8,7 @@ pub mod args;
 pub mod bench;
 pub mod calibrate;
 pub mod check;
+pub mod compare;
 pub mod demo;
 mod demo_calibration;
 pub mod evaluate;
@@ -192,6 +193,34 @@ pub fn run(cli: Cli) -> u8 {
                 validate: a.validate,
                 output: a.output,
             }))
+        }
+        Command::Compare {
+            sensors,
+            cases,
+            steps,
+            noise_pm,
+            temperature_k,
+            trials,
+            seed,
+            format,
+            plot,
+        } => {
+            let request = compare::Request {
+                sensors,
+                cases,
+                steps,
+                noise_pm,
+                temperature_k,
+                trials,
+                seed,
+                format: match format {
+                    args::CompareFormat::Md => compare::ReportFormat::Markdown,
+                    args::CompareFormat::Json => compare::ReportFormat::Json,
+                    args::CompareFormat::Csv => compare::ReportFormat::Csv,
+                },
+                plot,
+            };
+            report_fatal(compare::run(&request))
         }
         Command::Demo {
             noise_pm,

@@ -1,0 +1,428 @@
+//! `bragg compare`, end to end through the binary: the JSON contract for every layout ×
+//! case, an exact noise-free round trip on the 2×2 design sensor, temperature separated
+//! exactly by three cores and only approximately by two, a layout that cannot carry a case
+//! saying so, the markdown and CSV tables' shapes, the length-scaling note and the SVG.
+//!
+//! Expected numbers come from the contract and the reference model (a square node matrix
+//! inverts the forward model exactly; docs/reference-model.md gives the reference's
+//! temperature leakage), never from the program's own output. Suites are kept tiny
+//! (`--cases constant --steps 3 --trials 3`) so the file runs in seconds in debug.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_bragg");
+
+fn repo(relative: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(relative)
+        .to_str()
+        .expect("UTF-8 repository path")
+        .to_owned()
+}
+
+/// A fresh path in this test binary's scratch directory.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("compare_cli");
+    std::fs::create_dir_all(&dir).expect("create the scratch directory");
+    let path = dir.join(name);
+    let _ = std::fs::remove_file(&path);
+    path
+}
+
+/// A shipped sensor with textual substitutions, written to the scratch directory.
+fn variant(sensor: &str, name: &str, replacements: &[(&str, &str)]) -> String {
+    let mut text = std::fs::read_to_string(repo(sensor)).expect("read the sensor");
+    for (from, to) in replacements {
+        assert!(text.contains(from), "{sensor} has no `{from}`");
+        text = text.replace(from, to);
+    }
+    let path = scratch(name);
+    std::fs::write(&path, text).expect("write the variant");
+    path.to_str().expect("UTF-8 scratch path").to_owned()
+}
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+fn bragg(args: &[&str]) -> Run {
+    let output = Command::new(BIN).args(args).output().expect("run bragg");
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "bragg panicked:\n{stderr}");
+    Run {
+        code: output.status.code().expect("bragg exited normally"),
+        stdout: String::from_utf8_lossy(&output.stdout).into_owned(),
+        stderr,
+    }
+}
+
+fn compare_json(args: &[&str]) -> Value {
+    let mut all = vec!["compare"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--format", "json"]);
+    let run = bragg(&all);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    serde_json::from_str(&run.stdout).expect("one JSON object")
+}
+
+fn number(value: &Value, key: &str) -> f64 {
+    value[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("`{key}` is not a number in {value}"))
+}
+
+const LAYOUT_KEYS: [&str; 14] = [
+    "sensor",
+    "file",
+    "length_mm",
+    "nodes",
+    "cores",
+    "strain_limit_curvature_per_mm",
+    "strain_limit_manipulator_curvature_per_mm",
+    "worst_condition_number",
+    "us_per_frame",
+    "peak_strain_percent_of_limit",
+    "temperature_leakage_per_mm_k",
+    "temperature_tip_mm_per_k",
+    "noise_tip_std_mm_per_pm",
+    "cases",
+];
+
+const CASE_KEYS: [&str; 10] = [
+    "case",
+    "status",
+    "frames",
+    "trials",
+    "shape_mean_mm",
+    "shape_max_mm",
+    "tip_mean_mm",
+    "tip_max_mm",
+    "tip_noise_std_mm",
+    "strain_percent_of_limit",
+];
+
+#[test]
+fn json_contract_for_every_layout_and_case() {
+    let sensors = [
+        repo("sensors/reference-cdm.yaml"),
+        repo("sensors/reference-cdm-design.yaml"),
+        repo("sensors/three-fiber-120.yaml"),
+        repo("sensors/two-fiber-five-node.yaml"),
+    ];
+    let mut args: Vec<&str> = sensors.iter().map(String::as_str).collect();
+    args.extend_from_slice(&[
+        "--cases",
+        "constant,contact-distal",
+        "--steps",
+        "3",
+        "--trials",
+        "3",
+    ]);
+    let report = compare_json(&args);
+    let layouts = report["layouts"].as_array().expect("layouts");
+    assert_eq!(layouts.len(), 4);
+    let names: Vec<&str> = layouts
+        .iter()
+        .map(|l| l["sensor"].as_str().expect("sensor name"))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "reference-cdm",
+            "reference-cdm-design",
+            "three-fiber-120",
+            "two-fiber-five-node"
+        ]
+    );
+    for layout in layouts {
+        for key in LAYOUT_KEYS {
+            assert!(
+                layout.get(key).is_some(),
+                "layout without `{key}`: {layout}"
+            );
+        }
+        for key in [
+            "strain_limit_curvature_per_mm",
+            "worst_condition_number",
+            "us_per_frame",
+            "temperature_leakage_per_mm_k",
+            "noise_tip_std_mm_per_pm",
+        ] {
+            assert!(number(layout, key) >= 0.0, "{key}");
+        }
+        assert!(number(layout, "worst_condition_number") >= 1.0);
+        let cases = layout["cases"].as_array().expect("cases");
+        let case_names: Vec<&str> = cases
+            .iter()
+            .map(|c| c["case"].as_str().expect("case name"))
+            .collect();
+        assert_eq!(case_names, ["constant", "contact-distal"]);
+        for case in cases {
+            for key in CASE_KEYS {
+                assert!(case.get(key).is_some(), "case without `{key}`: {case}");
+            }
+            assert_eq!(case["status"], "ok", "{case}");
+            assert_eq!(case["frames"], 3);
+            assert_eq!(case["trials"], 3);
+            let (mean, max) = (number(case, "tip_mean_mm"), number(case, "tip_max_mm"));
+            assert!(0.0 <= mean && mean <= max, "{case}");
+            assert!(number(case, "shape_mean_mm") <= number(case, "shape_max_mm"));
+        }
+    }
+    // The per-layout strain limit is the model's smallest node limit (`bragg check`).
+    let check = bragg(&["check", &sensors[0], "--format", "json"]);
+    let checked: Value = serde_json::from_str(&check.stdout).expect("check JSON");
+    let smallest = checked["nodes"]
+        .as_array()
+        .expect("nodes")
+        .iter()
+        .map(|n| number(n, "max_curvature_per_mm"))
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(
+        number(&layouts[0], "strain_limit_curvature_per_mm"),
+        smallest
+    );
+}
+
+#[test]
+fn noise_free_constant_round_trips_on_a_2x2_sensor() {
+    let sensor = variant(
+        "sensors/reference-cdm-design.yaml",
+        "design-2x2.yaml",
+        &[(
+            "temperature_compensation: common_mode",
+            "temperature_compensation: none",
+        )],
+    );
+    let report = compare_json(&[&sensor, "--cases", "constant", "--noise-pm", "0"]);
+    let case = &report["layouts"][0]["cases"][0];
+    assert_eq!(case["status"], "ok", "{case}");
+    assert_eq!(case["trials"], 1, "σ = 0 needs one trial");
+    for key in ["shape_mean_mm", "shape_max_mm", "tip_mean_mm", "tip_max_mm"] {
+        assert!(number(case, key) < 1e-6, "{key}: {case}");
+    }
+    // No noise level above 0: no noise figure.
+    assert!(report["layouts"][0]["noise_tip_std_mm_per_pm"].is_null());
+}
+
+#[test]
+fn three_cores_separate_temperature_two_do_not() {
+    let report = compare_json(&[
+        &repo("sensors/reference-cdm.yaml"),
+        &repo("sensors/three-fiber-120.yaml"),
+        "--cases",
+        "constant",
+        "--steps",
+        "1",
+        "--trials",
+        "2",
+        "--temperature-k",
+        "10,-5",
+    ]);
+    let reference = &report["layouts"][0];
+    let three = &report["layouts"][1];
+    // Square 3×3 node matrices invert ΔT exactly (round-off only).
+    let exact = number(three, "temperature_leakage_per_mm_k");
+    assert!(exact < 1e-9, "three-fiber leakage {exact}");
+    assert!(number(three, "temperature_tip_mm_per_k") < 1e-9);
+    // docs/reference-model.md: +10 K reads as ≈ 8.5e-6 1/mm of out-of-plane curvature
+    // per node (raw), i.e. ≈ 8.5e-7 1/(mm·K), times the friction gain (≤ 1.024).
+    let leak = number(reference, "temperature_leakage_per_mm_k");
+    assert!(
+        (7.5e-7..=9.5e-7).contains(&leak),
+        "reference leakage {leak}"
+    );
+    assert!(leak > 1e6 * exact.max(1e-18));
+    let per_dt = reference["temperature"].as_array().expect("per ΔT");
+    assert_eq!(per_dt.len(), 2);
+    assert_eq!(per_dt[1]["temperature_k"], -5.0);
+}
+
+#[test]
+fn a_layout_that_cannot_carry_a_case_says_so() {
+    let tiny = variant(
+        "sensors/reference-cdm-design.yaml",
+        "tiny-strain-limit.yaml",
+        &[("strain_limit_percent: 1.5", "strain_limit_percent: 0.01")],
+    );
+    let args = [
+        tiny.as_str(),
+        "--cases",
+        "constant",
+        "--steps",
+        "3",
+        "--trials",
+        "3",
+    ];
+    let report = compare_json(&args);
+    let case = &report["layouts"][0]["cases"][0];
+    let status = case["status"].as_str().expect("status");
+    assert!(status.starts_with("cannot carry: "), "{status}");
+    assert!(status.contains("strain"), "{status}");
+    for key in ["shape_mean_mm", "shape_max_mm", "tip_mean_mm", "tip_max_mm"] {
+        assert!(case[key].is_null(), "{key} should be null: {case}");
+    }
+    assert!(number(case, "strain_percent_of_limit") > 100.0);
+    let mut md_args = vec!["compare"];
+    md_args.extend_from_slice(&args);
+    let md = bragg(&md_args);
+    assert_eq!(md.code, 0, "{}", md.stderr);
+    assert!(
+        md.stdout.contains("| constant | cannot carry: "),
+        "{}",
+        md.stdout
+    );
+}
+
+/// Data rows of the markdown table under `## {title}`, each split into its cells.
+fn md_table<'a>(text: &'a str, title: &str) -> Vec<Vec<&'a str>> {
+    let start = text
+        .find(&format!("## {title}"))
+        .unwrap_or_else(|| panic!("no table `{title}` in\n{text}"));
+    let rows: Vec<Vec<&str>> = text[start..]
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.trim_matches('|').split(" | ").map(str::trim).collect())
+        .collect();
+    let width = rows[0].len();
+    for row in &rows {
+        assert_eq!(row.len(), width, "ragged row {row:?} in `{title}`");
+    }
+    assert!(
+        rows[1].iter().all(|c| c.starts_with("---")),
+        "{:?}",
+        rows[1]
+    );
+    rows[2..].to_vec()
+}
+
+/// Fields of one CSV line (RFC 4180 quoting).
+fn csv_fields(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                chars.next();
+                fields.last_mut().expect("a field").push('"');
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => fields.push(String::new()),
+            c => fields.last_mut().expect("a field").push(c),
+        }
+    }
+    fields
+}
+
+#[test]
+fn markdown_csv_and_plot() {
+    let long = variant(
+        "sensors/reference-cdm-design.yaml",
+        "design-50mm.yaml",
+        &[
+            ("name: reference-cdm-design", "name: design-50mm"),
+            ("flexible_length_mm: 35.0", "flexible_length_mm: 50.0"),
+        ],
+    );
+    let reference = repo("sensors/reference-cdm.yaml");
+    let svg = scratch("compare.svg");
+    let svg_path = svg.to_str().expect("UTF-8 scratch path");
+    let common = [
+        "--cases",
+        "constant,obstacle-distal",
+        "--steps",
+        "3",
+        "--trials",
+        "3",
+    ];
+    let mut md_args = vec!["compare", reference.as_str(), long.as_str()];
+    md_args.extend_from_slice(&common);
+    md_args.extend_from_slice(&["--plot", svg_path]);
+    let md = bragg(&md_args);
+    assert_eq!(md.code, 0, "{}", md.stderr);
+    assert!(
+        md.stderr.is_empty(),
+        "no progress bar when piped: {}",
+        md.stderr
+    );
+    let layouts = md_table(&md.stdout, "Layouts");
+    assert_eq!(layouts.len(), 2);
+    assert_eq!(layouts[0][0], "reference-cdm");
+    assert_eq!(layouts[1][..2], ["design-50mm", "50"]);
+    for title in ["Tip error", "Shape error"] {
+        let rows = md_table(&md.stdout, title);
+        assert_eq!(rows.len(), 2, "{title}");
+        assert_eq!(rows[0][0], "constant");
+        assert_eq!(rows[1][0], "obstacle-distal");
+        assert_eq!(rows[0].len(), 3, "case + one column per layout");
+    }
+    assert!(
+        md.stdout.contains("differ in length") && md.stdout.contains("L/35"),
+        "the table says the cases are scaled:\n{}",
+        md.stdout
+    );
+    let text = std::fs::read_to_string(&svg).expect("the SVG was written");
+    assert!(text.starts_with("<svg"), "{}", &text[..text.len().min(80)]);
+    assert!(text.contains("obstacle") && text.contains("design-50mm"));
+
+    let mut csv_args = vec!["compare", reference.as_str(), long.as_str()];
+    csv_args.extend_from_slice(&common);
+    csv_args.extend_from_slice(&["--format", "csv"]);
+    let csv = bragg(&csv_args);
+    assert_eq!(csv.code, 0, "{}", csv.stderr);
+    let lines: Vec<&str> = csv.stdout.lines().collect();
+    assert_eq!(lines.len(), 1 + 2 * 2, "header + layouts × cases");
+    let header = csv_fields(lines[0]);
+    for key in [
+        "sensor",
+        "case",
+        "status",
+        "shape_mean_mm",
+        "tip_max_mm",
+        "us_per_frame",
+    ] {
+        assert!(header.iter().any(|h| h == key), "no `{key}` in {header:?}");
+    }
+    let column = |key: &str| header.iter().position(|h| h == key).expect("column");
+    for line in &lines[1..] {
+        let row = csv_fields(line);
+        assert_eq!(row.len(), header.len(), "{line}");
+        assert_eq!(row[column("status")], "ok", "{line}");
+        let tip: f64 = row[column("tip_mean_mm")].parse().expect("a number");
+        assert!(tip.is_finite() && tip >= 0.0);
+    }
+    assert_eq!(csv_fields(lines[3])[column("sensor")], "design-50mm");
+    assert_eq!(csv_fields(lines[3])[column("length_mm")], "50");
+}
+
+#[test]
+fn usage_and_invalid_inputs() {
+    let reference = repo("sensors/reference-cdm.yaml");
+    let unknown = bragg(&["compare", &reference, "--cases", "spiral"]);
+    assert_eq!(unknown.code, 2, "{}", unknown.stderr);
+    let zero = bragg(&["compare", &reference, "--temperature-k", "0"]);
+    assert_eq!(zero.code, 2, "{}", zero.stderr);
+    let none = bragg(&["compare"]);
+    assert_eq!(none.code, 2, "{}", none.stderr);
+    let missing = bragg(&[
+        "compare",
+        &reference,
+        &repo("sensors/no-such-sensor.yaml"),
+        "--cases",
+        "constant",
+    ]);
+    assert_eq!(missing.code, 1, "{}", missing.stderr);
+    assert!(
+        missing.stderr.contains("no-such-sensor.yaml"),
+        "{}",
+        missing.stderr
+    );
+    assert!(missing.stdout.is_empty());
+}
