@@ -7,11 +7,19 @@
 //! complex number e^{iθ} along a fine grid by a cheap small-angle `cis` ([`rotation`]).
 //! Everything allocates once, at construction, and never on the per-frame path.
 //!
+//! For linearised uncertainty, [`dual`] has forward-mode dual numbers and
+//! [`generic_spline`] the same spline fits over any [`Real`] scalar, so a profile can be
+//! differentiated with respect to its (moving) knots and values.
+//!
 //! Not for: anything that knows about sensors, cores, gratings, files, units or serde —
 //! that is `bragg-model`'s and the engine's business. This crate sees only `f64` slices.
 
+pub mod dual;
+pub mod generic_spline;
 pub mod rotation;
 pub mod spline;
 
+pub use dual::{Dual, Real};
+pub use generic_spline::{GenericCubic, GenericJet};
 pub use rotation::{cis, cmul, renormalize};
 pub use spline::{Extrapolation, Jet, PiecewiseCubic, SplineError, SplineKind};
