@@ -117,5 +117,26 @@ fn compile_and_validate(c: &mut Criterion) {
     group.finish();
 }
 
+/// The linearised spread of a frame (forward-mode Jacobian through steps 1–13) on the
+/// reference sensor, at σ = 1 pm, against the same bends as `reconstruct`.
+fn uncertainty(c: &mut Criterion) {
+    let mut group = c.benchmark_group("uncertainty");
+    let s = sensor(SENSORS[0].1);
+    let mut engine = Engine::new(bragg::compile::compile(&s));
+    let frames = frames(&s, 64);
+    let mut i = 0;
+    group.bench_function("reference-cdm/351", |b| {
+        b.iter(|| {
+            i = (i + 1) % frames.len();
+            let spread = engine
+                .uncertainty(black_box(&frames[i]), 1.0)
+                .expect("good frame");
+            black_box(spread.tip_std_mm)
+        })
+    });
+    group.finish();
+}
+
 criterion_group!(benches, per_frame, batch, compile_and_validate);
-criterion_main!(benches);
+criterion_group!(uncertainty_benches, uncertainty);
+criterion_main!(benches, uncertainty_benches);

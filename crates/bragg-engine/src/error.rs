@@ -55,6 +55,12 @@ pub enum FrameError {
         /// Node index whose arc position collides with the previous one's.
         node: usize,
     },
+    /// A noise level for [`Engine::uncertainty`](crate::Engine::uncertainty) that is not
+    /// a finite non-negative number.
+    BadNoise {
+        /// The value given, pm.
+        sigma_pm: f64,
+    },
 }
 
 impl fmt::Display for FrameError {
@@ -94,6 +100,10 @@ impl fmt::Display for FrameError {
             FrameError::ArcOrder { node } => write!(
                 f,
                 "node {node}: its arc position on the manipulator does not come after the previous node's"
+            ),
+            FrameError::BadNoise { sigma_pm } => write!(
+                f,
+                "wavelength noise σ = {sigma_pm} pm is not a finite non-negative number"
             ),
         }
     }

@@ -11,14 +11,20 @@
 //! Spatial manipulators keep the curvature vector, apply the channel offset along the
 //! channel direction and integrate a rotation-minimising (Bishop) frame.
 //!
+//! [`Engine::uncertainty`] gives the linearised spread of a frame's tip and centreline
+//! under wavelength noise ([`Spread`]), from the pipeline's Jacobian by forward-mode
+//! differentiation ([`Engine::jacobian`]; see [`uncertainty`]).
+//!
 //! Not for: parsing, files or formatting (the CLI's), compile-time precomputation (the
 //! compiler's), or simulation (the forward model lives apart so each checks the other).
 
 mod error;
 mod frame;
 mod run;
+pub mod uncertainty;
 
 pub use bragg_compile::{Geometry, Plan};
 pub use error::FrameError;
 pub use frame::{Frame, FrameDiagnostics, NodeState};
 pub use run::Engine;
+pub use uncertainty::{Jacobian, Spread};
