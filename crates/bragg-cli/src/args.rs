@@ -62,6 +62,14 @@ pub enum Command {
         /// Output file; stdout if absent.
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// Add each frame's linearised spread under wavelength noise (independent, σ per
+        /// grating; reference noise not included): JSON gets `tip_std_mm` and
+        /// `point_std_mm` (one per centreline point), CSV a `std_mm` column, in mm.
+        #[arg(long)]
+        uncertainty: bool,
+        /// Interrogator noise σ per wavelength for `--uncertainty`, pm [default: 1].
+        #[arg(long, value_parser = parse_noise, requires = "uncertainty")]
+        noise_pm: Option<f64>,
     },
     /// Simulate frames of wavelengths for a named family of manipulator shapes (the
     /// forward model), in the input format of `bragg reconstruct`.

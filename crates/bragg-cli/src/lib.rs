@@ -106,6 +106,8 @@ pub fn run(cli: Cli) -> u8 {
             format,
             samples,
             output,
+            uncertainty,
+            noise_pm,
         } => {
             let request = reconstruct::Request {
                 sensor,
@@ -117,6 +119,7 @@ pub fn run(cli: Cli) -> u8 {
                 },
                 samples,
                 output,
+                uncertainty_pm: uncertainty.then(|| noise_pm.unwrap_or(1.0)),
             };
             match reconstruct::run(&request) {
                 Ok(status) => status,

@@ -7,13 +7,18 @@
 //! when reading stdin, so `interrogator | bragg reconstruct sensor.yaml -` works live).
 //! A bad row becomes an error record on the output and a line on stderr; the stream goes
 //! on.
+//!
+//! With `--uncertainty` each frame also gets its linearised spread under independent
+//! wavelength noise σ ([`Engine::uncertainty`]): JSON `tip_std_mm` (√trace of the tip
+//! covariance) and `point_std_mm` (the same per centreline point), CSV a last column
+//! `std_mm` (per point), all in mm.
 
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use bragg_compile::{Geometry, Plan};
-use bragg_engine::{Engine, Frame, FrameError};
+use bragg_engine::{Engine, Frame, FrameError, Spread};
 use serde::Serialize;
 
 use crate::input::{self, Columns, LineCounter, RowError};
@@ -44,6 +49,8 @@ pub struct Request {
     pub samples: Option<usize>,
     /// Output file; stdout if absent.
     pub output: Option<PathBuf>,
+    /// Add the linearised spread for this wavelength noise σ, pm.
+    pub uncertainty_pm: Option<f64>,
 }
 
 /// A failure that stops the command before or outside frame processing.
@@ -103,10 +110,12 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         request.format,
         from_stdin,
         &source,
+        request.uncertainty_pm,
     )
 }
 
-/// Stream frames from `reader` to `writer`. Returns the exit status.
+/// Stream frames from `reader` to `writer`, with each frame's spread for noise σ =
+/// `uncertainty_pm` if given. Returns the exit status.
 pub fn stream(
     engine: &mut Engine,
     reader: impl BufRead,
@@ -114,6 +123,7 @@ pub fn stream(
     format: OutputFormat,
     flush_each: bool,
     source: &str,
+    uncertainty_pm: Option<f64>,
 ) -> Result<u8, Fatal> {
     let mut csv = csv::ReaderBuilder::new()
         .has_headers(true)
@@ -135,10 +145,16 @@ pub fn stream(
     let write_err = |e: io::Error| Fatal(format!("cannot write output: {e}"));
     if format == OutputFormat::Csv {
         let header: &[u8] = match plan.geometry {
-            Geometry::Planar => b"frame,s_mm,x_mm,y_mm\n",
-            Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm\n",
+            Geometry::Planar => b"frame,s_mm,x_mm,y_mm",
+            Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm",
+        };
+        let std_column: &[u8] = if uncertainty_pm.is_some() {
+            b",std_mm\n"
+        } else {
+            b"\n"
         };
         writer.write_all(header).map_err(write_err)?;
+        writer.write_all(std_column).map_err(write_err)?;
     }
     loop {
         match csv.read_byte_record(&mut bytes) {
@@ -185,17 +201,22 @@ pub fn stream(
         let id = columns.frame_id(&record, index);
         let time = columns.time(&record);
         let outcome = columns.parse(&record, &mut wavelengths).and_then(|()| {
-            engine
-                .reconstruct(&wavelengths)
-                .map_err(|e| frame_error(&e, plan))
+            match uncertainty_pm {
+                None => engine.reconstruct(&wavelengths).map(|_| None),
+                // Reconstructs the frame too (engine.frame() below).
+                Some(sigma) => engine.uncertainty(&wavelengths, sigma).map(Some),
+            }
+            .map_err(|e| frame_error(&e, plan))
         });
         bytes = record.into_byte_record();
         buffer.clear();
         match outcome {
-            Ok(frame) => {
+            Ok(spread) => {
+                let frame = engine.frame();
+                let spread = spread.as_ref();
                 match format {
-                    OutputFormat::Jsonl => write_json(&mut buffer, plan, frame, &id, time),
-                    OutputFormat::Csv => write_csv(&mut buffer, plan, frame, &id),
+                    OutputFormat::Jsonl => write_json(&mut buffer, plan, frame, &id, time, spread),
+                    OutputFormat::Csv => write_csv(&mut buffer, plan, frame, &id, spread),
                 }
                 writer.write_all(&buffer).map_err(write_err)?;
             }
@@ -365,6 +386,12 @@ struct FrameOut<'a> {
     tip_mm: Point,
     tip_angle_deg: f64,
     centerline_mm: Vec<Point>,
+    /// `--uncertainty`: √trace of the tip covariance, mm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tip_std_mm: Option<f64>,
+    /// `--uncertainty`: √trace of each centreline point's covariance, mm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    point_std_mm: Option<&'a [f64]>,
     diagnostics: Diagnostics<'a>,
 }
 
@@ -387,7 +414,14 @@ fn degrees(rad: f64) -> f64 {
     rad.to_degrees() + 0.0
 }
 
-fn write_json(buffer: &mut Vec<u8>, plan: &Plan, frame: &Frame, id: &FrameId, time: Option<f64>) {
+fn write_json(
+    buffer: &mut Vec<u8>,
+    plan: &Plan,
+    frame: &Frame,
+    id: &FrameId,
+    time: Option<f64>,
+    spread: Option<&Spread>,
+) {
     let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
     let nodes = plan
         .nodes
@@ -420,6 +454,8 @@ fn write_json(buffer: &mut Vec<u8>, plan: &Plan, frame: &Frame, id: &FrameId, ti
             .iter()
             .map(|&p| Point(p, spatial))
             .collect(),
+        tip_std_mm: spread.map(|s| s.tip_std_mm),
+        point_std_mm: spread.map(|s| s.point_std_mm.as_slice()),
         diagnostics: Diagnostics {
             max_strain: frame.diagnostics.max_strain,
             max_strain_column: plan
@@ -441,7 +477,13 @@ fn write_json(buffer: &mut Vec<u8>, plan: &Plan, frame: &Frame, id: &FrameId, ti
     buffer.push(b'\n');
 }
 
-fn write_csv(buffer: &mut Vec<u8>, plan: &Plan, frame: &Frame, id: &FrameId) {
+fn write_csv(
+    buffer: &mut Vec<u8>,
+    plan: &Plan,
+    frame: &Frame,
+    id: &FrameId,
+    spread: Option<&Spread>,
+) {
     let h = plan.step_mm();
     let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
     let id = csv_field(&id.to_string());
@@ -452,9 +494,13 @@ fn write_csv(buffer: &mut Vec<u8>, plan: &Plan, frame: &Frame, id: &FrameId) {
             i as f64 * h
         };
         let _ = if spatial {
-            writeln!(buffer, "{id},{s},{},{},{}", p[0], p[1], p[2])
+            write!(buffer, "{id},{s},{},{},{}", p[0], p[1], p[2])
         } else {
-            writeln!(buffer, "{id},{s},{},{}", p[0], p[1])
+            write!(buffer, "{id},{s},{},{}", p[0], p[1])
+        };
+        let _ = match spread.and_then(|sp| sp.point_std_mm.get(i)) {
+            Some(std) => writeln!(buffer, ",{std}"),
+            None => writeln!(buffer),
         };
     }
 }
