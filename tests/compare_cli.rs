@@ -76,7 +76,7 @@ fn number(value: &Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("`{key}` is not a number in {value}"))
 }
 
-const LAYOUT_KEYS: [&str; 14] = [
+const LAYOUT_KEYS: [&str; 15] = [
     "sensor",
     "file",
     "length_mm",
@@ -90,10 +90,11 @@ const LAYOUT_KEYS: [&str; 14] = [
     "temperature_leakage_per_mm_k",
     "temperature_tip_mm_per_k",
     "noise_tip_std_mm_per_pm",
+    "predicted_tip_std_mm_per_pm",
     "cases",
 ];
 
-const CASE_KEYS: [&str; 10] = [
+const CASE_KEYS: [&str; 11] = [
     "case",
     "status",
     "frames",
@@ -103,6 +104,7 @@ const CASE_KEYS: [&str; 10] = [
     "tip_mean_mm",
     "tip_max_mm",
     "tip_noise_std_mm",
+    "predicted_tip_noise_std_mm",
     "strain_percent_of_limit",
 ];
 
@@ -152,6 +154,7 @@ fn json_contract_for_every_layout_and_case() {
             "us_per_frame",
             "temperature_leakage_per_mm_k",
             "noise_tip_std_mm_per_pm",
+            "predicted_tip_std_mm_per_pm",
         ] {
             assert!(number(layout, key) >= 0.0, "{key}");
         }
@@ -241,6 +244,48 @@ fn three_cores_separate_temperature_two_do_not() {
     let per_dt = reference["temperature"].as_array().expect("per ΔT");
     assert_eq!(per_dt.len(), 2);
     assert_eq!(per_dt[1]["temperature_k"], -5.0);
+}
+
+#[test]
+fn monte_carlo_tip_spread_matches_the_linearised_prediction() {
+    let report = compare_json(&[
+        &repo("sensors/reference-cdm.yaml"),
+        &repo("sensors/three-fiber-120.yaml"),
+        "--cases",
+        "constant",
+        "--steps",
+        "3",
+        "--trials",
+        "100",
+        "--noise-pm",
+        "2,1",
+    ]);
+    for layout in report["layouts"].as_array().expect("layouts") {
+        let levels = layout["noise"].as_array().expect("per noise level");
+        assert_eq!(levels.len(), 2);
+        for level in levels {
+            // σ ≤ 2 pm is deep in the linear regime: the first-order spread is the true one
+            // (to ~0.5 % with 400 trials), and 100 trials at each of 3 frames estimate it
+            // to a few %.
+            let mc = number(level, "tip_std_mm_per_pm");
+            let predicted = number(level, "predicted_tip_std_mm_per_pm");
+            assert!(predicted > 0.0, "{level}");
+            assert!((mc / predicted - 1.0).abs() < 0.2, "{level}");
+            assert_eq!(level["frames"], 3);
+        }
+        // The headline is the largest over the levels; the case's spread is at the first.
+        let headline = number(layout, "predicted_tip_std_mm_per_pm");
+        let largest = levels
+            .iter()
+            .map(|l| number(l, "predicted_tip_std_mm_per_pm"))
+            .fold(0.0, f64::max);
+        assert_eq!(headline, largest);
+        let case = &layout["cases"][0];
+        assert_eq!(
+            number(case, "predicted_tip_noise_std_mm"),
+            number(&levels[0], "predicted_tip_std_mm")
+        );
+    }
 }
 
 #[test]

@@ -37,7 +37,12 @@
 //!   displacement from the straight tip divided by |ΔT|, likewise;
 //! - `noise_tip_std_mm_per_pm`: at each `--noise-pm` σ > 0 the tip spread above, RMS over
 //!   every frame of every case the layout carries, divided by σ; the largest over the σ
-//!   values (each is also listed under `noise`).
+//!   values (each is also listed under `noise`);
+//! - `predicted_tip_std_mm_per_pm`: the same from the linearised uncertainty
+//!   (`Engine::uncertainty`, `Spread::tip_std_mm`, also √ of the trace of the tip
+//!   covariance) at each noise-free frame of the same cases — **averaged (RMS) over the
+//!   suite's frames**, not at the straight pose — divided by σ, the largest over the σ
+//!   values. Per case, `predicted_tip_noise_std_mm` stands beside `tip_noise_std_mm`.
 //!
 //! JSON (`--format json`):
 //!
@@ -52,12 +57,14 @@
 //!       "worst_condition_number": 12.3, "us_per_frame": 4.1, "peak_strain_percent_of_limit": 61.0,
 //!       "temperature_leakage_per_mm_k": 8.5e-7, "temperature_tip_mm_per_k": 1e-9,
 //!       "temperature": [{ "temperature_k": 10.0, "curvature_per_mm_k": 8.5e-7, "tip_mm_per_k": 1e-9 }],
-//!       "noise_tip_std_mm_per_pm": 0.01,
-//!       "noise": [{ "noise_pm": 1.0, "tip_std_mm": 0.01, "tip_std_mm_per_pm": 0.01 }],
+//!       "noise_tip_std_mm_per_pm": 0.01, "predicted_tip_std_mm_per_pm": 0.01,
+//!       "noise": [{ "noise_pm": 1.0, "frames": 63, "tip_std_mm": 0.01, "tip_std_mm_per_pm": 0.01,
+//!                   "predicted_tip_std_mm": 0.01, "predicted_tip_std_mm_per_pm": 0.01 }],
 //!       "cases": [
 //!         { "case": "constant", "status": "ok", "frames": 7, "trials": 20,
 //!           "shape_mean_mm": …, "shape_max_mm": …, "tip_mean_mm": …, "tip_max_mm": …,
-//!           "tip_noise_std_mm": …, "strain_percent_of_limit": … },
+//!           "tip_noise_std_mm": …, "predicted_tip_noise_std_mm": …,
+//!           "strain_percent_of_limit": … },
 //!         { "case": "contact-distal", "status": "cannot carry: …", "shape_mean_mm": null, … }
 //!       ] }
 //!   ]
@@ -166,6 +173,9 @@ struct NoiseOut {
     frames: usize,
     tip_std_mm: Option<f64>,
     tip_std_mm_per_pm: Option<f64>,
+    /// The linearised prediction (`Engine::uncertainty`), RMS over the same frames.
+    predicted_tip_std_mm: Option<f64>,
+    predicted_tip_std_mm_per_pm: Option<f64>,
 }
 
 /// One layout × case.
@@ -180,6 +190,7 @@ struct CaseOut {
     tip_mean_mm: Option<f64>,
     tip_max_mm: Option<f64>,
     tip_noise_std_mm: Option<f64>,
+    predicted_tip_noise_std_mm: Option<f64>,
     strain_percent_of_limit: Option<f64>,
 }
 
@@ -206,6 +217,7 @@ struct LayoutOut {
     temperature_tip_mm_per_k: Option<f64>,
     temperature: Vec<TemperatureOut>,
     noise_tip_std_mm_per_pm: Option<f64>,
+    predicted_tip_std_mm_per_pm: Option<f64>,
     noise: Vec<NoiseOut>,
     cases: Vec<CaseOut>,
 }
@@ -356,8 +368,35 @@ fn engine_error(e: &FrameError, plan: &Plan) -> String {
 struct Tally {
     /// Wall time of every `reconstruct` call.
     times: Vec<Duration>,
-    /// Per noise level: Σ over frames of the tip variance, and the frame count.
-    noise: Vec<(f64, usize)>,
+    /// Per noise level, over the frames of the carried cases.
+    noise: Vec<NoiseSums>,
+}
+
+/// Σ over frames of the tip variance (Monte Carlo and predicted), and the frame counts.
+#[derive(Debug, Clone, Copy, Default)]
+struct NoiseSums {
+    variance: f64,
+    frames: usize,
+    predicted_variance: f64,
+    predicted_frames: usize,
+}
+
+impl NoiseSums {
+    fn add(&mut self, other: NoiseSums) {
+        self.variance += other.variance;
+        self.frames += other.frames;
+        self.predicted_variance += other.predicted_variance;
+        self.predicted_frames += other.predicted_frames;
+    }
+
+    /// RMS of the Monte-Carlo and of the predicted tip spreads, mm.
+    fn rms(&self) -> (Option<f64>, Option<f64>) {
+        let rms = |sum: f64, n: usize| (n > 0).then(|| (sum / n as f64).sqrt());
+        (
+            rms(self.variance, self.frames),
+            rms(self.predicted_variance, self.predicted_frames),
+        )
+    }
 }
 
 fn compare_layout(
@@ -369,7 +408,7 @@ fn compare_layout(
     let mut engine = Engine::new(bragg_compile::compile(sensor));
     let mut tally = Tally {
         times: Vec::new(),
-        noise: vec![(0.0, 0); request.noise_pm.len()],
+        noise: vec![NoiseSums::default(); request.noise_pm.len()],
     };
     let mut cases = Vec::with_capacity(request.cases.len());
     for case in &request.cases {
@@ -389,13 +428,19 @@ fn compare_layout(
         .noise_pm
         .iter()
         .zip(&tally.noise)
-        .map(|(&sigma, &(sum, frames))| {
-            let std = (sigma > 0.0 && frames > 0).then(|| (sum / frames as f64).sqrt());
+        .map(|(&sigma, sums)| {
+            let (std, predicted) = if sigma > 0.0 {
+                sums.rms()
+            } else {
+                (None, None)
+            };
             NoiseOut {
                 noise_pm: sigma,
-                frames,
+                frames: sums.frames,
                 tip_std_mm: std,
                 tip_std_mm_per_pm: std.map(|s| s / sigma),
+                predicted_tip_std_mm: predicted,
+                predicted_tip_std_mm_per_pm: predicted.map(|s| s / sigma),
             }
         })
         .collect();
@@ -428,6 +473,9 @@ fn compare_layout(
         temperature_tip_mm_per_k: largest(&mut temperature.iter().filter_map(|t| t.tip_mm_per_k)),
         temperature,
         noise_tip_std_mm_per_pm: largest(&mut noise.iter().filter_map(|n| n.tip_std_mm_per_pm)),
+        predicted_tip_std_mm_per_pm: largest(
+            &mut noise.iter().filter_map(|n| n.predicted_tip_std_mm_per_pm),
+        ),
         noise,
         cases,
     }
@@ -521,6 +569,7 @@ fn run_case(
         tip_mean_mm: None,
         tip_max_mm: None,
         tip_noise_std_mm: None,
+        predicted_tip_noise_std_mm: None,
         strain_percent_of_limit: None,
     };
     let cannot = |mut out: CaseOut, reason: String| {
@@ -614,8 +663,7 @@ fn run_case(
         .position(|&s| s == case)
         .unwrap_or(0) as u64;
     let mut metrics: Vec<FrameMetrics> = Vec::new();
-    let mut case_variance = (0.0, 0usize);
-    let mut noise_sums = vec![(0.0, 0usize); request.noise_pm.len()];
+    let mut noise_sums = vec![NoiseSums::default(); request.noise_pm.len()];
     let mut buffer = vec![0.0; plan.columns.len()];
     let mut tips = Vec::with_capacity(request.trials);
     for (level, &sigma) in request.noise_pm.iter().enumerate() {
@@ -659,13 +707,16 @@ fn run_case(
                 }
             }
             if sigma > 0.0 && trials >= 2 {
-                let variance = spread(&tips);
-                noise_sums[level].0 += variance;
-                noise_sums[level].1 += 1;
-                if level == 0 {
-                    case_variance.0 += variance;
-                    case_variance.1 += 1;
-                }
+                noise_sums[level].variance += spread(&tips);
+                noise_sums[level].frames += 1;
+            }
+            // The linearised prediction at the noise-free frame (not timed: it runs
+            // `reconstruct` itself, then the pipeline on dual numbers).
+            if sigma > 0.0
+                && let Ok(predicted) = engine.uncertainty(&sim.wavelengths_nm, sigma)
+            {
+                noise_sums[level].predicted_variance += predicted.tip_std_mm.powi(2);
+                noise_sums[level].predicted_frames += 1;
             }
         }
     }
@@ -674,12 +725,10 @@ fn run_case(
     out.shape_max_mm = Some(overall.shape_max_mm);
     out.tip_mean_mm = Some(overall.tip_mean_mm);
     out.tip_max_mm = Some(metrics.iter().map(|m| m.tip_mm).fold(0.0, f64::max));
-    out.tip_noise_std_mm =
-        (case_variance.1 > 0).then(|| (case_variance.0 / case_variance.1 as f64).sqrt());
+    (out.tip_noise_std_mm, out.predicted_tip_noise_std_mm) = noise_sums[0].rms();
     // Only a carried case counts toward the layout's noise figures.
-    for (total, (sum, count)) in tally.noise.iter_mut().zip(noise_sums) {
-        total.0 += sum;
-        total.1 += count;
+    for (total, sums) in tally.noise.iter_mut().zip(noise_sums) {
+        total.add(sums);
     }
     out
 }
@@ -758,29 +807,38 @@ fn markdown(report: &Report) -> String {
     let _ = writeln!(out, "## Layouts\n");
     let _ = writeln!(
         out,
-        "| layout | L (mm) | nodes / cores | strain-limit κ: sensor, manipulator (1/mm) | peak strain (% of limit) | worst cond. | µs / frame | temperature leakage (1/(mm·K)) | tip drift (mm/K) | tip std / σ (mm/pm) |"
+        "| layout | L (mm) | nodes / cores | strain-limit κ: sensor, manipulator (1/mm) | peak strain (% of limit) | worst cond. | µs / frame | temperature leakage (1/(mm·K)) | tip drift (mm/K) | tip std / σ: Monte Carlo (mm/pm) | predicted (mm/pm) |"
     );
     let _ = writeln!(
         out,
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
     );
     for (l, name) in layouts.iter().zip(&names) {
-        let noise: Vec<String> = l
-            .noise
-            .iter()
-            .filter_map(|n| {
-                n.tip_std_mm_per_pm.map(|v| {
-                    if l.noise.len() > 1 {
-                        format!("{} at {} pm", mm(v), n.noise_pm)
-                    } else {
-                        mm(v)
-                    }
+        // One figure per noise level above 0, labelled when there are several.
+        let per_level = |pick: fn(&NoiseOut) -> Option<f64>| -> String {
+            let levels = l.noise.iter().filter(|n| n.noise_pm > 0.0).count();
+            let cells: Vec<String> = l
+                .noise
+                .iter()
+                .filter_map(|n| {
+                    pick(n).map(|v| {
+                        if levels > 1 {
+                            format!("{} at {} pm", mm(v), n.noise_pm)
+                        } else {
+                            mm(v)
+                        }
+                    })
                 })
-            })
-            .collect();
+                .collect();
+            if cells.is_empty() {
+                "–".to_owned()
+            } else {
+                cells.join(", ")
+            }
+        };
         let _ = writeln!(
             out,
-            "| {} | {} | {} / {} | {:.4}, {:.4} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} / {} | {:.4}, {:.4} | {} | {} | {} | {} | {} | {} | {} |",
             cell_text(name),
             l.length_mm,
             l.nodes,
@@ -795,11 +853,8 @@ fn markdown(report: &Report) -> String {
                 .map_or_else(|| "–".to_owned(), |v| format!("{v:.2}")),
             sci(l.temperature_leakage_per_mm_k),
             sci(l.temperature_tip_mm_per_k),
-            if noise.is_empty() {
-                "–".to_owned()
-            } else {
-                noise.join(", ")
-            }
+            per_level(|n| n.tip_std_mm_per_pm),
+            per_level(|n| n.predicted_tip_std_mm_per_pm),
         );
     }
 
@@ -888,7 +943,10 @@ fn markdown(report: &Report) -> String {
             out,
             "- **tip std / σ**: at σ = {}, the Monte-Carlo standard deviation of the \
              reconstructed tip over {} trials (√ trace of its covariance), RMS over every \
-             frame of the cases the layout carries, divided by σ.",
+             frame of the cases the layout carries, divided by σ; **predicted**: the \
+             linearised spread (`Engine::uncertainty`, √ trace of the tip covariance) at \
+             each of the same noise-free frames, RMS over them (not at the straight pose), \
+             divided by σ.",
             noises.join(", "),
             s.trials
         );
@@ -917,6 +975,7 @@ fn csv_table(report: &Report) -> Result<String, Fatal> {
         "tip_mean_mm",
         "tip_max_mm",
         "tip_noise_std_mm",
+        "predicted_tip_noise_std_mm",
         "strain_percent_of_limit",
         "strain_limit_curvature_per_mm",
         "strain_limit_manipulator_curvature_per_mm",
@@ -925,6 +984,7 @@ fn csv_table(report: &Report) -> Result<String, Fatal> {
         "temperature_leakage_per_mm_k",
         "temperature_tip_mm_per_k",
         "noise_tip_std_mm_per_pm",
+        "predicted_tip_std_mm_per_pm",
     ])
     .map_err(fail)?;
     let num = |v: Option<f64>| v.map_or_else(String::new, |v| v.to_string());
@@ -943,6 +1003,7 @@ fn csv_table(report: &Report) -> Result<String, Fatal> {
                 num(c.tip_mean_mm),
                 num(c.tip_max_mm),
                 num(c.tip_noise_std_mm),
+                num(c.predicted_tip_noise_std_mm),
                 num(c.strain_percent_of_limit),
                 l.strain_limit_curvature_per_mm.to_string(),
                 l.strain_limit_manipulator_curvature_per_mm.to_string(),
@@ -951,6 +1012,7 @@ fn csv_table(report: &Report) -> Result<String, Fatal> {
                 num(l.temperature_leakage_per_mm_k),
                 num(l.temperature_tip_mm_per_k),
                 num(l.noise_tip_std_mm_per_pm),
+                num(l.predicted_tip_std_mm_per_pm),
             ])
             .map_err(fail)?;
         }
