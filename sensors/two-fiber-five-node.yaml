@@ -1,19 +1,21 @@
 # yaml-language-server: $schema=../schemas/sensor.schema.json
 #
 # A layout to compare with the reference: the same two-fiber sensing unit with five active
-# areas instead of three, spread evenly over the 35 mm flexible segment (centres 7 mm
-# apart, 3.5 mm from each end), so the curvature profile is sampled where the reference's
-# parabola has to extrapolate. Design values, uncalibrated.
+# areas instead of three, spread over the 35 mm flexible segment (centres 6.5 mm apart,
+# from 3 mm to 29 mm), so the curvature profile is sampled where the reference's parabola
+# has to extrapolate. The last node stays on the segment at the stated maximum curvature:
+# bent 90° toward the channel the sliding sensor covers the segment in only 31.15 mm.
+# Design values, uncalibrated.
 # §, eq. and Table numbers refer to the paper; "RM" to the project's reference model
 # (docs/reference-model.md), which fixes what the paper leaves open.
 name: two-fiber-five-node
 description: >-
   Two single-core fibers and a NiTi rod in a three-lumen polycarbonate tube, five active
-  areas 7 mm apart, in the reference 35 mm planar CDM; design values, uncalibrated.
+  areas 6.5 mm apart, in the reference 35 mm planar CDM; design values, uncalibrated.
 provenance:
   - "Geometry and materials: paper §II-B; lumen circle radius 0.100 mm (RM deviation D1)"
   - "Lever arms from the cross-section (design form); gains 1 and twist 0 (uncalibrated)"
-  - "Five nodes at 3.5, 10.5, 17.5, 24.5, 31.5 mm: a design choice, not from the paper"
+  - "Five nodes at 3, 9.5, 16, 22.5, 29 mm: a design choice, not from the paper"
   - "Reference wavelengths and K_T: not published; nominal values for simulation"
 sensor_length_mm: 70.0          # at least the CDM's overall length, 70 mm (§II-A)
 
@@ -90,34 +92,34 @@ fibers:
       - { node: aa4, reference_wavelength_nm: 1558.0, length_mm: 5.0 }
       - { node: aa5, reference_wavelength_nm: 1566.0, length_mm: 5.0 }
 
-# Five active areas 7 mm apart; lever arms from the cross-section (design form).
+# Five active areas 6.5 mm apart; lever arms from the cross-section (design form).
 nodes:
   - id: aa1
-    arc_position_mm: 3.5
+    arc_position_mm: 3.0
     lever_arms: { kind: cross_section }
     compensation:
       friction: { kind: none }
       twist_offset_deg: 0.0
   - id: aa2
-    arc_position_mm: 10.5
+    arc_position_mm: 9.5
     lever_arms: { kind: cross_section }
     compensation:
       friction: { kind: none }
       twist_offset_deg: 0.0
   - id: aa3
-    arc_position_mm: 17.5
+    arc_position_mm: 16.0
     lever_arms: { kind: cross_section }
     compensation:
       friction: { kind: none }
       twist_offset_deg: 0.0
   - id: aa4
-    arc_position_mm: 24.5
+    arc_position_mm: 22.5
     lever_arms: { kind: cross_section }
     compensation:
       friction: { kind: none }
       twist_offset_deg: 0.0
   - id: aa5
-    arc_position_mm: 31.5
+    arc_position_mm: 29.0
     lever_arms: { kind: cross_section }
     compensation:
       friction: { kind: none }

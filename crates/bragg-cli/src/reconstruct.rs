@@ -364,6 +364,8 @@ struct NodeOut<'a> {
     raw_direction_deg: f64,
     out_of_plane_per_mm: f64,
     temperature_term: f64,
+    /// False when a sliding mount pulled the node onto the straight shaft.
+    in_segment: bool,
 }
 
 #[derive(Serialize)]
@@ -440,6 +442,7 @@ fn write_json(
             raw_direction_deg: degrees(n.raw_direction_rad),
             out_of_plane_per_mm: n.curvature_vector[1] + 0.0,
             temperature_term: n.temperature_term + 0.0,
+            in_segment: n.in_segment,
         })
         .collect();
     let kt = plan.temperature_coefficient_per_k;

@@ -87,6 +87,11 @@ pub struct Plan {
     /// Row-major n×n: ∫₀^{s_j} k_ss(s) ds = Σ_i `arc_weights[j·n + i]`·k_i (reference-model
     /// step 9, for the chosen interpolation and extrapolation).
     pub arc_weights: Vec<f64>,
+    /// The same weights for the spline through only the first m nodes, m = 1..=n
+    /// (`prefix_weights[m − 1]`, row-major m×m): on a sliding mount the proximal nodes can
+    /// slide past the flexible segment onto the straight shaft, and then only the nodes
+    /// still on the segment describe it.
+    pub prefix_weights: Vec<Vec<f64>>,
     /// Planar or spatial.
     pub geometry: Geometry,
     /// Mount of the sensor.
@@ -250,7 +255,10 @@ pub fn compile(sensor: &Sensor) -> Plan {
         ModelExtrapolation::Constant => Extrapolation::Constant,
     };
     let arcs: Vec<f64> = nodes.iter().map(|n| n.arc_position_mm).collect();
-    let arc_weights = arc_weights(&arcs, interpolation, extrapolation);
+    let prefix_weights: Vec<Vec<f64>> = (1..=arcs.len())
+        .map(|m| arc_weights(&arcs[..m], interpolation, extrapolation))
+        .collect();
+    let arc_weights = prefix_weights.last().cloned().unwrap_or_default();
     let m = &sensor.manipulator;
     let geometry = match m.kind {
         ManipulatorKind::Planar => Geometry::Planar,
@@ -268,6 +276,7 @@ pub fn compile(sensor: &Sensor) -> Plan {
         plausible_relative_shift: plausible_relative_shift(sensor),
         nodes,
         arc_weights,
+        prefix_weights,
         geometry,
         mount: m.mount,
         length_mm: m.flexible_length_mm,

@@ -24,6 +24,11 @@ pub struct NodeState {
     /// Curvature vector of the manipulator centreline at the node, 1/mm (step 10); for
     /// planar manipulators the second component is 0 (out-of-plane stays out of the shape).
     pub cdm_curvature_vector: [f64; 2],
+    /// Is the node on the flexible segment? On a sliding mount a bend toward the channel
+    /// can pull proximal nodes onto the straight shaft; such a node keeps the s' < 0 that
+    /// placed it there (with the spline through all nodes) and its converted reading, and
+    /// takes no part in the profile.
+    pub in_segment: bool,
 }
 
 /// Per-frame diagnostics, apart from failure.
@@ -65,4 +70,6 @@ pub struct Frame {
     pub tip_angle_rad: f64,
     /// Diagnostics.
     pub diagnostics: FrameDiagnostics,
+    /// How many nodes (the first ones) are on the flexible segment and shape the profile.
+    pub active_nodes: usize,
 }

@@ -23,6 +23,8 @@ pub struct Engine {
     along: Vec<f64>,
     /// Node indices sorted by manipulator arc position.
     order: Vec<usize>,
+    /// Nodes still on the flexible segment this frame (a prefix of the node list).
+    active: usize,
     knots: Vec<f64>,
     values: Vec<f64>,
     values_z: Vec<f64>,
@@ -59,6 +61,7 @@ impl Engine {
             ratio: vec![0.0; columns],
             along: vec![0.0; n],
             order: (0..n).collect(),
+            active: n,
             knots: vec![0.0; n],
             values: vec![0.0; n],
             values_z: vec![0.0; n],
@@ -208,6 +211,7 @@ impl Engine {
                 sensor_arc_mm: node.arc_position_mm,
                 cdm_arc_mm: 0.0,
                 cdm_curvature_vector: [0.0; 2],
+                in_segment: true,
             };
             self.along[j] = match plan.geometry {
                 Geometry::Planar => k[0],
@@ -244,31 +248,54 @@ impl Engine {
                     offset_mm: d,
                 });
             }
-            let s = plan.nodes[j].arc_position_mm;
-            let s_cm = match plan.mount {
-                // s_cm,j = ∫₀^{s_j} (1 + d·k_ss) ds = s_j + d·Σᵢ W_ji·kᵢ (D3).
-                Mount::TipFixedSliding => {
-                    let w = &plan.arc_weights[j * n..(j + 1) * n];
-                    s + d * w.iter().zip(&self.along).map(|(w, k)| w * k).sum::<f64>()
-                }
-                Mount::Bonded => s,
-            };
-            let state = &mut self.frame.nodes[j];
-            state.cdm_arc_mm = plan.length_mm - s_cm;
+            let k = self.frame.nodes[j].curvature_vector;
             // Eq. (20) with κ·cos φ → the channel component: κ_cm = k / (1 + d·k).
-            let k = state.curvature_vector;
-            state.cdm_curvature_vector = match plan.geometry {
+            self.frame.nodes[j].cdm_curvature_vector = match plan.geometry {
                 Geometry::Planar => [k[0] / stretch, 0.0],
                 Geometry::Spatial { .. } => [k[0] / stretch, k[1] / stretch],
             };
+            self.frame.nodes[j].in_segment = true;
         }
+        // s_cm,j = ∫₀^{s_j} (1 + d·k_ss) ds = s_j + d·Σᵢ W_ji·kᵢ (D3), with the spline
+        // through the nodes still on the flexible segment: on a sliding mount a bend
+        // toward the channel pulls the proximal nodes past it onto the straight shaft,
+        // where they read nothing of the segment's shape.
+        let mut active = n;
+        loop {
+            let w = &plan.prefix_weights[active - 1];
+            for j in 0..active {
+                let s = plan.nodes[j].arc_position_mm;
+                let s_cm = match plan.mount {
+                    Mount::TipFixedSliding => {
+                        let row = &w[j * active..(j + 1) * active];
+                        s + d * row.iter().zip(&self.along).map(|(w, k)| w * k).sum::<f64>()
+                    }
+                    Mount::Bonded => s,
+                };
+                self.frame.nodes[j].cdm_arc_mm = plan.length_mm - s_cm;
+            }
+            if active > 1 && self.frame.nodes[active - 1].cdm_arc_mm < 0.0 {
+                // Off the segment: it keeps the s' < 0 that shows it (where it would sit if
+                // the segment went on) and its converted reading, and leaves the profile.
+                self.frame.nodes[active - 1].in_segment = false;
+                active -= 1;
+            } else {
+                break;
+            }
+        }
+        self.active = active;
+        self.frame.active_nodes = active;
         Ok(())
     }
 
     /// Step 11: the manipulator's curvature profile(s) through the nodes sorted by s'.
     fn fit_profiles(&mut self) -> Result<(), FrameError> {
         let nodes = &self.frame.nodes;
-        // Insertion sort: n is small and the order rarely changes between frames.
+        let active = self.active;
+        // Insertion sort of the nodes on the segment: n is small, the order is nearly
+        // sorted already (s' falls as s grows), and `order` keeps its capacity.
+        self.order.clear();
+        self.order.extend((0..active).rev());
         for i in 1..self.order.len() {
             let mut p = i;
             while p > 0 && nodes[self.order[p - 1]].cdm_arc_mm > nodes[self.order[p]].cdm_arc_mm {
@@ -285,15 +312,17 @@ impl Engine {
             }
         }
         let (kind, extrapolation) = (self.plan.interpolation, self.plan.extrapolation);
-        let fitted = self
-            .profile
-            .fit(kind, extrapolation, &self.knots, &self.values)
-            .is_ok();
+        let (knots, values, values_z) = (
+            &self.knots[..active],
+            &self.values[..active],
+            &self.values_z[..active],
+        );
+        let fitted = self.profile.fit(kind, extrapolation, knots, values).is_ok();
         let fitted_z = match self.plan.geometry {
             Geometry::Planar => true,
             Geometry::Spatial { .. } => self
                 .profile_z
-                .fit(kind, extrapolation, &self.knots, &self.values_z)
+                .fit(kind, extrapolation, knots, values_z)
                 .is_ok(),
         };
         if fitted && fitted_z {

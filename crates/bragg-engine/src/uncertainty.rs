@@ -170,6 +170,7 @@ impl Engine {
             self.reference_nm(),
             wavelengths_nm,
             GainSlope::Branch,
+            self.frame().active_nodes,
         )
     }
 
@@ -197,26 +198,29 @@ impl Engine {
             self.reference_nm(),
             wavelengths_nm,
             GainSlope::NoiseAveraged(sigma_nm),
+            self.frame().active_nodes,
         )?;
         Ok(jacobian.spread(sigma_nm))
     }
 }
 
 /// Steps 1–13 on duals, one chunk of columns at a time. The frame has passed
-/// `reconstruct`, so the checks there hold.
+/// `reconstruct`, so the checks there hold; `active` is how many nodes it found on the
+/// flexible segment (a locally constant choice, so its derivative is that of the branch).
 fn linearise(
     plan: &Plan,
     reference_nm: &[f64],
     wavelengths_nm: &[f64],
     slope: GainSlope,
+    active: usize,
 ) -> Result<Jacobian, FrameError> {
     // Gradient width: the column count rounded up to an even number (whole SIMD pairs),
     // chunks of eight beyond that.
     match plan.columns.len() {
-        0..=2 => linearise_in::<2>(plan, reference_nm, wavelengths_nm, slope),
-        3..=4 => linearise_in::<4>(plan, reference_nm, wavelengths_nm, slope),
-        5..=6 => linearise_in::<6>(plan, reference_nm, wavelengths_nm, slope),
-        _ => linearise_in::<8>(plan, reference_nm, wavelengths_nm, slope),
+        0..=2 => linearise_in::<2>(plan, reference_nm, wavelengths_nm, slope, active),
+        3..=4 => linearise_in::<4>(plan, reference_nm, wavelengths_nm, slope, active),
+        5..=6 => linearise_in::<6>(plan, reference_nm, wavelengths_nm, slope, active),
+        _ => linearise_in::<8>(plan, reference_nm, wavelengths_nm, slope, active),
     }
 }
 
@@ -225,12 +229,13 @@ fn linearise_in<const N: usize>(
     reference_nm: &[f64],
     wavelengths_nm: &[f64],
     slope: GainSlope,
+    active: usize,
 ) -> Result<Jacobian, FrameError> {
     let m = plan.columns.len();
     let mut jacobian = Jacobian::zeros(m, plan.samples);
     let mut work = Work::<N>::new(plan);
     for start in (0..m).step_by(N) {
-        work.run(plan, reference_nm, wavelengths_nm, start, slope)?;
+        work.run(plan, reference_nm, wavelengths_nm, start, slope, active)?;
         work.store(start, m, &mut jacobian);
     }
     Ok(jacobian)
@@ -292,6 +297,7 @@ impl<const N: usize> Work<N> {
         wavelengths_nm: &[f64],
         start: usize,
         slope: GainSlope,
+        active: usize,
     ) -> Result<(), FrameError> {
         // Step 1: Λ = (λ − λ₀)/λ₀, lane c − start seeded with ∂Λ_c/∂λ_c = 1/λ₀.
         for (c, r) in self.ratio.iter_mut().enumerate() {
@@ -347,17 +353,17 @@ impl<const N: usize> Work<N> {
                 } => k[0] * channel_cos + k[1] * channel_sin,
             };
         }
-        // Steps 9–10.
+        // Steps 9–10, over the nodes `reconstruct` found on the flexible segment.
         let d = plan.offset_mm;
-        let n = plan.nodes.len();
-        for j in 0..n {
+        let w = &plan.prefix_weights[active - 1];
+        for j in 0..active {
             let stretch = 1.0 + d * self.along[j];
             let s = plan.nodes[j].arc_position_mm;
             let s_cm = match plan.mount {
                 Mount::TipFixedSliding => {
-                    let w = &plan.arc_weights[j * n..(j + 1) * n];
+                    let row = &w[j * active..(j + 1) * active];
                     let mut sum = Dual::<N>::constant(0.0);
-                    for (w, k) in w.iter().zip(&self.along) {
+                    for (w, k) in row.iter().zip(&self.along) {
                         sum += *w * *k;
                     }
                     s + d * sum
@@ -373,6 +379,8 @@ impl<const N: usize> Work<N> {
         }
         // Step 11.
         let arc = &self.arc;
+        self.order.clear();
+        self.order.extend((0..active).rev());
         for i in 1..self.order.len() {
             let mut p = i;
             while p > 0 && arc[self.order[p - 1]].value > arc[self.order[p]].value {
@@ -389,12 +397,22 @@ impl<const N: usize> Work<N> {
         let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
         let fitted = self
             .profile
-            .fit(kind, extrapolation, &self.knots, &self.values)
+            .fit(
+                kind,
+                extrapolation,
+                &self.knots[..active],
+                &self.values[..active],
+            )
             .is_ok()
             && (!spatial
                 || self
                     .profile_z
-                    .fit(kind, extrapolation, &self.knots, &self.values_z)
+                    .fit(
+                        kind,
+                        extrapolation,
+                        &self.knots[..active],
+                        &self.values_z[..active],
+                    )
                     .is_ok());
         if !fitted {
             // `reconstruct` accepted the same knots and values; only a derivative that

@@ -883,6 +883,19 @@ impl Validator {
                     "move the cores closer to the neutral axis, or lower manipulator.max_curvature_per_mm",
                 );
             }
+            // Sliding mount: bent toward the channel at constant κ the sensor covers the
+            // segment in L·(1 − d·κ) of its own length; nodes beyond slide onto the shaft.
+            let covered = m.flexible_length_mm * (1.0 - m.channel_offset_mm * kappa);
+            if m.mount == Mount::TipFixedSliding && n.arc_position_mm > covered {
+                self.warn(
+                    format!("nodes[{j}].arc_position_mm"),
+                    format!(
+                        "node `{}` at {} mm slides off the flexible segment onto the straight shaft at the stated maximum curvature ({kappa} 1/mm toward the channel: the sensor covers the segment in {covered:.4} mm)",
+                        n.id, n.arc_position_mm
+                    ),
+                    "there it reads the shaft, not the segment, and the reconstruction leaves it out; place the node more distally to keep it on the segment",
+                );
+            }
         }
     }
 
