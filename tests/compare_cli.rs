@@ -165,12 +165,25 @@ fn json_contract_for_every_layout_and_case() {
             .map(|c| c["case"].as_str().expect("case name"))
             .collect();
         assert_eq!(case_names, ["constant", "contact-distal"]);
+        // The reference layouts carry both cases.
+        if layout["sensor"]
+            .as_str()
+            .is_some_and(|n| n.starts_with("reference"))
+        {
+            assert!(cases.iter().all(|c| c["status"] == "ok"), "{layout}");
+        }
         for case in cases {
             for key in CASE_KEYS {
                 assert!(case.get(key).is_some(), "case without `{key}`: {case}");
             }
-            assert_eq!(case["status"], "ok", "{case}");
             assert_eq!(case["frames"], 3);
+            let status = case["status"].as_str().expect("status");
+            if status != "ok" {
+                // The contract allows it (e.g. a node that slides off the segment).
+                assert!(status.starts_with("cannot carry: "), "{case}");
+                assert!(case["tip_mean_mm"].is_null(), "{case}");
+                continue;
+            }
             assert_eq!(case["trials"], 3);
             let (mean, max) = (number(case, "tip_mean_mm"), number(case, "tip_max_mm"));
             assert!(0.0 <= mean && mean <= max, "{case}");
