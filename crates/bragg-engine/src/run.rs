@@ -354,13 +354,16 @@ impl Engine {
         let base = jets[0].integral;
         let c2 = h * h / 12.0;
         let c4 = h * h * h * h / 720.0;
-        // f' and f''' of f = e^{iθ} as (re, im), from the jet and (cos θ, sin θ).
-        let ends = |j: &Jet, c: f64, s: f64| -> ((f64, f64), (f64, f64)) {
+        // The end corrections −h²/12·f' + h⁴/720·f''' = F·f with
+        // F = c4·(−3κκ') + i·(c4·(κ'' − κ³) − c2·κ): a factor known from the jet alone.
+        let factor = |j: &Jet| -> (f64, f64) {
             let k = j.value;
-            let (a, b) = (-3.0 * k * j.slope, j.curvature - k * k * k);
-            ((-k * s, k * c), (a * c - b * s, a * s + b * c))
+            (
+                -3.0 * c4 * k * j.slope,
+                c4 * (j.curvature - k * k * k) - c2 * k,
+            )
         };
-        let (d1_0, d3_0) = ends(&jets[0], 1.0, 0.0);
+        let (q0, p0) = factor(&jets[0]); // F_0·f_0 with f_0 = 1
         let (mut cos_t, mut sin_t) = (1.0_f64, 0.0_f64);
         // Running sums of f_k less half the first term; θ_0 = 0.
         let (mut sum_c, mut sum_s) = (0.5, 0.0);
@@ -375,9 +378,9 @@ impl Engine {
             (cos_t, sin_t) = (cos_t * c - sin_t * s, sin_t * c + cos_t * s);
             sum_c += cos_t;
             sum_s += sin_t;
-            let (d1, d3) = ends(jet, cos_t, sin_t);
-            let y = h * (sum_c - 0.5 * cos_t) - c2 * (d1.0 - d1_0.0) + c4 * (d3.0 - d3_0.0);
-            let x = h * (sum_s - 0.5 * sin_t) - c2 * (d1.1 - d1_0.1) + c4 * (d3.1 - d3_0.1);
+            let (q, p) = factor(jet);
+            let y = h * (sum_c - 0.5 * cos_t) + (q * cos_t - p * sin_t) - q0;
+            let x = h * (sum_s - 0.5 * sin_t) + (q * sin_t + p * cos_t) - p0;
             *point = [x, y, 0.0];
             tip = *point;
             theta_prev = theta_i;
