@@ -79,7 +79,7 @@ use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use bragg_engine::{Engine, FrameError, Plan};
+use bragg_engine::Engine;
 use bragg_model::Sensor;
 use bragg_sim::{ForwardOptions, FrameMetrics, Noise, Profile, Simulated, Temperature};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -349,21 +349,6 @@ fn progress_bar(len: u64) -> ProgressBar {
     bar
 }
 
-/// Why the engine rejected a frame, with the column or node named.
-fn engine_error(e: &FrameError, plan: &Plan) -> String {
-    match *e {
-        FrameError::Implausible { column, .. } | FrameError::NonFinite { column, .. } => format!(
-            "column `{}`: {e}",
-            plan.columns.get(column).map_or("?", String::as_str)
-        ),
-        FrameError::OffsetExceeded { node, .. } | FrameError::ArcOrder { node } => format!(
-            "node `{}`: {e}",
-            plan.nodes.get(node).map_or("?", |n| n.id.as_str())
-        ),
-        _ => e.to_string(),
-    }
-}
-
 /// Per-layout accumulators filled by the cases it carries.
 struct Tally {
     /// Wall time of every `reconstruct` call.
@@ -514,7 +499,10 @@ fn heated(engine: &mut Engine, sensor: &Sensor, dt: f64) -> TemperatureOut {
     };
     let plan = engine.plan().clone();
     match engine.reconstruct(&sim.wavelengths_nm) {
-        Err(e) => failed(format!("rejected: {}", engine_error(&e, &plan))),
+        Err(e) => failed(format!(
+            "rejected: {}",
+            crate::reconstruct::describe_frame_error(&e, &plan)
+        )),
         Ok(frame) => {
             let kappa = frame
                 .nodes
@@ -629,7 +617,7 @@ fn run_case(
                 if failure.is_none() {
                     failure = Some(format!(
                         "frame {i} (tip {angle:+.0}°) rejected: {}",
-                        engine_error(&e, &plan)
+                        crate::reconstruct::describe_frame_error(&e, &plan)
                     ));
                 }
             }
@@ -688,7 +676,7 @@ fn run_case(
                             out,
                             format!(
                                 "frame {i}, trial {trial} at σ = {sigma} pm rejected: {}",
-                                engine_error(&e, &plan)
+                                crate::reconstruct::describe_frame_error(&e, &plan)
                             ),
                         );
                     }

@@ -29,7 +29,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;
 
-use bragg_engine::{Engine, FrameError};
+use bragg_engine::Engine;
 use bragg_sim::FrameMetrics;
 use serde::{Deserialize, Serialize};
 
@@ -167,20 +167,6 @@ struct Report {
     overall: OverallOut,
 }
 
-fn engine_error(e: &FrameError, plan: &bragg_compile::Plan) -> String {
-    match *e {
-        FrameError::Implausible { column, .. } | FrameError::NonFinite { column, .. } => format!(
-            "column `{}`: {e}",
-            plan.columns.get(column).map_or("?", String::as_str)
-        ),
-        FrameError::OffsetExceeded { node, .. } | FrameError::ArcOrder { node } => format!(
-            "node `{}`: {e}",
-            plan.nodes.get(node).map_or("?", |n| n.id.as_str())
-        ),
-        _ => e.to_string(),
-    }
-}
-
 /// Run the command; returns the exit status.
 pub fn run(request: &Request) -> Result<u8, Fatal> {
     let plan = crate::load_plan(&request.sensor, None)?;
@@ -192,7 +178,7 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
             Fatal(format!(
                 "{}: {}",
                 path.display(),
-                engine_error(&e, engine.plan())
+                crate::reconstruct::describe_frame_error(&e, engine.plan())
             ))
         })?;
     }
@@ -238,7 +224,7 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
             .and_then(|()| {
                 engine
                     .reconstruct(&wavelengths)
-                    .map_err(|e| engine_error(&e, &plan))
+                    .map_err(|e| crate::reconstruct::describe_frame_error(&e, &plan))
             });
         match outcome {
             Ok(frame) => {

@@ -270,6 +270,12 @@ impl std::fmt::Display for FrameId {
     }
 }
 
+/// A rejected frame's reason in words, naming its column or node (shared by
+/// `reconstruct`, `evaluate` and `compare`).
+pub(crate) fn describe_frame_error(e: &FrameError, plan: &Plan) -> String {
+    frame_error(e, plan).0
+}
+
 fn frame_error(e: &FrameError, plan: &Plan) -> RowError {
     let name = |c: usize| plan.columns.get(c).map_or("?", String::as_str).to_owned();
     let node = |j: usize| plan.nodes.get(j).map_or("?", |n| n.id.as_str()).to_owned();
