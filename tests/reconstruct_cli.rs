@@ -1439,3 +1439,34 @@ fn reconstruct_output_of_the_fixture_frames() {
     records.iter_mut().for_each(round_floats);
     insta::assert_json_snapshot!("reconstruct-reference-cdm-fixture", records);
 }
+
+/// `-o FILE` is created only once the input proves usable: a bad header leaves no file
+/// behind, while a valid stream of zero frames leaves an empty one.
+#[test]
+fn output_file_appears_only_for_usable_input() {
+    let bad = write_file("bad-header.csv", b"bogus,header\n1,2\n");
+    let out = scratch("bad-header.jsonl");
+    let run = reconstruct(
+        &[
+            bad.to_str().expect("utf-8"),
+            "-o",
+            out.to_str().expect("utf-8"),
+        ],
+        b"",
+    );
+    assert_eq!(run.code, 1);
+    assert!(!out.exists(), "an unusable input must not leave {out:?}");
+
+    let empty = write_file("header-only.csv", format!("{HEADER}\n").as_bytes());
+    let out = scratch("header-only.jsonl");
+    let run = reconstruct(
+        &[
+            empty.to_str().expect("utf-8"),
+            "-o",
+            out.to_str().expect("utf-8"),
+        ],
+        b"",
+    );
+    assert_eq!(run.code, 0);
+    assert_eq!(std::fs::read(&out).expect("created").len(), 0);
+}

@@ -90,10 +90,11 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
     };
     let writer: Box<dyn Write> = match &request.output {
         None => Box::new(io::stdout().lock()),
-        Some(path) => Box::new(
-            File::create(path)
-                .map_err(|e| Fatal(format!("cannot write {}: {e}", path.display())))?,
-        ),
+        // Created on the first write, so an unusable input leaves no empty file behind.
+        Some(path) => Box::new(LazyFile {
+            path: path.clone(),
+            file: None,
+        }),
     };
     let source = if from_stdin {
         "<stdin>".to_owned()
@@ -112,6 +113,37 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         &source,
         request.uncertainty_pm,
     )
+}
+
+/// An output file created on its first write, so an unusable input leaves no empty file.
+struct LazyFile {
+    path: PathBuf,
+    file: Option<File>,
+}
+
+impl LazyFile {
+    fn file(&mut self) -> io::Result<&mut File> {
+        if self.file.is_none() {
+            let file = File::create(&self.path)
+                .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", self.path.display())))?;
+            self.file = Some(file);
+        }
+        self.file
+            .as_mut()
+            .ok_or_else(|| io::Error::other("output file not open"))
+    }
+}
+
+impl Write for LazyFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.file()?.write(buf)
+    }
+
+    /// Creates the file if nothing was written yet: a valid stream of zero frames still
+    /// leaves its (empty) output.
+    fn flush(&mut self) -> io::Result<()> {
+        self.file()?.flush()
+    }
 }
 
 /// Stream frames from `reader` to `writer`, with each frame's spread for noise σ =
