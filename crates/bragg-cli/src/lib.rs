@@ -31,12 +31,12 @@ pub const EXIT_INVALID: u8 = 1;
 /// Exit status: the command line was wrong (clap's own code for usage errors).
 pub const EXIT_USAGE: u8 = 2;
 
-/// Load, validate and compile a sensor description, rendering its diagnostics on stderr
-/// when it is invalid.
-pub fn load_plan(
+/// Load and validate a sensor description (with an optional sample-count override); an
+/// invalid one comes back as its rendered diagnostics.
+pub fn load_sensor(
     path: &std::path::Path,
     samples: Option<usize>,
-) -> Result<bragg_compile::Plan, reconstruct::Fatal> {
+) -> Result<bragg_model::Sensor, reconstruct::Fatal> {
     let checked = check::check_file(path);
     let color = std::io::stderr().is_terminal();
     match checked.result {
@@ -50,10 +50,18 @@ pub fn load_plan(
                 }
                 sensor.reconstruction.samples = n;
             }
-            Ok(bragg_compile::compile(&sensor))
+            Ok(sensor)
         }
         Err(_) => Err(reconstruct::Fatal(checked.text(color))),
     }
+}
+
+/// Load, validate and compile a sensor description ([`load_sensor`], then compile).
+pub fn load_plan(
+    path: &std::path::Path,
+    samples: Option<usize>,
+) -> Result<bragg_compile::Plan, reconstruct::Fatal> {
+    load_sensor(path, samples).map(|sensor| bragg_compile::compile(&sensor))
 }
 
 /// Parse the process arguments and run.
@@ -89,16 +97,12 @@ pub fn run(cli: Cli) -> u8 {
             }
             status
         }
-        Command::Compile { sensor, samples } => match load_plan(&sensor, samples) {
-            Ok(plan) => {
+        Command::Compile { sensor, samples } => {
+            report_fatal(load_plan(&sensor, samples).map(|plan| {
                 let _ = std::io::stdout().write_all(plan.describe().as_bytes());
                 EXIT_OK
-            }
-            Err(reconstruct::Fatal(message)) => {
-                eprint!("{message}");
-                EXIT_INVALID
-            }
-        },
+            }))
+        }
         Command::Reconstruct {
             sensor,
             frames,
@@ -121,18 +125,7 @@ pub fn run(cli: Cli) -> u8 {
                 output,
                 uncertainty_pm: uncertainty.then(|| noise_pm.unwrap_or(1.0)),
             };
-            match reconstruct::run(&request) {
-                Ok(status) => status,
-                Err(reconstruct::Fatal(message)) => {
-                    let message = message.trim_end();
-                    if message.contains('\n') {
-                        eprintln!("{message}");
-                    } else {
-                        eprintln!("error: {message}");
-                    }
-                    EXIT_INVALID
-                }
-            }
+            report_fatal(reconstruct::run(&request))
         }
         Command::Simulate {
             sensor,
@@ -244,19 +237,13 @@ pub fn run(cli: Cli) -> u8 {
                 }
                 Ok(text)
             });
-            match result {
-                Ok(text) => {
-                    let _ = std::io::stdout().write_all(text.as_bytes());
-                    if let Some(path) = &request.svg {
-                        eprintln!("wrote {}", path.display());
-                    }
-                    EXIT_OK
+            report_fatal(result.map(|text| {
+                let _ = std::io::stdout().write_all(text.as_bytes());
+                if let Some(path) = &request.svg {
+                    eprintln!("wrote {}", path.display());
                 }
-                Err(reconstruct::Fatal(message)) => {
-                    eprintln!("error: {message}");
-                    EXIT_INVALID
-                }
-            }
+                EXIT_OK
+            }))
         }
         Command::Bench {
             sensor,
@@ -265,17 +252,9 @@ pub fn run(cli: Cli) -> u8 {
             runs,
             format,
         } => {
-            let checked = check::check_file(&sensor);
-            let Ok(validated) = checked.result else {
-                eprint!("{}", checked.text(std::io::stderr().is_terminal()));
-                return EXIT_INVALID;
-            };
-            let mut model = validated.sensor;
-            if let Some(n) = samples {
-                model.reconstruction.samples = n;
-            }
-            match bench::run(&model, frames, runs) {
-                Ok(report) => {
+            let result =
+                load_sensor(&sensor, samples).and_then(|model| bench::run(&model, frames, runs));
+            report_fatal(result.map(|report| {
                     let text = match format {
                         Format::Json => serde_json::to_string(&report)
                             .unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}")),
@@ -291,12 +270,7 @@ pub fn run(cli: Cli) -> u8 {
                     };
                     println!("{text}");
                     EXIT_OK
-                }
-                Err(reconstruct::Fatal(message)) => {
-                    eprintln!("error: {message}");
-                    EXIT_INVALID
-                }
-            }
+            }))
         }
         Command::Schema { output } => {
             let schema = bragg_desc::schema_json();
