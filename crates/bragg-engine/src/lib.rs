@@ -20,6 +20,7 @@
 
 mod error;
 mod frame;
+mod planar;
 mod run;
 pub mod uncertainty;
 

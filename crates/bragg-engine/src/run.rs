@@ -4,10 +4,11 @@ use bragg_compile::Mount;
 use bragg_compile::{Geometry, Plan};
 use bragg_model::math::wrap_angle;
 use bragg_numeric::rotation::cis;
-use bragg_numeric::spline::{Jet, PiecewiseCubic};
+use bragg_numeric::spline::PiecewiseCubic;
 
 use crate::error::FrameError;
 use crate::frame::{Frame, FrameDiagnostics, NodeState};
+use crate::planar::{self, PlanarScratch};
 
 /// A compiled plan with the scratch space to run it. Create one per thread.
 #[derive(Debug, Clone)]
@@ -32,10 +33,8 @@ pub struct Engine {
     profile_z: PiecewiseCubic,
     /// The output grid refined by midpoints: s' = i·h/2, i = 0..2(N−1), ends exact.
     half_grid: Vec<f64>,
-    /// The output grid s' = i·h, i = 0..N−1, ends exact.
-    grid: Vec<f64>,
-    /// θ, κ_cm, κ_cm' and κ_cm'' on `grid` (planar).
-    jets: Vec<Jet>,
+    /// The planar walk's columns (θ, κ_cm, κ_cm', κ_cm'' on the padded grid).
+    planar: PlanarScratch,
     /// θ on `grid` (planar) or the first curvature integral on `half_grid` (spatial).
     theta: Vec<f64>,
     /// The second curvature integral on `half_grid` (spatial).
@@ -68,8 +67,7 @@ impl Engine {
             profile: PiecewiseCubic::with_capacity(n),
             profile_z: PiecewiseCubic::with_capacity(n),
             half_grid,
-            jets: vec![Jet::default(); grid.len()],
-            grid,
+            planar: PlanarScratch::new(&grid),
             theta: vec![0.0; points],
             theta_z: vec![0.0; points],
             frame: Frame {
@@ -344,51 +342,22 @@ impl Engine {
     /// f' = iκ·f,   f''' = (i(κ'' − κ³) − 3κκ')·f
     /// ```
     ///
-    /// whose error is O(h⁶) (≈1e-13 mm at the reference grid). e^{iθ} is carried from point
-    /// to point by multiplying with e^{iΔθ} (a three-term series for the small Δθ of a fine
-    /// grid), so a frame costs no trigonometric calls.
+    /// whose error is O(h⁶) (≈1e-13 mm at the reference grid). e^{iθ} is carried along the
+    /// grid by multiplying with e^{iΔθ} (a short series for the small Δθ of a fine grid),
+    /// so a frame costs no trigonometric calls; [`planar`] runs the walk eight points at a
+    /// time.
     fn integrate_planar(&mut self) {
         let h = self.plan.step_mm();
-        self.profile.jet_many(&self.grid, &mut self.jets);
-        let jets = &self.jets;
-        let base = jets[0].integral;
-        let c2 = h * h / 12.0;
-        let c4 = h * h * h * h / 720.0;
-        // The end corrections −h²/12·f' + h⁴/720·f''' = F·f with
-        // F = c4·(−3κκ') + i·(c4·(κ'' − κ³) − c2·κ): a factor known from the jet alone.
-        let factor = |j: &Jet| -> (f64, f64) {
-            let k = j.value;
-            (
-                -3.0 * c4 * k * j.slope,
-                c4 * (j.curvature - k * k * k) - c2 * k,
-            )
-        };
-        let (q0, p0) = factor(&jets[0]); // F_0·f_0 with f_0 = 1
-        let (mut cos_t, mut sin_t) = (1.0_f64, 0.0_f64);
-        // Running sums of f_k less half the first term; θ_0 = 0.
-        let (mut sum_c, mut sum_s) = (0.5, 0.0);
-        let mut theta_prev = 0.0;
-        let points = &mut self.frame.centerline;
-        points[0] = [0.0, 0.0, 0.0];
-        let mut tip = [0.0; 3];
-        for (i, point) in points.iter_mut().enumerate().skip(1) {
-            let jet = &jets[i];
-            let theta_i = jet.integral - base;
-            let (c, s) = cis(theta_i - theta_prev);
-            (cos_t, sin_t) = (cos_t * c - sin_t * s, sin_t * c + cos_t * s);
-            sum_c += cos_t;
-            sum_s += sin_t;
-            let (q, p) = factor(jet);
-            let y = h * (sum_c - 0.5 * cos_t) + (q * cos_t - p * sin_t) - q0;
-            let x = h * (sum_s - 0.5 * sin_t) + (q * sin_t + p * cos_t) - p0;
-            *point = [x, y, 0.0];
-            tip = *point;
-            theta_prev = theta_i;
-        }
+        let tip = planar::integrate(
+            &self.profile,
+            &mut self.planar,
+            h,
+            &mut self.frame.centerline,
+        );
         let frame = &mut self.frame;
-        frame.tip = tip;
-        frame.tip_tangent = [sin_t, cos_t, 0.0];
-        frame.tip_angle_rad = theta_prev;
+        frame.tip = frame.centerline[frame.centerline.len() - 1];
+        frame.tip_tangent = [tip.sin, tip.cos, 0.0];
+        frame.tip_angle_rad = tip.angle_rad;
     }
 
     /// Steps 12–13, spatial: a rotation-minimising (Bishop) frame (T, N₁, N₂) with

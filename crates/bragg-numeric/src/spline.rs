@@ -817,6 +817,105 @@ impl PiecewiseCubic {
         count
     }
 
+    /// [`jet_many`](Self::jet_many) into four columns (structure of arrays): the same
+    /// values, bit for bit, laid out so that a caller can load consecutive points as one
+    /// vector. Evaluates `min(xs.len(), column lengths)` points and returns that count.
+    ///
+    /// Each run of points in one piece is found first and then evaluated in a loop without
+    /// branches, which the compiler vectorises; `#[inline(always)]` lets a caller compiled
+    /// for wider vectors (a `#[target_feature]` function) get them here too.
+    #[inline(always)]
+    pub fn jet_columns(&self, xs: &[f64], out: JetColumns<'_>) -> usize {
+        let JetColumns {
+            integral,
+            value,
+            slope,
+            curvature,
+        } = out;
+        let count = xs
+            .len()
+            .min(integral.len())
+            .min(value.len())
+            .min(slope.len())
+            .min(curvature.len());
+        let xs = &xs[..count];
+        let (integral, value, slope, curvature) = (
+            &mut integral[..count],
+            &mut value[..count],
+            &mut slope[..count],
+            &mut curvature[..count],
+        );
+        let (outer_left, outer_right) = match self.extrapolation {
+            Extrapolation::Extend => (f64::NEG_INFINITY, f64::INFINITY),
+            Extrapolation::Constant => (self.x_first, self.x_last.next_up()),
+        };
+        let last = self.pieces - 1;
+        let mut piece = 0;
+        let mut j = 0;
+        while j < count {
+            let x = xs[j];
+            if let Some(held) = self.held(x) {
+                let (a, v) = match held {
+                    Held::Below => (self.y_first * (x - self.x_first), self.y_first),
+                    Held::Above => (
+                        self.integral_last + self.y_last * (x - self.x_last),
+                        self.y_last,
+                    ),
+                };
+                (integral[j], value[j], slope[j], curvature[j]) = (a, v, 0.0, 0.0);
+                j += 1;
+                continue;
+            }
+            piece = self.locate_from(x, piece);
+            let left = if piece == 0 {
+                outer_left
+            } else {
+                self.knots[piece]
+            };
+            let right = if piece == last {
+                outer_right
+            } else {
+                self.knots[piece + 1]
+            };
+            // The run: x itself (which may be NaN, then outside every piece: evaluated
+            // here, once) and the points after it that stay in the piece.
+            let inside = |x: f64| x >= left && x < right;
+            let mut end = j + 1;
+            // Eight points at a time without branches (the common case: a sorted grid far
+            // denser than the knots), then one by one.
+            while let Some(chunk) = xs[end..].first_chunk::<8>() {
+                if chunk.iter().fold(true, |all, &x| all & inside(x)) {
+                    end += 8;
+                } else {
+                    break;
+                }
+            }
+            while end < count && inside(xs[end]) {
+                end += 1;
+            }
+            let base = self.knots[piece];
+            let [c0, c1, c2, c3] = self.coeffs[piece];
+            let p = self.primitives[piece];
+            let (d2, d3, e3) = (2.0 * c2, 3.0 * c3, 6.0 * c3);
+            let run = j..end;
+            for ((((&x, a), v), s), c) in xs[run.clone()]
+                .iter()
+                .zip(&mut integral[run.clone()])
+                .zip(&mut value[run.clone()])
+                .zip(&mut slope[run.clone()])
+                .zip(&mut curvature[run])
+            {
+                let t = x - base;
+                *a = p[0] + t * (p[1] + t * (p[2] + t * (p[3] + t * p[4])));
+                *v = c0 + t * (c1 + t * (c2 + t * c3));
+                *s = c1 + t * (d2 + t * d3);
+                *c = d2 + t * e3;
+            }
+            j = end;
+        }
+        count
+    }
+
     /// The loop of the `*_many` methods: p (or A when `ANTIDERIVATIVE`) at each x.
     ///
     /// Locates x's piece (or the held region), then runs a tight inner loop over the
@@ -911,6 +1010,19 @@ pub struct Jet {
     pub slope: f64,
     /// p''(x).
     pub curvature: f64,
+}
+
+/// Four output columns for [`PiecewiseCubic::jet_columns`]: A(x), p(x), p'(x), p''(x).
+#[derive(Debug)]
+pub struct JetColumns<'a> {
+    /// A(x) = ∫_{x_0}^{x} p.
+    pub integral: &'a mut [f64],
+    /// p(x).
+    pub value: &'a mut [f64],
+    /// p'(x).
+    pub slope: &'a mut [f64],
+    /// p''(x).
+    pub curvature: &'a mut [f64],
 }
 
 /// Which end value [`Extrapolation::Constant`] holds.

@@ -804,3 +804,48 @@ fn jet_many_equals_the_single_point_methods() {
         }
     }
 }
+
+#[test]
+fn jet_columns_equal_jet_many_bit_for_bit() {
+    let x = [0.0, 1.0, 2.5, 3.0, 4.5];
+    let y = [0.3, -1.0, 0.7, 2.0, -0.4];
+    // Sorted, unsorted (a jump back), repeated points, a NaN and points on the knots.
+    let mut xs: Vec<f64> = (0..200).map(|i| -2.0 + 0.045 * i as f64).collect();
+    xs.extend([1.0, 2.5, 2.5, -0.5, f64::NAN, 4.5, 7.0, 0.0]);
+    for kind in [
+        SplineKind::NotAKnot,
+        SplineKind::Natural,
+        SplineKind::Linear,
+    ] {
+        for extrapolation in [Extrapolation::Extend, Extrapolation::Constant] {
+            let mut s = PiecewiseCubic::with_capacity(8);
+            s.fit(kind, extrapolation, &x, &y).expect("fit");
+            let mut jets = vec![Jet::default(); xs.len()];
+            s.jet_many(&xs, &mut jets);
+            let n = xs.len();
+            let (mut a, mut v, mut d, mut c) =
+                (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let columns = JetColumns {
+                integral: &mut a,
+                value: &mut v,
+                slope: &mut d,
+                curvature: &mut c,
+            };
+            assert_eq!(s.jet_columns(&xs, columns), n);
+            for (i, j) in jets.iter().enumerate() {
+                let got = [a[i], v[i], d[i], c[i]].map(f64::to_bits);
+                let want = [j.integral, j.value, j.slope, j.curvature].map(f64::to_bits);
+                assert_eq!(got, want, "{kind:?} {extrapolation:?} x = {}", xs[i]);
+            }
+            // A short column bounds the count.
+            let mut short = [0.0; 3];
+            let columns = JetColumns {
+                integral: &mut a,
+                value: &mut v,
+                slope: &mut short,
+                curvature: &mut c,
+            };
+            assert_eq!(s.jet_columns(&xs, columns), 3);
+        }
+    }
+}

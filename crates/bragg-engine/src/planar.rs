@@ -1,0 +1,682 @@
+//! Steps 12–13 for a planar manipulator, eight grid points at a time.
+//!
+//! The centreline is the Euler–Maclaurin corrected trapezoidal rule on f = e^{iθ}
+//! (see [`Engine`](crate::Engine)'s planar integration). Carried point by point, its
+//! e^{iθ} update and running sum form one chain of dependent multiplications — a latency
+//! bound of about 8 cycles per point however wide the machine. Here the grid points
+//! 1, 2, …, N−1 are taken in groups of [`LANES`]: lane l of group g is point 1 + 8g + l.
+//!
+//! - e^{iθ} is advanced per lane by e^{i(θ_i − θ_{i−8})}, eight independent chains, with
+//!   a four-term series for the (still small) eight-step angle;
+//! - the running sum Σ f_k is an in-group prefix sum plus a carry;
+//! - everything else is elementwise.
+//!
+//! The walk is written once, generic over [`Lanes`]: eight `f64` lanes with the handful
+//! of operations it needs. [`Portable`] holds them in `[f64; 8]` and leaves vectorising
+//! to the compiler (built for AVX2 and for the baseline); [`avx512::Avx512`] holds them
+//! in one AVX-512 register. The fastest the processor has is chosen at run time. No
+//! fused multiply-adds are used and every operation is the same IEEE operation in each
+//! implementation, so all of them give bit-identical results (tested): a frame's numbers
+//! do not depend on the machine.
+
+use bragg_numeric::rotation::{SMALL_ANGLE, cis};
+use bragg_numeric::spline::{JetColumns, PiecewiseCubic};
+
+/// Grid points per group.
+pub(crate) const LANES: usize = 8;
+
+/// |δ| up to which the four-term series is used: at 1/16 the first omitted terms are
+/// δ¹⁰/10! ≈ 2.5e-19 (cosine) and δ¹¹/11! ≈ 7.1e-22 (sine), far below one rounding.
+/// Eight steps of the reference grid turn by at most ≈ 0.04 rad.
+const SERIES_LIMIT: f64 = 1.0 / 16.0;
+
+// Taylor coefficients (−1)^k/(2k)! and (−1)^k/(2k+1)!, each a correctly rounded division.
+const C2: f64 = -1.0 / 2.0;
+const C4: f64 = 1.0 / 24.0;
+const C6: f64 = -1.0 / 720.0;
+const C8: f64 = 1.0 / 40_320.0;
+const S3: f64 = -1.0 / 6.0;
+const S5: f64 = 1.0 / 120.0;
+const S7: f64 = -1.0 / 5_040.0;
+const S9: f64 = 1.0 / 362_880.0;
+const C10: f64 = -1.0 / 3_628_800.0;
+const C12: f64 = 1.0 / 479_001_600.0;
+const S11: f64 = -1.0 / 39_916_800.0;
+const S13: f64 = 1.0 / 6_227_020_800.0;
+
+type V = [f64; LANES];
+
+/// The planar integration's scratch: the spline's jet on the output grid in columns, the
+/// grid padded with copies of its last point to a whole number of groups.
+#[derive(Debug, Clone)]
+pub(crate) struct PlanarScratch {
+    grid: Vec<f64>,
+    integral: Vec<f64>,
+    value: Vec<f64>,
+    slope: Vec<f64>,
+    curvature: Vec<f64>,
+}
+
+impl PlanarScratch {
+    /// Scratch for the output grid `grid` (N ≥ 2 points).
+    pub(crate) fn new(grid: &[f64]) -> PlanarScratch {
+        let groups = (grid.len() - 1).div_ceil(LANES);
+        let padded = 1 + groups * LANES;
+        let last = grid[grid.len() - 1];
+        let mut g = grid.to_vec();
+        g.resize(padded, last);
+        PlanarScratch {
+            grid: g,
+            integral: vec![0.0; padded],
+            value: vec![0.0; padded],
+            slope: vec![0.0; padded],
+            curvature: vec![0.0; padded],
+        }
+    }
+}
+
+/// The end of the planar walk: the tip's direction e^{iθ} and angle θ.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PlanarTip {
+    pub cos: f64,
+    pub sin: f64,
+    pub angle_rad: f64,
+}
+
+/// Fill `points` (the N grid points) from the profile κ(s'), grid step `h`.
+pub(crate) fn integrate(
+    profile: &PiecewiseCubic,
+    scratch: &mut PlanarScratch,
+    h: f64,
+    points: &mut [[f64; 3]],
+) -> PlanarTip {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if let Some(simd) = avx512::Avx512::detect() {
+            return simd.run(profile, scratch, h, points);
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return portable_avx2(profile, scratch, h, points);
+        }
+    }
+    walk(Portable, profile, scratch, h, points)
+}
+
+/// The portable walk compiled for AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+fn portable_avx2(
+    profile: &PiecewiseCubic,
+    scratch: &mut PlanarScratch,
+    h: f64,
+    points: &mut [[f64; 3]],
+) -> PlanarTip {
+    #[target_feature(enable = "avx2,fma")]
+    fn run(p: &PiecewiseCubic, s: &mut PlanarScratch, h: f64, out: &mut [[f64; 3]]) -> PlanarTip {
+        walk(Portable, p, s, h, out)
+    }
+    // SAFETY: only called after `is_x86_feature_detected!` found AVX2 and FMA, so the
+    // processor executes every instruction `run` may contain.
+    unsafe { run(profile, scratch, h, points) }
+}
+
+/// Eight `f64` lanes and the operations the walk needs. Each is one IEEE operation per
+/// lane (or a fixed sequence of them), the same in every implementation.
+pub(crate) trait Lanes: Copy {
+    type V: Copy;
+    fn splat(self, x: f64) -> Self::V;
+    fn load(self, a: &[f64; LANES]) -> Self::V;
+    fn store(self, v: Self::V) -> [f64; LANES];
+    fn sub(self, a: Self::V, b: Self::V) -> Self::V;
+    fn mul(self, a: Self::V, b: Self::V) -> Self::V;
+    /// a·b + c with one rounding.
+    fn fma(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
+    /// a·b − c with one rounding.
+    fn fms(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
+    /// carry + (v_0, v_0 + v_1, …) by the three shift-and-add steps of [`prefix`].
+    fn prefix(self, v: Self::V, carry: Self::V) -> Self::V;
+    /// Lane 7 in every lane.
+    fn last(self, v: Self::V) -> Self::V;
+    /// Whether every lane is ≤ `limit` (false for NaN).
+    fn all_le(self, v: Self::V, limit: f64) -> bool;
+    /// The points [x_l, y_l, 0].
+    fn points(self, x: Self::V, y: Self::V, out: &mut [[f64; 3]; LANES]);
+}
+
+/// [`Lanes`] as plain arrays, for the compiler to vectorise.
+#[derive(Clone, Copy)]
+pub(crate) struct Portable;
+
+impl Lanes for Portable {
+    type V = V;
+    #[inline(always)]
+    fn splat(self, x: f64) -> V {
+        [x; LANES]
+    }
+    #[inline(always)]
+    fn load(self, a: &[f64; LANES]) -> V {
+        *a
+    }
+    #[inline(always)]
+    fn store(self, v: V) -> [f64; LANES] {
+        v
+    }
+    #[inline(always)]
+    fn sub(self, a: V, b: V) -> V {
+        lanes(|l| a[l] - b[l])
+    }
+    #[inline(always)]
+    fn mul(self, a: V, b: V) -> V {
+        lanes(|l| a[l] * b[l])
+    }
+    #[inline(always)]
+    fn fma(self, a: V, b: V, c: V) -> V {
+        lanes(|l| a[l].mul_add(b[l], c[l]))
+    }
+    #[inline(always)]
+    fn fms(self, a: V, b: V, c: V) -> V {
+        lanes(|l| a[l].mul_add(b[l], -c[l]))
+    }
+    #[inline(always)]
+    fn prefix(self, v: V, carry: V) -> V {
+        let s4 = prefix(v);
+        lanes(|l| carry[l] + s4[l])
+    }
+    #[inline(always)]
+    fn last(self, v: V) -> V {
+        [v[LANES - 1]; LANES]
+    }
+    #[inline(always)]
+    fn all_le(self, v: V, limit: f64) -> bool {
+        v.iter().fold(true, |all, &x| all & (x <= limit))
+    }
+    #[inline(always)]
+    fn points(self, x: V, y: V, out: &mut [[f64; 3]; LANES]) {
+        *out = std::array::from_fn(|l| [x[l], y[l], 0.0]);
+    }
+}
+
+#[inline(always)]
+fn lanes(f: impl FnMut(usize) -> f64) -> V {
+    std::array::from_fn(f)
+}
+
+/// The in-group inclusive prefix sum v_0, v_0 + v_1, …: three steps, each adding the
+/// lanes 1, 2 or 4 below (a fixed order, so every implementation rounds alike).
+#[inline(always)]
+fn prefix(v: V) -> V {
+    let s1 = lanes(|l| if l >= 1 { v[l] + v[l - 1] } else { v[l] });
+    let s2 = lanes(|l| if l >= 2 { s1[l] + s1[l - 2] } else { s1[l] });
+    lanes(|l| if l >= 4 { s2[l] + s2[l - 4] } else { s2[l] })
+}
+
+/// (cos δ, sin δ) per lane: the four-term series when every |δ| ≤ [`SERIES_LIMIT`], the
+/// six-term one of [`cis`] when every |δ| ≤ [`SMALL_ANGLE`] (coarse grids), otherwise
+/// [`cis`] lane by lane.
+#[inline(always)]
+fn cis_lanes<L: Lanes>(simd: L, delta: L::V) -> (L::V, L::V) {
+    let (fma, c) = (|a, b, d| simd.fma(a, b, d), |x| simd.splat(x));
+    let z = simd.mul(delta, delta);
+    // Horner in z from the highest coefficient down, then 1 + z·(…) and δ + δ·z·(…).
+    let finish = |pc, ps| (fma(z, pc, c(1.0)), fma(delta, simd.mul(z, ps), delta));
+    if simd.all_le(z, SERIES_LIMIT * SERIES_LIMIT) {
+        let pc = fma(z, fma(z, fma(z, c(C8), c(C6)), c(C4)), c(C2));
+        let ps = fma(z, fma(z, fma(z, c(S9), c(S7)), c(S5)), c(S3));
+        finish(pc, ps)
+    } else if simd.all_le(z, SMALL_ANGLE * SMALL_ANGLE) {
+        let pc = fma(z, fma(z, c(C12), c(C10)), c(C8));
+        let pc = fma(z, fma(z, fma(z, pc, c(C6)), c(C4)), c(C2));
+        let ps = fma(z, fma(z, c(S13), c(S11)), c(S9));
+        let ps = fma(z, fma(z, fma(z, ps, c(S7)), c(S5)), c(S3));
+        finish(pc, ps)
+    } else {
+        let (cc, ss) = cis_each(&simd.store(delta));
+        (simd.load(&cc), simd.load(&ss))
+    }
+}
+
+/// [`cis`] lane by lane: steps too large for either series.
+#[cold]
+#[inline(never)]
+fn cis_each(delta: &V) -> (V, V) {
+    let mut c = [0.0; LANES];
+    let mut s = [0.0; LANES];
+    for ((c, s), &d) in c.iter_mut().zip(&mut s).zip(delta) {
+        (*c, *s) = cis(d);
+    }
+    (c, s)
+}
+
+/// The walk itself; see the module documentation.
+#[inline(always)]
+fn walk<L: Lanes>(
+    simd: L,
+    profile: &PiecewiseCubic,
+    scratch: &mut PlanarScratch,
+    h: f64,
+    points: &mut [[f64; 3]],
+) -> PlanarTip {
+    let n = points.len();
+    let PlanarScratch {
+        grid,
+        integral,
+        value,
+        slope,
+        curvature,
+    } = scratch;
+    profile.jet_columns(
+        grid,
+        JetColumns {
+            integral,
+            value,
+            slope,
+            curvature,
+        },
+    );
+    let (sub, mul, c) = (
+        |a, b| simd.sub(a, b),
+        |a, b| simd.mul(a, b),
+        |x| simd.splat(x),
+    );
+    let (fma, fms) = (|a, b, d| simd.fma(a, b, d), |a, b, d| simd.fms(a, b, d));
+    let c2 = h * h / 12.0;
+    let c4 = h * h * h * h / 720.0;
+    let m3c4 = -3.0 * c4;
+    // The end corrections −h²/12·f' + h⁴/720·f''' = F·f with
+    // F = c4·(−3κκ') + i·(c4·(κ'' − κ³) − c2·κ).
+    let base = integral[0];
+    let (k, k1, k2) = (value[0], slope[0], curvature[0]);
+    let q0 = m3c4 * k * k1;
+    let p0 = c4 * (k2 - k * k * k) - c2 * k;
+    points[0] = [0.0, 0.0, 0.0];
+
+    // f = e^{iθ} at the previous group's points (at the start: θ = 0 in every lane, so
+    // the first group's "step" is its own angle).
+    let (mut fc, mut fs) = (c(1.0), c(0.0));
+    let mut theta_prev = c(0.0);
+    // Σ_{k ≤ i} f_k less half of f_0 = 1, in every lane.
+    let (mut carry_c, mut carry_s) = (c(0.5), c(0.0));
+    // Points 1.. in groups; the columns are padded to whole groups, the points are not.
+    let (ia, _) = integral[1..].as_chunks::<LANES>();
+    let (va, _) = value[1..].as_chunks::<LANES>();
+    let (sa, _) = slope[1..].as_chunks::<LANES>();
+    let (ca, _) = curvature[1..].as_chunks::<LANES>();
+    let (full, rest) = points[1..].as_chunks_mut::<LANES>();
+    let mut full = full.iter_mut();
+    let mut tip = [0.0; 3];
+    for (((a, k), k1), k2) in ia.iter().zip(va).zip(sa).zip(ca) {
+        let theta = sub(simd.load(a), c(base));
+        let (cc, ss) = cis_lanes(simd, sub(theta, theta_prev));
+        (fc, fs) = (fms(fc, cc, mul(fs, ss)), fma(fs, cc, mul(fc, ss)));
+        let sum_c = simd.prefix(fc, carry_c);
+        let sum_s = simd.prefix(fs, carry_s);
+        (carry_c, carry_s) = (simd.last(sum_c), simd.last(sum_s));
+        let (k, k1, k2) = (simd.load(k), simd.load(k1), simd.load(k2));
+        // F = q + i·p; y + i·x = h·(Σf − f/2) + F·f − F_0.
+        let q = mul(mul(c(m3c4), k), k1);
+        let p = fms(c(c4), sub(k2, mul(mul(k, k), k)), mul(c(c2), k));
+        let y = fms(q, fc, fma(p, fs, c(q0)));
+        let y = fma(c(h), fma(c(-0.5), fc, sum_c), y);
+        let x = fma(q, fs, fms(p, fc, c(p0)));
+        let x = fma(c(h), fma(c(-0.5), fs, sum_s), x);
+        match full.next() {
+            Some(out) => {
+                simd.points(x, y, out);
+                tip = out[LANES - 1];
+            }
+            None => {
+                let (x, y) = (simd.store(x), simd.store(y));
+                for (l, point) in rest.iter_mut().enumerate() {
+                    *point = [x[l], y[l], 0.0];
+                    tip = *point;
+                }
+            }
+        }
+        theta_prev = theta;
+    }
+    debug_assert_eq!(tip, points[n - 1]);
+    // The tip is point N − 1: lane (N − 2) mod 8 of the last group.
+    let l = (n - 2) % LANES;
+    let (fc, fs, theta) = (simd.store(fc), simd.store(fs), simd.store(theta_prev));
+    PlanarTip {
+        cos: fc[l],
+        sin: fs[l],
+        angle_rad: theta[l],
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod avx512 {
+    //! [`Lanes`] in one AVX-512 register.
+
+    use std::arch::x86_64::*;
+
+    use super::{LANES, Lanes, PiecewiseCubic, PlanarScratch, PlanarTip, walk};
+
+    /// Proof that the processor has AVX-512F: made only by [`detect`](Self::detect),
+    /// which is what makes the intrinsics below sound to call.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx512(());
+
+    impl Avx512 {
+        pub(crate) fn detect() -> Option<Avx512> {
+            std::arch::is_x86_feature_detected!("avx512f").then_some(Avx512(()))
+        }
+
+        /// The walk, compiled for AVX-512.
+        pub(crate) fn run(
+            self,
+            profile: &PiecewiseCubic,
+            scratch: &mut PlanarScratch,
+            h: f64,
+            points: &mut [[f64; 3]],
+        ) -> PlanarTip {
+            #[target_feature(enable = "avx512f")]
+            fn run(
+                simd: Avx512,
+                p: &PiecewiseCubic,
+                s: &mut PlanarScratch,
+                h: f64,
+                out: &mut [[f64; 3]],
+            ) -> PlanarTip {
+                walk(simd, p, s, h, out)
+            }
+            // SAFETY: `self` exists, so the processor has AVX-512F.
+            unsafe { run(self, profile, scratch, h, points) }
+        }
+    }
+
+    /// Lane indices as a vector.
+    #[inline(always)]
+    fn indices(i: [i64; LANES]) -> __m512i {
+        // SAFETY: AVX-512F is present (an `Avx512` exists wherever this is called); `i`
+        // holds the eight values read.
+        unsafe { _mm512_loadu_epi64(i.as_ptr()) }
+    }
+
+    // SAFETY (every `unsafe` below): an `Avx512` exists only when the processor has
+    // AVX-512F; loads and stores read and write exactly the eight (or 24) `f64` of the
+    // array they are given.
+    impl Lanes for Avx512 {
+        type V = __m512d;
+        #[inline(always)]
+        fn splat(self, x: f64) -> __m512d {
+            unsafe { _mm512_set1_pd(x) }
+        }
+        #[inline(always)]
+        fn load(self, a: &[f64; LANES]) -> __m512d {
+            unsafe { _mm512_loadu_pd(a.as_ptr()) }
+        }
+        #[inline(always)]
+        fn store(self, v: __m512d) -> [f64; LANES] {
+            let mut a = [0.0; LANES];
+            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), v) };
+            a
+        }
+        #[inline(always)]
+        fn sub(self, a: __m512d, b: __m512d) -> __m512d {
+            unsafe { _mm512_sub_pd(a, b) }
+        }
+        #[inline(always)]
+        fn mul(self, a: __m512d, b: __m512d) -> __m512d {
+            unsafe { _mm512_mul_pd(a, b) }
+        }
+        #[inline(always)]
+        fn fma(self, a: __m512d, b: __m512d, c: __m512d) -> __m512d {
+            unsafe { _mm512_fmadd_pd(a, b, c) }
+        }
+        #[inline(always)]
+        fn fms(self, a: __m512d, b: __m512d, c: __m512d) -> __m512d {
+            unsafe { _mm512_fmsub_pd(a, b, c) }
+        }
+        #[inline(always)]
+        fn prefix(self, v: __m512d, carry: __m512d) -> __m512d {
+            // Lane l ≥ k adds lane l − k; the lanes below k keep their value (as `prefix`).
+            unsafe {
+                let up1 = _mm512_permutexvar_pd(indices([0, 0, 1, 2, 3, 4, 5, 6]), v);
+                let s1 = _mm512_mask_add_pd(v, 0b1111_1110, v, up1);
+                let up2 = _mm512_permutexvar_pd(indices([0, 0, 0, 1, 2, 3, 4, 5]), s1);
+                let s2 = _mm512_mask_add_pd(s1, 0b1111_1100, s1, up2);
+                let up4 = _mm512_permutexvar_pd(indices([0, 0, 0, 0, 0, 1, 2, 3]), s2);
+                let s4 = _mm512_mask_add_pd(s2, 0b1111_0000, s2, up4);
+                _mm512_add_pd(carry, s4)
+            }
+        }
+        #[inline(always)]
+        fn last(self, v: __m512d) -> __m512d {
+            unsafe { _mm512_permutexvar_pd(_mm512_set1_epi64(7), v) }
+        }
+        #[inline(always)]
+        fn all_le(self, v: __m512d, limit: f64) -> bool {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_LE_OQ>(v, _mm512_set1_pd(limit)) == 0xff }
+        }
+        #[inline(always)]
+        fn points(self, x: __m512d, y: __m512d, out: &mut [[f64; 3]; LANES]) {
+            // [x0 y0 0 x1 y1 0 x2 y2 | 0 x3 y3 0 x4 y4 0 x5 | y5 0 x6 y6 0 x7 y7 0];
+            // index 8 + l picks y_l, masked-out lanes are 0.
+            unsafe {
+                let a = _mm512_maskz_permutex2var_pd(
+                    0b1101_1011,
+                    x,
+                    indices([0, 8, 0, 1, 9, 0, 2, 10]),
+                    y,
+                );
+                let b = _mm512_maskz_permutex2var_pd(
+                    0b1011_0110,
+                    x,
+                    indices([0, 3, 11, 0, 4, 12, 0, 5]),
+                    y,
+                );
+                let c = _mm512_maskz_permutex2var_pd(
+                    0b0110_1101,
+                    x,
+                    indices([13, 0, 6, 14, 0, 7, 15, 0]),
+                    y,
+                );
+                let p = out.as_mut_ptr().cast::<f64>();
+                _mm512_storeu_pd(p, a);
+                _mm512_storeu_pd(p.add(8), b);
+                _mm512_storeu_pd(p.add(16), c);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bragg_numeric::spline::{Extrapolation, SplineKind};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The output grid as the engine builds it: s = i·h, the last point exactly L.
+    fn grid(samples: usize, length: f64) -> Vec<f64> {
+        let half = 0.5 * (length / (samples - 1) as f64);
+        let mut g: Vec<f64> = (0..samples).map(|i| (2 * i) as f64 * half).collect();
+        g[samples - 1] = length;
+        g
+    }
+
+    struct Case {
+        profile: PiecewiseCubic,
+        grid: Vec<f64>,
+        h: f64,
+    }
+
+    /// Profiles with 1–5 knots on [0, L], every kind and extrapolation, curvatures up to
+    /// `k_max` per mm, lengths 5–40 mm, and N from 2 to 40 plus the reference 351.
+    fn cases(k_max: f64, seed: u64) -> Vec<Case> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut out = Vec::new();
+        let samples = (2..=40).chain([351]);
+        for (c, samples) in samples.enumerate() {
+            let length = rng.random_range(5.0..40.0);
+            let knots = 1 + c % 5;
+            let mut x: Vec<f64> = (0..knots)
+                .map(|_| rng.random_range(-2.0..length + 2.0))
+                .collect();
+            x.sort_by(f64::total_cmp);
+            x.dedup();
+            let y: Vec<f64> = x.iter().map(|_| rng.random_range(-k_max..k_max)).collect();
+            let kind = [
+                SplineKind::NotAKnot,
+                SplineKind::Natural,
+                SplineKind::Linear,
+            ][c % 3];
+            let extrapolation = [Extrapolation::Extend, Extrapolation::Constant][c % 2];
+            let mut profile = PiecewiseCubic::with_capacity(5);
+            profile.fit(kind, extrapolation, &x, &y).expect("fit");
+            let g = grid(samples, length);
+            out.push(Case {
+                profile,
+                h: length / (samples - 1) as f64,
+                grid: g,
+            });
+        }
+        out
+    }
+
+    fn run_portable(case: &Case) -> (Vec<[f64; 3]>, PlanarTip) {
+        let mut scratch = PlanarScratch::new(&case.grid);
+        let mut points = vec![[f64::NAN; 3]; case.grid.len()];
+        let tip = walk(Portable, &case.profile, &mut scratch, case.h, &mut points);
+        (points, tip)
+    }
+
+    fn bits(points: &[[f64; 3]], tip: PlanarTip) -> Vec<u64> {
+        let mut b: Vec<u64> = points.iter().flatten().map(|v| v.to_bits()).collect();
+        b.extend([tip.cos, tip.sin, tip.angle_rad].map(f64::to_bits));
+        b
+    }
+
+    /// The same walk by the textbook route: e^{iθ} from `sin_cos` at every point and the
+    /// corrected trapezoidal sum one point after another.
+    fn reference(case: &Case) -> Vec<[f64; 2]> {
+        let h = case.h;
+        let (c2, c4) = (h * h / 12.0, h.powi(4) / 720.0);
+        let p = &case.profile;
+        let a0 = p.antiderivative(case.grid[0]);
+        let f = |s: f64| {
+            let (k, k1, k2) = (p.eval(s), p.derivative(s), p.second_derivative(s));
+            let (sin, cos) = (p.antiderivative(s) - a0).sin_cos();
+            // F·f with F = −3c4·κκ' + i·(c4·(κ'' − κ³) − c2·κ).
+            let (q, r) = (-3.0 * c4 * k * k1, c4 * (k2 - k * k * k) - c2 * k);
+            ([cos, sin], [q * cos - r * sin, q * sin + r * cos])
+        };
+        let (_, corr0) = f(case.grid[0]);
+        let mut sum = [0.5, 0.0];
+        let mut out = vec![[0.0, 0.0]];
+        for &s in &case.grid[1..] {
+            let (fi, corr) = f(s);
+            sum = [sum[0] + fi[0], sum[1] + fi[1]];
+            let y = h * (sum[0] - 0.5 * fi[0]) + corr[0] - corr0[0];
+            let x = h * (sum[1] - 0.5 * fi[1]) + corr[1] - corr0[1];
+            out.push([x, y]);
+        }
+        out
+    }
+
+    /// Curvatures for each tier of `cis_lanes`: the four-term series (eight steps turn
+    /// < 1/16), the six-term one, and `cis` lane by lane (coarse grids, tight bends).
+    const TIERS: [f64; 3] = [0.02, 0.1, 1.0];
+
+    /// The largest turn over eight grid steps (what decides the tier), first group included.
+    fn largest_eight_step(case: &Case) -> f64 {
+        let a: Vec<f64> = case
+            .grid
+            .iter()
+            .map(|&s| case.profile.antiderivative(s))
+            .collect();
+        (1..a.len())
+            .map(|i| (a[i] - if i > 8 { a[i - 8] } else { a[0] }).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn the_cases_reach_every_tier() {
+        let turns: Vec<f64> = (0..TIERS.len())
+            .flat_map(|t| cases(TIERS[t], 7 + t as u64))
+            .map(|c| largest_eight_step(&c))
+            .collect();
+        for (lo, hi) in [
+            (0.0, SERIES_LIMIT),
+            (SERIES_LIMIT, SMALL_ANGLE),
+            (SMALL_ANGLE, f64::INFINITY),
+        ] {
+            let count = turns.iter().filter(|&&d| d > lo && d <= hi).count();
+            assert!(
+                count >= 5,
+                "{count} cases with the largest eight-step turn in ({lo}, {hi}]"
+            );
+        }
+    }
+
+    #[test]
+    fn the_grouped_walk_matches_a_point_by_point_walk_with_sin_cos() {
+        for (t, k_max) in TIERS.into_iter().enumerate() {
+            for case in cases(k_max, 7 + t as u64) {
+                let (points, tip) = run_portable(&case);
+                let want = reference(&case);
+                let n = points.len();
+                for (i, (got, want)) in points.iter().zip(&want).enumerate() {
+                    // Rounding only: at most ~1e-15 of the magnitudes per point walked.
+                    let scale = case.grid[n - 1].max(want[0].abs()).max(want[1].abs());
+                    // θ itself carries ~1e-16·|θ| and so does every angle derived from it.
+                    let theta = case.profile.antiderivative(case.grid[i])
+                        - case.profile.antiderivative(case.grid[0]);
+                    let tol = 1e-15 * (i + 8) as f64 * scale * (1.0 + theta.abs());
+                    assert!(
+                        (got[0] - want[0]).abs() <= tol && (got[1] - want[1]).abs() <= tol,
+                        "k_max {k_max}, N {n}, point {i}: {got:?} vs {want:?}"
+                    );
+                    assert_eq!(got[2], 0.0);
+                }
+                let theta = case.profile.antiderivative(case.grid[n - 1])
+                    - case.profile.antiderivative(case.grid[0]);
+                assert!((tip.angle_rad - theta).abs() <= 1e-12 * theta.abs().max(1.0));
+                assert!((tip.cos - theta.cos()).abs() < 1e-13, "{k_max} {n}");
+                assert!((tip.sin - theta.sin()).abs() < 1e-13, "{k_max} {n}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        #[cfg(target_arch = "x86_64")]
+        for (t, k_max) in TIERS.into_iter().enumerate() {
+            for case in cases(k_max, 100 + t as u64) {
+                let (points, tip) = run_portable(&case);
+                let want = bits(&points, tip);
+                let mut scratch = PlanarScratch::new(&case.grid);
+                let mut out = vec![[f64::NAN; 3]; case.grid.len()];
+                if std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+                {
+                    let tip = portable_avx2(&case.profile, &mut scratch, case.h, &mut out);
+                    assert_eq!(
+                        bits(&out, tip),
+                        want,
+                        "AVX2, k_max {k_max}, N {}",
+                        out.len()
+                    );
+                }
+                if let Some(simd) = avx512::Avx512::detect() {
+                    out.fill([f64::NAN; 3]);
+                    let tip = simd.run(&case.profile, &mut scratch, case.h, &mut out);
+                    assert_eq!(
+                        bits(&out, tip),
+                        want,
+                        "AVX-512, k_max {k_max}, N {}",
+                        out.len()
+                    );
+                }
+                // What the engine calls, whichever it picks.
+                out.fill([f64::NAN; 3]);
+                let tip = integrate(&case.profile, &mut scratch, case.h, &mut out);
+                assert_eq!(bits(&out, tip), want, "dispatch, N {}", out.len());
+            }
+        }
+    }
+}
