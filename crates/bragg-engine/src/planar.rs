@@ -20,7 +20,7 @@
 //! do not depend on the machine.
 
 use bragg_numeric::rotation::{SMALL_ANGLE, cis};
-use bragg_numeric::spline::{JetColumns, PiecewiseCubic};
+use bragg_numeric::spline::{Ascending, JetColumns, PiecewiseCubic};
 
 /// Grid points per group.
 pub(crate) const LANES: usize = 8;
@@ -50,7 +50,7 @@ type V = [f64; LANES];
 /// grid padded with copies of its last point to a whole number of groups.
 #[derive(Debug, Clone)]
 pub(crate) struct PlanarScratch {
-    grid: Vec<f64>,
+    grid: Ascending,
     integral: Vec<f64>,
     value: Vec<f64>,
     slope: Vec<f64>,
@@ -66,7 +66,7 @@ impl PlanarScratch {
         let mut g = grid.to_vec();
         g.resize(padded, last);
         PlanarScratch {
-            grid: g,
+            grid: Ascending::new(g).expect("the output grid ascends"),
             integral: vec![0.0; padded],
             value: vec![0.0; padded],
             slope: vec![0.0; padded],

@@ -817,15 +817,17 @@ impl PiecewiseCubic {
         count
     }
 
-    /// [`jet_many`](Self::jet_many) into four columns (structure of arrays): the same
-    /// values, bit for bit, laid out so that a caller can load consecutive points as one
-    /// vector. Evaluates `min(xs.len(), column lengths)` points and returns that count.
+    /// [`jet_many`](Self::jet_many) on an ascending grid, into four columns (structure
+    /// of arrays): the same values, bit for bit, laid out so that a caller can load
+    /// consecutive points as one vector. Evaluates `min(xs.len(), column lengths)` points
+    /// and returns that count.
     ///
-    /// Each run of points in one piece is found first and then evaluated in a loop without
-    /// branches, which the compiler vectorises; `#[inline(always)]` lets a caller compiled
-    /// for wider vectors (a `#[target_feature]` function) get them here too.
+    /// Because the points ascend, each run of points in one piece (or in a held end) is
+    /// found by binary search and then evaluated in a loop without branches, which the
+    /// compiler vectorises; `#[inline(always)]` lets a caller compiled for wider vectors
+    /// (a `#[target_feature]` function) get them here too.
     #[inline(always)]
-    pub fn jet_columns(&self, xs: &[f64], out: JetColumns<'_>) -> usize {
+    pub fn jet_columns(&self, xs: &Ascending, out: JetColumns<'_>) -> usize {
         let JetColumns {
             integral,
             value,
@@ -838,61 +840,45 @@ impl PiecewiseCubic {
             .min(value.len())
             .min(slope.len())
             .min(curvature.len());
-        let xs = &xs[..count];
+        let xs = &xs.as_slice()[..count];
         let (integral, value, slope, curvature) = (
             &mut integral[..count],
             &mut value[..count],
             &mut slope[..count],
             &mut curvature[..count],
         );
-        let (outer_left, outer_right) = match self.extrapolation {
-            Extrapolation::Extend => (f64::NEG_INFINITY, f64::INFINITY),
-            Extrapolation::Constant => (self.x_first, self.x_last.next_up()),
-        };
+        if self.n == 0 {
+            for out in [integral, value, slope, curvature] {
+                out.fill(f64::NAN);
+            }
+            return count;
+        }
+        let constant = self.extrapolation == Extrapolation::Constant;
         let last = self.pieces - 1;
-        let mut piece = 0;
         let mut j = 0;
+        // Held below x_0.
+        if constant {
+            let end = xs.partition_point(|&x| x < self.x_first);
+            for i in 0..end {
+                integral[i] = self.y_first * (xs[i] - self.x_first);
+                (value[i], slope[i], curvature[i]) = (self.y_first, 0.0, 0.0);
+            }
+            j = end;
+        }
+        // The pieces, each up to its right end (the last one up to x_{n−1} inclusive when
+        // holding, to +∞ when extending).
+        let mut piece = if j < count { self.locate(xs[j]) } else { 0 };
         while j < count {
-            let x = xs[j];
-            if let Some(held) = self.held(x) {
-                let (a, v) = match held {
-                    Held::Below => (self.y_first * (x - self.x_first), self.y_first),
-                    Held::Above => (
-                        self.integral_last + self.y_last * (x - self.x_last),
-                        self.y_last,
-                    ),
-                };
-                (integral[j], value[j], slope[j], curvature[j]) = (a, v, 0.0, 0.0);
-                j += 1;
-                continue;
-            }
-            piece = self.locate_from(x, piece);
-            let left = if piece == 0 {
-                outer_left
-            } else {
-                self.knots[piece]
-            };
-            let right = if piece == last {
-                outer_right
-            } else {
-                self.knots[piece + 1]
-            };
-            // The run: x itself (which may be NaN, then outside every piece: evaluated
-            // here, once) and the points after it that stay in the piece.
-            let inside = |x: f64| x >= left && x < right;
-            let mut end = j + 1;
-            // Eight points at a time without branches (the common case: a sorted grid far
-            // denser than the knots), then one by one.
-            while let Some(chunk) = xs[end..].first_chunk::<8>() {
-                if chunk.iter().fold(true, |all, &x| all & inside(x)) {
-                    end += 8;
+            let end = if piece == last {
+                if constant {
+                    j + xs[j..].partition_point(|&x| x <= self.x_last)
                 } else {
-                    break;
+                    count
                 }
-            }
-            while end < count && inside(xs[end]) {
-                end += 1;
-            }
+            } else {
+                let right = self.knots[piece + 1];
+                j + xs[j..].partition_point(|&x| x < right)
+            };
             let base = self.knots[piece];
             let [c0, c1, c2, c3] = self.coeffs[piece];
             let p = self.primitives[piece];
@@ -912,6 +898,15 @@ impl PiecewiseCubic {
                 *c = d2 + t * e3;
             }
             j = end;
+            if piece == last {
+                break;
+            }
+            piece += 1;
+        }
+        // Held above x_{n−1}.
+        for i in j..count {
+            integral[i] = self.integral_last + self.y_last * (xs[i] - self.x_last);
+            (value[i], slope[i], curvature[i]) = (self.y_last, 0.0, 0.0);
         }
         count
     }
@@ -1010,6 +1005,34 @@ pub struct Jet {
     pub slope: f64,
     /// p''(x).
     pub curvature: f64,
+}
+
+/// Points in ascending order (non-decreasing, no NaN), checked once when made: what
+/// [`PiecewiseCubic::jet_columns`] evaluates on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ascending(Vec<f64>);
+
+impl Ascending {
+    /// `points` if they are non-decreasing and free of NaN; `None` otherwise.
+    pub fn new(points: Vec<f64>) -> Option<Ascending> {
+        let ordered = points.windows(2).all(|w| w[0] <= w[1]);
+        (ordered && !points.iter().any(|x| x.is_nan())).then_some(Ascending(points))
+    }
+
+    /// The points.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.0
+    }
+
+    /// How many.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
 }
 
 /// Four output columns for [`PiecewiseCubic::jet_columns`]: A(x), p(x), p'(x), p''(x).

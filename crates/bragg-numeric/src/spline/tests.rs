@@ -809,43 +809,93 @@ fn jet_many_equals_the_single_point_methods() {
 fn jet_columns_equal_jet_many_bit_for_bit() {
     let x = [0.0, 1.0, 2.5, 3.0, 4.5];
     let y = [0.3, -1.0, 0.7, 2.0, -0.4];
-    // Sorted, unsorted (a jump back), repeated points, a NaN and points on the knots.
+    // Ascending, with repeats, points on the knots and far outside; several knots between
+    // two points.
     let mut xs: Vec<f64> = (0..200).map(|i| -2.0 + 0.045 * i as f64).collect();
-    xs.extend([1.0, 2.5, 2.5, -0.5, f64::NAN, 4.5, 7.0, 0.0]);
-    for kind in [
-        SplineKind::NotAKnot,
-        SplineKind::Natural,
-        SplineKind::Linear,
-    ] {
-        for extrapolation in [Extrapolation::Extend, Extrapolation::Constant] {
-            let mut s = PiecewiseCubic::with_capacity(8);
-            s.fit(kind, extrapolation, &x, &y).expect("fit");
-            let mut jets = vec![Jet::default(); xs.len()];
-            s.jet_many(&xs, &mut jets);
-            let n = xs.len();
-            let (mut a, mut v, mut d, mut c) =
-                (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            let columns = JetColumns {
-                integral: &mut a,
-                value: &mut v,
-                slope: &mut d,
-                curvature: &mut c,
-            };
-            assert_eq!(s.jet_columns(&xs, columns), n);
-            for (i, j) in jets.iter().enumerate() {
-                let got = [a[i], v[i], d[i], c[i]].map(f64::to_bits);
-                let want = [j.integral, j.value, j.slope, j.curvature].map(f64::to_bits);
-                assert_eq!(got, want, "{kind:?} {extrapolation:?} x = {}", xs[i]);
+    xs.extend([
+        1.0,
+        2.5,
+        2.5,
+        -0.5,
+        4.5,
+        4.5f64.next_up(),
+        7.0,
+        0.0,
+        0.0f64.next_down(),
+    ]);
+    xs.sort_by(f64::total_cmp);
+    let sparse = vec![-1e300, 0.5, 4.0, 1e300];
+    let single = vec![2.5];
+    for xs in [xs, sparse, single, vec![]] {
+        let grid = Ascending::new(xs.clone()).expect("ascending");
+        for (knots, kind) in [
+            (&x[..], SplineKind::NotAKnot),
+            (&x[..], SplineKind::Natural),
+            (&x[..], SplineKind::Linear),
+            (&x[..2], SplineKind::NotAKnot),
+            (&x[..1], SplineKind::Linear),
+        ] {
+            for extrapolation in [Extrapolation::Extend, Extrapolation::Constant] {
+                let mut s = PiecewiseCubic::with_capacity(8);
+                s.fit(kind, extrapolation, knots, &y[..knots.len()])
+                    .expect("fit");
+                let mut jets = vec![Jet::default(); xs.len()];
+                s.jet_many(&xs, &mut jets);
+                let n = xs.len();
+                let (mut a, mut v) = (vec![0.0; n], vec![0.0; n]);
+                let (mut d, mut c) = (vec![0.0; n], vec![0.0; n]);
+                let columns = JetColumns {
+                    integral: &mut a,
+                    value: &mut v,
+                    slope: &mut d,
+                    curvature: &mut c,
+                };
+                assert_eq!(s.jet_columns(&grid, columns), n);
+                for (i, j) in jets.iter().enumerate() {
+                    let got = [a[i], v[i], d[i], c[i]].map(f64::to_bits);
+                    let want = [j.integral, j.value, j.slope, j.curvature].map(f64::to_bits);
+                    assert_eq!(
+                        got,
+                        want,
+                        "{kind:?} {extrapolation:?} {} knots, x = {}",
+                        knots.len(),
+                        xs[i]
+                    );
+                }
             }
-            // A short column bounds the count.
-            let mut short = [0.0; 3];
-            let columns = JetColumns {
-                integral: &mut a,
-                value: &mut v,
-                slope: &mut short,
-                curvature: &mut c,
-            };
-            assert_eq!(s.jet_columns(&xs, columns), 3);
         }
     }
+}
+
+#[test]
+fn jet_columns_count_is_bounded_by_the_shortest_column() {
+    let mut s = PiecewiseCubic::with_capacity(4);
+    s.fit(
+        SplineKind::Natural,
+        Extrapolation::Extend,
+        &[0.0, 1.0, 2.0],
+        &[1.0, 2.0, 0.0],
+    )
+    .expect("fit");
+    let grid = Ascending::new(vec![0.0, 0.5, 1.0, 1.5, 2.0]).expect("ascending");
+    let (mut a, mut v, mut c) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+    let mut short = [0.0; 3];
+    let columns = JetColumns {
+        integral: &mut a,
+        value: &mut v,
+        slope: &mut short,
+        curvature: &mut c,
+    };
+    assert_eq!(s.jet_columns(&grid, columns), 3);
+    assert_eq!(v[..3], [1.0, s.eval(0.5), 2.0]);
+    assert_eq!(v[3..], [0.0, 0.0], "points past the count are untouched");
+}
+
+#[test]
+fn ascending_grids_reject_disorder_and_nan() {
+    assert!(Ascending::new(vec![0.0, 0.0, 1.0]).is_some());
+    assert!(Ascending::new(vec![]).is_some());
+    assert!(Ascending::new(vec![0.0, 1.0, 0.5]).is_none());
+    assert!(Ascending::new(vec![0.0, f64::NAN, 1.0]).is_none());
+    assert!(Ascending::new(vec![f64::NAN]).is_none());
 }
