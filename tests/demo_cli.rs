@@ -81,6 +81,44 @@ fn bench_reports_its_json_contract() {
     let us = v["us_per_frame"].as_f64().expect("us_per_frame");
     let fps = v["frames_per_s"].as_f64().expect("frames_per_s");
     assert!(us > 0.0 && (fps * us / 1e6 - 1.0).abs() < 1e-9, "{v}");
+    let simd = v["simd"].as_str().expect("simd");
+    assert!(["avx512", "avx2", "baseline"].contains(&simd), "{v}");
     let (code, _, _) = bragg(&["bench", "no-such-file.yaml"]);
     assert_eq!(code, 1);
+}
+
+#[test]
+fn bragg_simd_picks_a_build_and_rejects_unknown_names() {
+    let run = |value: &str| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bragg"))
+            .args([
+                "bench",
+                "sensors/reference-cdm.yaml",
+                "--frames",
+                "20",
+                "--runs",
+                "1",
+            ])
+            .args(["--format", "json"])
+            .env("BRAGG_SIMD", value)
+            .output()
+            .expect("run bragg");
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        (
+            out.status.code(),
+            text,
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    // The baseline runs everywhere and is what a request for it gets.
+    let (code, out, err) = run("baseline");
+    assert_eq!(code, Some(0), "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("json");
+    assert_eq!(v["simd"], "baseline");
+    let (code, _, err) = run("sse9");
+    assert_eq!(code, Some(2));
+    assert!(
+        err.contains("BRAGG_SIMD") && err.contains("avx512, avx2 or baseline"),
+        "{err}"
+    );
 }

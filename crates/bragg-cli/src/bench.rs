@@ -4,7 +4,9 @@
 //! to +90° of tip angle with a small common-mode temperature, so consecutive frames differ
 //! as an interrogator's do. The engine runs every frame once per run; the figure is the
 //! median over runs. JSON contract (`--format json`):
-//! `{"frames", "samples", "frames_per_s", "us_per_frame"}`.
+//! `{"frames", "samples", "frames_per_s", "us_per_frame"}`, with `"simd"` naming the build
+//! of the planar walk that ran (the fastest the processor has unless `BRAGG_SIMD` asks
+//! for a slower one).
 
 use std::time::Instant;
 
@@ -29,6 +31,9 @@ pub struct BenchReport {
     pub frames_per_s: f64,
     /// Microseconds per frame, median run.
     pub us_per_frame: f64,
+    /// The build of the planar walk that ran (`avx512`, `avx2` or `baseline`; see
+    /// `BRAGG_SIMD`).
+    pub simd: &'static str,
 }
 
 /// Synthetic frames for `sensor`: in-plane bends from −90° to +90° of tip angle.
@@ -86,5 +91,6 @@ pub fn run(sensor: &Sensor, count: usize, runs: usize) -> Result<BenchReport, Fa
         runs: per_frame.len(),
         frames_per_s: 1.0 / median,
         us_per_frame: median * 1e6,
+        simd: bragg_engine::Simd::in_use().name(),
     })
 }

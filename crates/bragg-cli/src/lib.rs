@@ -67,6 +67,10 @@ pub fn load_plan(
 /// Parse the process arguments and run.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(message) = bragg_engine::Simd::from_env() {
+        eprintln!("error: {message}");
+        return ExitCode::from(EXIT_USAGE);
+    }
     ExitCode::from(run(cli))
 }
 
@@ -259,13 +263,14 @@ pub fn run(cli: Cli) -> u8 {
                         Format::Json => serde_json::to_string(&report)
                             .unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}")),
                         Format::Text => format!(
-                            "{}: {} frames × {} runs, {} samples: {:.3} µs per frame, {:.0} frames/s (median run)",
+                            "{}: {} frames × {} runs, {} samples: {:.3} µs per frame, {:.0} frames/s (median run, {} build)",
                             report.sensor,
                             report.frames,
                             report.runs,
                             report.samples,
                             report.us_per_frame,
-                            report.frames_per_s
+                            report.frames_per_s,
+                            report.simd
                         ),
                     };
                     println!("{text}");

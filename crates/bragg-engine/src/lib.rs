@@ -27,5 +27,6 @@ pub mod uncertainty;
 pub use bragg_compile::{Geometry, Plan};
 pub use error::FrameError;
 pub use frame::{Frame, FrameDiagnostics, NodeState};
+pub use planar::Simd;
 pub use run::Engine;
 pub use uncertainty::{Jacobian, Spread};

@@ -83,6 +83,81 @@ pub(crate) struct PlanarTip {
     pub angle_rad: f64,
 }
 
+/// The builds of the planar walk, fastest first. All give the same bits, except the
+/// x86-64 baseline (see [`Simd::Baseline`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Simd {
+    /// One AVX-512 register per eight lanes (x86-64 with AVX-512F).
+    Avx512,
+    /// The portable lanes compiled for AVX2 and FMA (x86-64 from about 2013 on).
+    Avx2,
+    /// The portable lanes for the target's baseline. On x86-64 (unless compiled for FMA)
+    /// a·b + c is rounded twice, so this build's last bits differ from the others'.
+    Baseline,
+}
+
+impl Simd {
+    /// Every build, fastest first.
+    pub const ALL: [Simd; 3] = [Simd::Avx512, Simd::Avx2, Simd::Baseline];
+
+    /// The name `BRAGG_SIMD` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Simd::Avx512 => "avx512",
+            Simd::Avx2 => "avx2",
+            Simd::Baseline => "baseline",
+        }
+    }
+
+    /// Whether this processor runs it.
+    pub fn available(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 => avx512::Avx512::detect().is_some(),
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2 => {
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
+            Simd::Baseline => true,
+            #[allow(unreachable_patterns)]
+            _ => false,
+        }
+    }
+
+    /// The build named by the environment variable `BRAGG_SIMD` (`avx512`, `avx2` or
+    /// `baseline`): `Ok(None)` when unset, an error naming the choices when unknown.
+    pub fn from_env() -> Result<Option<Simd>, String> {
+        match std::env::var("BRAGG_SIMD") {
+            Err(_) => Ok(None),
+            Ok(v) => Simd::ALL
+                .into_iter()
+                .find(|s| s.name() == v.trim())
+                .map(Some)
+                .ok_or_else(|| {
+                    format!("BRAGG_SIMD={v:?} is not a build of the walk; expected avx512, avx2 or baseline")
+                }),
+        }
+    }
+
+    /// The build the engine uses, chosen once per process: the fastest available, or a
+    /// slower one when `BRAGG_SIMD` asks for it (for comparing them; a build the
+    /// processor lacks, or an unknown name, leaves the fastest).
+    pub fn in_use() -> Simd {
+        static CHOICE: std::sync::OnceLock<Simd> = std::sync::OnceLock::new();
+        *CHOICE.get_or_init(|| {
+            let best = Simd::ALL
+                .into_iter()
+                .find(|s| s.available())
+                .unwrap_or(Simd::Baseline);
+            match Simd::from_env() {
+                Ok(Some(asked)) if asked.available() => asked,
+                _ => best,
+            }
+        })
+    }
+}
+
 /// Fill `points` (the N grid points) from the profile κ(s'), grid step `h`.
 pub(crate) fn integrate(
     profile: &PiecewiseCubic,
@@ -90,17 +165,33 @@ pub(crate) fn integrate(
     h: f64,
     points: &mut [[f64; 3]],
 ) -> PlanarTip {
+    integrate_with(Simd::in_use(), profile, scratch, h, points)
+}
+
+/// [`integrate`] with the given build (the baseline if this processor lacks it).
+pub(crate) fn integrate_with(
+    simd: Simd,
+    profile: &PiecewiseCubic,
+    scratch: &mut PlanarScratch,
+    h: f64,
+    points: &mut [[f64; 3]],
+) -> PlanarTip {
     #[cfg(target_arch = "x86_64")]
-    {
-        if let Some(simd) = avx512::Avx512::detect() {
-            return simd.run(profile, scratch, h, points);
+    match simd {
+        Simd::Avx512 => {
+            if let Some(simd) = avx512::Avx512::detect() {
+                return simd.run(profile, scratch, h, points);
+            }
         }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            return portable_avx2(profile, scratch, h, points);
+        Simd::Avx2 => {
+            if Simd::Avx2.available() {
+                return portable_avx2(profile, scratch, h, points);
+            }
         }
+        Simd::Baseline => {}
     }
-    walk(Portable, profile, scratch, h, points)
+    let _ = simd;
+    walk(Portable::<BASELINE_FUSED>, profile, scratch, h, points)
 }
 
 /// The portable walk compiled for AVX2 and FMA.
@@ -114,10 +205,10 @@ fn portable_avx2(
 ) -> PlanarTip {
     #[target_feature(enable = "avx2,fma")]
     fn run(p: &PiecewiseCubic, s: &mut PlanarScratch, h: f64, out: &mut [[f64; 3]]) -> PlanarTip {
-        walk(Portable, p, s, h, out)
+        walk(Portable::<true>, p, s, h, out)
     }
-    // SAFETY: only called after `is_x86_feature_detected!` found AVX2 and FMA, so the
-    // processor executes every instruction `run` may contain.
+    // SAFETY: only called after `Simd::Avx2.available()` (`is_x86_feature_detected!`)
+    // found AVX2 and FMA, so the processor executes every instruction `run` may contain.
     unsafe { run(profile, scratch, h, points) }
 }
 
@@ -144,11 +235,18 @@ pub(crate) trait Lanes: Copy {
     fn points(self, x: Self::V, y: Self::V, out: &mut [[f64; 3]; LANES]);
 }
 
-/// [`Lanes`] as plain arrays, for the compiler to vectorise.
+/// [`Lanes`] as plain arrays, for the compiler to vectorise. `FUSED`: a·b + c with one
+/// rounding (`mul_add`), as the other builds; otherwise with two.
 #[derive(Clone, Copy)]
-pub(crate) struct Portable;
+pub(crate) struct Portable<const FUSED: bool>;
 
-impl Lanes for Portable {
+/// Whether the baseline build fuses: everywhere but on x86-64 compiled without FMA, where
+/// `mul_add` would be a software routine (≈ 10× slower than the whole walk). There the
+/// baseline rounds a·b + c twice and its results differ from the other builds' in the
+/// last bits.
+const BASELINE_FUSED: bool = !cfg!(target_arch = "x86_64") || cfg!(target_feature = "fma");
+
+impl<const FUSED: bool> Lanes for Portable<FUSED> {
     type V = V;
     #[inline(always)]
     fn splat(self, x: f64) -> V {
@@ -172,11 +270,19 @@ impl Lanes for Portable {
     }
     #[inline(always)]
     fn fma(self, a: V, b: V, c: V) -> V {
-        lanes(|l| a[l].mul_add(b[l], c[l]))
+        if FUSED {
+            lanes(|l| a[l].mul_add(b[l], c[l]))
+        } else {
+            lanes(|l| a[l] * b[l] + c[l])
+        }
     }
     #[inline(always)]
     fn fms(self, a: V, b: V, c: V) -> V {
-        lanes(|l| a[l].mul_add(b[l], -c[l]))
+        if FUSED {
+            lanes(|l| a[l].mul_add(b[l], -c[l]))
+        } else {
+            lanes(|l| a[l] * b[l] - c[l])
+        }
     }
     #[inline(always)]
     fn prefix(self, v: V, carry: V) -> V {
@@ -541,7 +647,27 @@ mod tests {
     fn run_portable(case: &Case) -> (Vec<[f64; 3]>, PlanarTip) {
         let mut scratch = PlanarScratch::new(&case.grid);
         let mut points = vec![[f64::NAN; 3]; case.grid.len()];
-        let tip = walk(Portable, &case.profile, &mut scratch, case.h, &mut points);
+        let tip = walk(
+            Portable::<true>,
+            &case.profile,
+            &mut scratch,
+            case.h,
+            &mut points,
+        );
+        (points, tip)
+    }
+
+    /// The walk without fused multiply-adds (the x86-64 baseline build).
+    fn run_unfused(case: &Case) -> (Vec<[f64; 3]>, PlanarTip) {
+        let mut scratch = PlanarScratch::new(&case.grid);
+        let mut points = vec![[f64::NAN; 3]; case.grid.len()];
+        let tip = walk(
+            Portable::<false>,
+            &case.profile,
+            &mut scratch,
+            case.h,
+            &mut points,
+        );
         (points, tip)
     }
 
@@ -616,9 +742,12 @@ mod tests {
     #[test]
     fn the_grouped_walk_matches_a_point_by_point_walk_with_sin_cos() {
         for (t, k_max) in TIERS.into_iter().enumerate() {
-            for case in cases(k_max, 7 + t as u64) {
-                let (points, tip) = run_portable(&case);
-                let want = reference(&case);
+            for (case, run) in cases(k_max, 7 + t as u64)
+                .iter()
+                .flat_map(|c| [(c, run_portable(c)), (c, run_unfused(c))])
+            {
+                let (points, tip) = run;
+                let want = reference(case);
                 let n = points.len();
                 for (i, (got, want)) in points.iter().zip(&want).enumerate() {
                     // Rounding only: at most ~1e-15 of the magnitudes per point walked.
@@ -644,31 +773,25 @@ mod tests {
 
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
-        #[cfg(target_arch = "x86_64")]
+        assert!(Simd::Baseline.available());
+        assert!(Simd::in_use().available());
         for (t, k_max) in TIERS.into_iter().enumerate() {
             for case in cases(k_max, 100 + t as u64) {
                 let (points, tip) = run_portable(&case);
                 let want = bits(&points, tip);
                 let mut scratch = PlanarScratch::new(&case.grid);
                 let mut out = vec![[f64::NAN; 3]; case.grid.len()];
-                if std::arch::is_x86_feature_detected!("avx2")
-                    && std::arch::is_x86_feature_detected!("fma")
+                let same_bits = |s: &Simd| *s != Simd::Baseline || BASELINE_FUSED;
+                for simd in Simd::ALL
+                    .into_iter()
+                    .filter(|s| s.available() && same_bits(s))
                 {
-                    let tip = portable_avx2(&case.profile, &mut scratch, case.h, &mut out);
-                    assert_eq!(
-                        bits(&out, tip),
-                        want,
-                        "AVX2, k_max {k_max}, N {}",
-                        out.len()
-                    );
-                }
-                if let Some(simd) = avx512::Avx512::detect() {
                     out.fill([f64::NAN; 3]);
-                    let tip = simd.run(&case.profile, &mut scratch, case.h, &mut out);
+                    let tip = integrate_with(simd, &case.profile, &mut scratch, case.h, &mut out);
                     assert_eq!(
                         bits(&out, tip),
                         want,
-                        "AVX-512, k_max {k_max}, N {}",
+                        "{simd:?}, k_max {k_max}, N {}",
                         out.len()
                     );
                 }
