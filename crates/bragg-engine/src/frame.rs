@@ -3,7 +3,7 @@
 /// Per-node results of a frame (reference-model steps 1–10).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NodeState {
-    /// Raw curvature κ'_j = hypot(B1, B2), 1/mm (eq. 10).
+    /// Raw curvature κ'_j = √(B1² + B2²), 1/mm (eq. 10).
     pub raw_curvature_per_mm: f64,
     /// Raw bending direction φ'_j = atan2(B1, B2), rad (eq. 11).
     pub raw_direction_rad: f64,

@@ -216,6 +216,9 @@ fn portable_avx2(
 /// lane (or a fixed sequence of them), the same in every implementation.
 pub(crate) trait Lanes: Copy {
     type V: Copy;
+    /// Whether [`fma`](Self::fma) and [`fms`](Self::fms) round once (and so the spline's
+    /// jet is taken with fused multiply-adds too).
+    const FUSED: bool;
     fn splat(self, x: f64) -> Self::V;
     fn load(self, a: &[f64; LANES]) -> Self::V;
     fn store(self, v: Self::V) -> [f64; LANES];
@@ -248,6 +251,7 @@ const BASELINE_FUSED: bool = !cfg!(target_arch = "x86_64") || cfg!(target_featur
 
 impl<const FUSED: bool> Lanes for Portable<FUSED> {
     type V = V;
+    const FUSED: bool = FUSED;
     #[inline(always)]
     fn splat(self, x: f64) -> V {
         [x; LANES]
@@ -371,15 +375,17 @@ fn walk<L: Lanes>(
         slope,
         curvature,
     } = scratch;
-    profile.jet_columns(
-        grid,
-        JetColumns {
-            integral,
-            value,
-            slope,
-            curvature,
-        },
-    );
+    let columns = JetColumns {
+        integral,
+        value,
+        slope,
+        curvature,
+    };
+    if L::FUSED {
+        profile.jet_columns_fused(grid, columns);
+    } else {
+        profile.jet_columns(grid, columns);
+    }
     let (sub, mul, c) = (
         |a, b| simd.sub(a, b),
         |a, b| simd.mul(a, b),
@@ -507,6 +513,7 @@ mod avx512 {
     // array they are given.
     impl Lanes for Avx512 {
         type V = __m512d;
+        const FUSED: bool = true;
         #[inline(always)]
         fn splat(self, x: f64) -> __m512d {
             unsafe { _mm512_set1_pd(x) }

@@ -188,7 +188,8 @@ impl Engine {
             };
             let (b1, b2) = (row(0), row(1));
             let b3 = if node.unknowns == 3 { row(2) } else { 0.0 };
-            let raw_curvature = b1.hypot(b2);
+            // √(B1² + B2²): hypot without its overflow guard, which curvatures never need.
+            let raw_curvature = (b1 * b1 + b2 * b2).sqrt();
             let raw_direction = b1.atan2(b2);
             // κ'·cos φ and κ'·sin φ with φ = φ' − φ_t, without a round trip through angles.
             let in_plane = b2 * node.twist_cos + b1 * node.twist_sin;

@@ -828,6 +828,19 @@ impl PiecewiseCubic {
     /// (a `#[target_feature]` function) get them here too.
     #[inline(always)]
     pub fn jet_columns(&self, xs: &Ascending, out: JetColumns<'_>) -> usize {
+        self.columns::<false>(xs, out)
+    }
+
+    /// [`jet_columns`](Self::jet_columns) with each Horner step a fused multiply-add
+    /// (`mul_add`, one rounding): within a few units in the last place of it, and half the
+    /// operations where the processor has FMA (in software elsewhere: much slower).
+    #[inline(always)]
+    pub fn jet_columns_fused(&self, xs: &Ascending, out: JetColumns<'_>) -> usize {
+        self.columns::<true>(xs, out)
+    }
+
+    #[inline(always)]
+    fn columns<const FUSED: bool>(&self, xs: &Ascending, out: JetColumns<'_>) -> usize {
         let JetColumns {
             integral,
             value,
@@ -892,10 +905,20 @@ impl PiecewiseCubic {
                 .zip(&mut curvature[run])
             {
                 let t = x - base;
-                *a = p[0] + t * (p[1] + t * (p[2] + t * (p[3] + t * p[4])));
-                *v = c0 + t * (c1 + t * (c2 + t * c3));
-                *s = c1 + t * (d2 + t * d3);
-                *c = d2 + t * e3;
+                if FUSED {
+                    *a = t.mul_add(
+                        t.mul_add(t.mul_add(t.mul_add(p[4], p[3]), p[2]), p[1]),
+                        p[0],
+                    );
+                    *v = t.mul_add(t.mul_add(t.mul_add(c3, c2), c1), c0);
+                    *s = t.mul_add(t.mul_add(d3, d2), c1);
+                    *c = t.mul_add(e3, d2);
+                } else {
+                    *a = p[0] + t * (p[1] + t * (p[2] + t * (p[3] + t * p[4])));
+                    *v = c0 + t * (c1 + t * (c2 + t * c3));
+                    *s = c1 + t * (d2 + t * d3);
+                    *c = d2 + t * e3;
+                }
             }
             j = end;
             if piece == last {

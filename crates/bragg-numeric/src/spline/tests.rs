@@ -899,3 +899,59 @@ fn ascending_grids_reject_disorder_and_nan() {
     assert!(Ascending::new(vec![0.0, f64::NAN, 1.0]).is_none());
     assert!(Ascending::new(vec![f64::NAN]).is_none());
 }
+
+#[test]
+fn fused_jet_columns_agree_with_the_plain_ones_to_rounding() {
+    let x = [0.0, 1.0, 2.5, 3.0, 4.5];
+    let y = [0.3, -1.0, 0.7, 2.0, -0.4];
+    let xs: Vec<f64> = (0..300).map(|i| -2.0 + 0.03 * i as f64).collect();
+    let grid = Ascending::new(xs.clone()).expect("ascending");
+    for kind in [
+        SplineKind::NotAKnot,
+        SplineKind::Natural,
+        SplineKind::Linear,
+    ] {
+        for extrapolation in [Extrapolation::Extend, Extrapolation::Constant] {
+            let mut s = PiecewiseCubic::with_capacity(8);
+            s.fit(kind, extrapolation, &x, &y).expect("fit");
+            let n = xs.len();
+            let mut plain = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            let mut fused = plain.clone();
+            for (out, fused_too) in [(&mut plain, false), (&mut fused, true)] {
+                let [a, v, d, c] = out;
+                let columns = JetColumns {
+                    integral: a,
+                    value: v,
+                    slope: d,
+                    curvature: c,
+                };
+                if fused_too {
+                    s.jet_columns_fused(&grid, columns);
+                } else {
+                    s.jet_columns(&grid, columns);
+                }
+            }
+            let scale = s
+                .pieces()
+                .iter()
+                .flatten()
+                .chain(s.cumulative_integrals())
+                .fold(1.0_f64, |m, c| m.max(6.0 * c.abs()));
+            for (p, f) in plain.iter().zip(&fused) {
+                for i in 0..n {
+                    // Horner's rounding: a few ulp of the terms' magnitude, which in
+                    // the extrapolated ends exceeds the value's: Σ|c_k|·|t|^k ≤ C·(1 + |t|)⁴.
+                    let t = (xs[i] - s.knots()[s.locate(xs[i])]).abs();
+                    let tol = 16.0 * f64::EPSILON * scale * (1.0 + t).powi(4);
+                    assert!(
+                        (p[i] - f[i]).abs() <= tol,
+                        "{kind:?} x = {}: {} vs {}",
+                        xs[i],
+                        p[i],
+                        f[i]
+                    );
+                }
+            }
+        }
+    }
+}
