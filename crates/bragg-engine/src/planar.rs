@@ -13,11 +13,12 @@
 //!
 //! The walk is written once, generic over [`Lanes`]: eight `f64` lanes with the handful
 //! of operations it needs. [`Portable`] holds them in `[f64; 8]` and leaves vectorising
-//! to the compiler (built for AVX2 and for the baseline); [`avx512::Avx512`] holds them
-//! in one AVX-512 register. The fastest the processor has is chosen at run time. No
-//! fused multiply-adds are used and every operation is the same IEEE operation in each
-//! implementation, so all of them give bit-identical results (tested): a frame's numbers
-//! do not depend on the machine.
+//! to the compiler (the baseline build); [`avx2::Avx2`] holds them in two AVX2 registers
+//! and [`avx512::Avx512`] in one AVX-512 register. The fastest the processor has is
+//! chosen at run time. Every operation is the same IEEE operation in each implementation
+//! (a·b + c rounded once, with FMA), so all of them give bit-identical results (tested):
+//! a frame's numbers do not depend on the machine — except on an x86-64 processor without
+//! FMA, where the baseline rounds a·b + c twice (see [`Simd::Baseline`]).
 
 use bragg_numeric::rotation::{SMALL_ANGLE, cis};
 use bragg_numeric::spline::{Ascending, JetColumns, PiecewiseCubic};
@@ -89,7 +90,7 @@ pub(crate) struct PlanarTip {
 pub enum Simd {
     /// One AVX-512 register per eight lanes (x86-64 with AVX-512F).
     Avx512,
-    /// The portable lanes compiled for AVX2 and FMA (x86-64 from about 2013 on).
+    /// Two AVX2 registers per eight lanes, with FMA (x86-64 from about 2013 on).
     Avx2,
     /// The portable lanes for the target's baseline. On x86-64 (unless compiled for FMA)
     /// a·b + c is rounded twice, so this build's last bits differ from the others'.
@@ -115,10 +116,7 @@ impl Simd {
             #[cfg(target_arch = "x86_64")]
             Simd::Avx512 => avx512::Avx512::detect().is_some(),
             #[cfg(target_arch = "x86_64")]
-            Simd::Avx2 => {
-                std::arch::is_x86_feature_detected!("avx2")
-                    && std::arch::is_x86_feature_detected!("fma")
-            }
+            Simd::Avx2 => avx2::Avx2::detect().is_some(),
             Simd::Baseline => true,
             #[allow(unreachable_patterns)]
             _ => false,
@@ -184,32 +182,14 @@ pub(crate) fn integrate_with(
             }
         }
         Simd::Avx2 => {
-            if Simd::Avx2.available() {
-                return portable_avx2(profile, scratch, h, points);
+            if let Some(simd) = avx2::Avx2::detect() {
+                return simd.run(profile, scratch, h, points);
             }
         }
         Simd::Baseline => {}
     }
     let _ = simd;
     walk(Portable::<BASELINE_FUSED>, profile, scratch, h, points)
-}
-
-/// The portable walk compiled for AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
-fn portable_avx2(
-    profile: &PiecewiseCubic,
-    scratch: &mut PlanarScratch,
-    h: f64,
-    points: &mut [[f64; 3]],
-) -> PlanarTip {
-    #[target_feature(enable = "avx2,fma")]
-    fn run(p: &PiecewiseCubic, s: &mut PlanarScratch, h: f64, out: &mut [[f64; 3]]) -> PlanarTip {
-        walk(Portable::<true>, p, s, h, out)
-    }
-    // SAFETY: only called after `Simd::Avx2.available()` (`is_x86_feature_detected!`)
-    // found AVX2 and FMA, so the processor executes every instruction `run` may contain.
-    unsafe { run(profile, scratch, h, points) }
 }
 
 /// Eight `f64` lanes and the operations the walk needs. Each is one IEEE operation per
@@ -592,6 +572,184 @@ mod avx512 {
                 _mm512_storeu_pd(p, a);
                 _mm512_storeu_pd(p.add(8), b);
                 _mm512_storeu_pd(p.add(16), c);
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod avx2 {
+    //! [`Lanes`] in two AVX2 registers: lanes 0–3 and 4–7.
+    //!
+    //! Left to the compiler, the `[f64; 8]` lanes come out largely scalar under AVX2 (the
+    //! prefix sum and the interleaved store do not map onto its in-lane shuffles), about
+    //! twice as slow as this.
+
+    use std::arch::x86_64::*;
+
+    use super::{LANES, Lanes, PiecewiseCubic, PlanarScratch, PlanarTip, walk};
+
+    /// Proof that the processor has AVX2 and FMA: made only by [`detect`](Self::detect),
+    /// which is what makes the intrinsics below sound to call.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx2(());
+
+    /// Lanes 0–3 and 4–7.
+    #[derive(Clone, Copy)]
+    pub(crate) struct Pair(__m256d, __m256d);
+
+    impl Avx2 {
+        pub(crate) fn detect() -> Option<Avx2> {
+            (std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma"))
+            .then_some(Avx2(()))
+        }
+
+        /// The walk, compiled for AVX2 and FMA.
+        pub(crate) fn run(
+            self,
+            profile: &PiecewiseCubic,
+            scratch: &mut PlanarScratch,
+            h: f64,
+            points: &mut [[f64; 3]],
+        ) -> PlanarTip {
+            #[target_feature(enable = "avx2,fma")]
+            fn run(
+                simd: Avx2,
+                p: &PiecewiseCubic,
+                s: &mut PlanarScratch,
+                h: f64,
+                out: &mut [[f64; 3]],
+            ) -> PlanarTip {
+                walk(simd, p, s, h, out)
+            }
+            // SAFETY: `self` exists, so the processor has AVX2 and FMA.
+            unsafe { run(self, profile, scratch, h, points) }
+        }
+    }
+
+    /// `f` on both halves.
+    #[inline(always)]
+    fn each(a: Pair, b: Pair, f: impl Fn(__m256d, __m256d) -> __m256d) -> Pair {
+        Pair(f(a.0, b.0), f(a.1, b.1))
+    }
+
+    /// The points [x_l, y_l, 0] of four lanes, as three stores of four `f64` at `p`.
+    ///
+    /// # Safety
+    /// AVX2 is present and `p` is valid for writing 12 `f64`.
+    #[inline(always)]
+    unsafe fn points4(x: __m256d, y: __m256d, p: *mut f64) {
+        unsafe {
+            let z = _mm256_setzero_pd();
+            let xy = _mm256_unpacklo_pd(x, y); // x0 y0 x2 y2
+            let y0 = _mm256_unpackhi_pd(y, z); // y1 0 y3 0
+            let x0 = _mm256_blend_pd::<0b0101>(x, z); // 0 x1 0 x3
+            _mm256_storeu_pd(p, _mm256_permute2f128_pd::<0x20>(xy, x0)); // x0 y0 0 x1
+            _mm256_storeu_pd(p.add(4), _mm256_permute2f128_pd::<0x30>(y0, xy)); // y1 0 x2 y2
+            _mm256_storeu_pd(p.add(8), _mm256_permute2f128_pd::<0x31>(x0, y0)); // 0 x3 y3 0
+        }
+    }
+
+    // SAFETY (every `unsafe` below): an `Avx2` exists only when the processor has AVX2
+    // and FMA; loads and stores read and write exactly the eight (or 24) `f64` of the
+    // array they are given.
+    impl Lanes for Avx2 {
+        type V = Pair;
+        const FUSED: bool = true;
+        #[inline(always)]
+        fn splat(self, x: f64) -> Pair {
+            let v = unsafe { _mm256_set1_pd(x) };
+            Pair(v, v)
+        }
+        #[inline(always)]
+        fn load(self, a: &[f64; LANES]) -> Pair {
+            unsafe {
+                Pair(
+                    _mm256_loadu_pd(a.as_ptr()),
+                    _mm256_loadu_pd(a.as_ptr().add(4)),
+                )
+            }
+        }
+        #[inline(always)]
+        fn store(self, v: Pair) -> [f64; LANES] {
+            let mut a = [0.0; LANES];
+            unsafe {
+                _mm256_storeu_pd(a.as_mut_ptr(), v.0);
+                _mm256_storeu_pd(a.as_mut_ptr().add(4), v.1);
+            }
+            a
+        }
+        #[inline(always)]
+        fn sub(self, a: Pair, b: Pair) -> Pair {
+            each(a, b, |a, b| unsafe { _mm256_sub_pd(a, b) })
+        }
+        #[inline(always)]
+        fn mul(self, a: Pair, b: Pair) -> Pair {
+            each(a, b, |a, b| unsafe { _mm256_mul_pd(a, b) })
+        }
+        #[inline(always)]
+        fn fma(self, a: Pair, b: Pair, c: Pair) -> Pair {
+            unsafe {
+                Pair(
+                    _mm256_fmadd_pd(a.0, b.0, c.0),
+                    _mm256_fmadd_pd(a.1, b.1, c.1),
+                )
+            }
+        }
+        #[inline(always)]
+        fn fms(self, a: Pair, b: Pair, c: Pair) -> Pair {
+            unsafe {
+                Pair(
+                    _mm256_fmsub_pd(a.0, b.0, c.0),
+                    _mm256_fmsub_pd(a.1, b.1, c.1),
+                )
+            }
+        }
+        #[inline(always)]
+        fn prefix(self, v: Pair, carry: Pair) -> Pair {
+            // Lane l ≥ k adds lane l − k. The lanes below k add −0, which leaves every
+            // value as it is (−0 + −0 = −0, +0 + −0 = +0), as `prefix` leaves them.
+            unsafe {
+                let nz = _mm256_set1_pd(-0.0);
+                let Pair(lo, hi) = v;
+                // Up by one: (−0, lo0, lo1, lo2) and (lo3, hi0, hi1, hi2).
+                let up_lo = _mm256_shuffle_pd::<0b0101>(_mm256_permute2f128_pd::<0x02>(lo, nz), lo);
+                let up_hi = _mm256_shuffle_pd::<0b0101>(_mm256_permute2f128_pd::<0x21>(lo, hi), hi);
+                let (lo, hi) = (_mm256_add_pd(lo, up_lo), _mm256_add_pd(hi, up_hi));
+                // Up by two: (−0, −0, lo0, lo1) and (lo2, lo3, hi0, hi1).
+                let up_lo = _mm256_permute2f128_pd::<0x02>(lo, nz);
+                let up_hi = _mm256_permute2f128_pd::<0x21>(lo, hi);
+                let (lo, hi) = (_mm256_add_pd(lo, up_lo), _mm256_add_pd(hi, up_hi));
+                // Up by four: the upper half adds the lower; the lower keeps its value.
+                let hi = _mm256_add_pd(hi, lo);
+                Pair(_mm256_add_pd(carry.0, lo), _mm256_add_pd(carry.1, hi))
+            }
+        }
+        #[inline(always)]
+        fn last(self, v: Pair) -> Pair {
+            let l = unsafe { _mm256_permute4x64_pd::<0xff>(v.1) };
+            Pair(l, l)
+        }
+        #[inline(always)]
+        fn all_le(self, v: Pair, limit: f64) -> bool {
+            unsafe {
+                let limit = _mm256_set1_pd(limit);
+                let le = _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_LE_OQ>(v.0, limit),
+                    _mm256_cmp_pd::<_CMP_LE_OQ>(v.1, limit),
+                );
+                _mm256_movemask_pd(le) == 0b1111
+            }
+        }
+        #[inline(always)]
+        fn points(self, x: Pair, y: Pair, out: &mut [[f64; 3]; LANES]) {
+            let p = out.as_mut_ptr().cast::<f64>();
+            // SAFETY: also, `out` is 24 contiguous `f64`: 12 from `p` and 12 from `p + 12`.
+            unsafe {
+                points4(x.0, y.0, p);
+                points4(x.1, y.1, p.add(12));
             }
         }
     }
