@@ -21,7 +21,7 @@
 //! FMA, where the baseline rounds a·b + c twice (see [`Simd::Baseline`]).
 
 use bragg_numeric::rotation::{SMALL_ANGLE, cis};
-use bragg_numeric::spline::{Ascending, JetColumns, PiecewiseCubic};
+use bragg_numeric::spline::{Ascending, PiecewiseCubic};
 
 /// Grid points per group.
 pub(crate) const LANES: usize = 8;
@@ -47,15 +47,17 @@ const S13: f64 = 1.0 / 6_227_020_800.0;
 
 type V = [f64; LANES];
 
-/// The planar integration's scratch: the spline's jet on the output grid in columns, the
-/// grid padded with copies of its last point to a whole number of groups.
+/// The planar integration's scratch: on the output grid (padded with copies of its last
+/// point to a whole number of groups), θ and the two parts of the end correction F, in
+/// columns.
 #[derive(Debug, Clone)]
 pub(crate) struct PlanarScratch {
     grid: Ascending,
     integral: Vec<f64>,
-    value: Vec<f64>,
-    slope: Vec<f64>,
-    curvature: Vec<f64>,
+    /// Re F = −3c4·κκ'.
+    q: Vec<f64>,
+    /// Im F = c4·(κ'' − κ³) − c2·κ.
+    p: Vec<f64>,
 }
 
 impl PlanarScratch {
@@ -69,9 +71,8 @@ impl PlanarScratch {
         PlanarScratch {
             grid: Ascending::new(g).expect("the output grid ascends"),
             integral: vec![0.0; padded],
-            value: vec![0.0; padded],
-            slope: vec![0.0; padded],
-            curvature: vec![0.0; padded],
+            q: vec![0.0; padded],
+            p: vec![0.0; padded],
         }
     }
 }
@@ -351,21 +352,9 @@ fn walk<L: Lanes>(
     let PlanarScratch {
         grid,
         integral,
-        value,
-        slope,
-        curvature,
+        q,
+        p,
     } = scratch;
-    let columns = JetColumns {
-        integral,
-        value,
-        slope,
-        curvature,
-    };
-    if L::FUSED {
-        profile.jet_columns_fused(grid, columns);
-    } else {
-        profile.jet_columns(grid, columns);
-    }
     let (sub, mul, c) = (
         |a, b| simd.sub(a, b),
         |a, b| simd.mul(a, b),
@@ -376,11 +365,18 @@ fn walk<L: Lanes>(
     let c4 = h * h * h * h / 720.0;
     let m3c4 = -3.0 * c4;
     // The end corrections −h²/12·f' + h⁴/720·f''' = F·f with
-    // F = c4·(−3κκ') + i·(c4·(κ'' − κ³) − c2·κ).
+    // F = q + i·p = c4·(−3κκ') + i·(c4·(κ'' − κ³) − c2·κ), taken where the jet is.
+    profile.jet_derived(L::FUSED, grid, integral, [q, p], |k, k1, k2| {
+        let r = k2 - k * k * k;
+        let p = if L::FUSED {
+            c4.mul_add(r, -(c2 * k))
+        } else {
+            c4 * r - c2 * k
+        };
+        [m3c4 * k * k1, p]
+    });
     let base = integral[0];
-    let (k, k1, k2) = (value[0], slope[0], curvature[0]);
-    let q0 = m3c4 * k * k1;
-    let p0 = c4 * (k2 - k * k * k) - c2 * k;
+    let (q0, p0) = (q[0], p[0]);
     points[0] = [0.0, 0.0, 0.0];
 
     // f = e^{iθ} at the previous group's points (at the start: θ = 0 in every lane, so
@@ -391,23 +387,20 @@ fn walk<L: Lanes>(
     let (mut carry_c, mut carry_s) = (c(0.5), c(0.0));
     // Points 1.. in groups; the columns are padded to whole groups, the points are not.
     let (ia, _) = integral[1..].as_chunks::<LANES>();
-    let (va, _) = value[1..].as_chunks::<LANES>();
-    let (sa, _) = slope[1..].as_chunks::<LANES>();
-    let (ca, _) = curvature[1..].as_chunks::<LANES>();
+    let (qa, _) = q[1..].as_chunks::<LANES>();
+    let (pa, _) = p[1..].as_chunks::<LANES>();
     let (full, rest) = points[1..].as_chunks_mut::<LANES>();
     let mut full = full.iter_mut();
     let mut tip = [0.0; 3];
-    for (((a, k), k1), k2) in ia.iter().zip(va).zip(sa).zip(ca) {
+    for ((a, q), p) in ia.iter().zip(qa).zip(pa) {
         let theta = sub(simd.load(a), c(base));
         let (cc, ss) = cis_lanes(simd, sub(theta, theta_prev));
         (fc, fs) = (fms(fc, cc, mul(fs, ss)), fma(fs, cc, mul(fc, ss)));
         let sum_c = simd.prefix(fc, carry_c);
         let sum_s = simd.prefix(fs, carry_s);
         (carry_c, carry_s) = (simd.last(sum_c), simd.last(sum_s));
-        let (k, k1, k2) = (simd.load(k), simd.load(k1), simd.load(k2));
-        // F = q + i·p; y + i·x = h·(Σf − f/2) + F·f − F_0.
-        let q = mul(mul(c(m3c4), k), k1);
-        let p = fms(c(c4), sub(k2, mul(mul(k, k), k)), mul(c(c2), k));
+        // y + i·x = h·(Σf − f/2) + F·f − F_0.
+        let (q, p) = (simd.load(q), simd.load(p));
         let y = fms(q, fc, fma(p, fs, c(q0)));
         let y = fma(c(h), fma(c(-0.5), fc, sum_c), y);
         let x = fma(q, fs, fms(p, fc, c(p0)));

@@ -828,7 +828,15 @@ impl PiecewiseCubic {
     /// (a `#[target_feature]` function) get them here too.
     #[inline(always)]
     pub fn jet_columns(&self, xs: &Ascending, out: JetColumns<'_>) -> usize {
-        self.columns::<false>(xs, out)
+        let JetColumns {
+            integral,
+            value,
+            slope,
+            curvature,
+        } = out;
+        self.columns(false, xs, integral, [value, slope, curvature], |v, s, c| {
+            [v, s, c]
+        })
     }
 
     /// [`jet_columns`](Self::jet_columns) with each Horner step a fused multiply-add
@@ -836,45 +844,72 @@ impl PiecewiseCubic {
     /// operations where the processor has FMA (in software elsewhere: much slower).
     #[inline(always)]
     pub fn jet_columns_fused(&self, xs: &Ascending, out: JetColumns<'_>) -> usize {
-        self.columns::<true>(xs, out)
-    }
-
-    #[inline(always)]
-    fn columns<const FUSED: bool>(&self, xs: &Ascending, out: JetColumns<'_>) -> usize {
         let JetColumns {
             integral,
             value,
             slope,
             curvature,
         } = out;
-        let count = xs
-            .len()
-            .min(integral.len())
-            .min(value.len())
-            .min(slope.len())
-            .min(curvature.len());
+        self.columns(true, xs, integral, [value, slope, curvature], |v, s, c| {
+            [v, s, c]
+        })
+    }
+
+    /// A(x) into `integral` and `derive(p(x), p'(x), p''(x))` into `columns`, on an
+    /// ascending grid, as [`jet_columns`](Self::jet_columns) (`fused`: as
+    /// [`jet_columns_fused`](Self::jet_columns_fused)). For a caller that needs only
+    /// functions of the jet: it is computed where the jet is, in the same vectorised loop,
+    /// and fewer columns are written. Evaluates `min(xs.len(), column lengths)` points and
+    /// returns that count.
+    #[inline(always)]
+    pub fn jet_derived<const K: usize>(
+        &self,
+        fused: bool,
+        xs: &Ascending,
+        integral: &mut [f64],
+        columns: [&mut [f64]; K],
+        derive: impl Fn(f64, f64, f64) -> [f64; K],
+    ) -> usize {
+        self.columns(fused, xs, integral, columns, derive)
+    }
+
+    #[inline(always)]
+    fn columns<const K: usize>(
+        &self,
+        fused: bool,
+        xs: &Ascending,
+        integral: &mut [f64],
+        columns: [&mut [f64]; K],
+        derive: impl Fn(f64, f64, f64) -> [f64; K],
+    ) -> usize {
+        let count = columns
+            .iter()
+            .fold(xs.len().min(integral.len()), |n, c| n.min(c.len()));
         let xs = &xs.as_slice()[..count];
-        let (integral, value, slope, curvature) = (
-            &mut integral[..count],
-            &mut value[..count],
-            &mut slope[..count],
-            &mut curvature[..count],
-        );
+        let integral = &mut integral[..count];
+        let mut columns = columns.map(|c| &mut c[..count]);
         if self.n == 0 {
-            for out in [integral, value, slope, curvature] {
-                out.fill(f64::NAN);
+            integral.fill(f64::NAN);
+            for c in &mut columns {
+                c.fill(f64::NAN);
             }
             return count;
         }
+        let mut put = |i: usize, a: f64, d: [f64; K]| {
+            integral[i] = a;
+            for (c, d) in columns.iter_mut().zip(d) {
+                c[i] = d;
+            }
+        };
         let constant = self.extrapolation == Extrapolation::Constant;
         let last = self.pieces - 1;
         let mut j = 0;
         // Held below x_0.
         if constant {
             let end = xs.partition_point(|&x| x < self.x_first);
-            for i in 0..end {
-                integral[i] = self.y_first * (xs[i] - self.x_first);
-                (value[i], slope[i], curvature[i]) = (self.y_first, 0.0, 0.0);
+            let d = derive(self.y_first, 0.0, 0.0);
+            for (i, &x) in xs[..end].iter().enumerate() {
+                put(i, self.y_first * (x - self.x_first), d);
             }
             j = end;
         }
@@ -896,29 +931,27 @@ impl PiecewiseCubic {
             let [c0, c1, c2, c3] = self.coeffs[piece];
             let p = self.primitives[piece];
             let (d2, d3, e3) = (2.0 * c2, 3.0 * c3, 6.0 * c3);
-            let run = j..end;
-            for ((((&x, a), v), s), c) in xs[run.clone()]
-                .iter()
-                .zip(&mut integral[run.clone()])
-                .zip(&mut value[run.clone()])
-                .zip(&mut slope[run.clone()])
-                .zip(&mut curvature[run])
-            {
+            for (i, &x) in xs.iter().enumerate().take(end).skip(j) {
                 let t = x - base;
-                if FUSED {
-                    *a = t.mul_add(
-                        t.mul_add(t.mul_add(t.mul_add(p[4], p[3]), p[2]), p[1]),
-                        p[0],
-                    );
-                    *v = t.mul_add(t.mul_add(t.mul_add(c3, c2), c1), c0);
-                    *s = t.mul_add(t.mul_add(d3, d2), c1);
-                    *c = t.mul_add(e3, d2);
+                let (a, v, s, c) = if fused {
+                    (
+                        t.mul_add(
+                            t.mul_add(t.mul_add(t.mul_add(p[4], p[3]), p[2]), p[1]),
+                            p[0],
+                        ),
+                        t.mul_add(t.mul_add(t.mul_add(c3, c2), c1), c0),
+                        t.mul_add(t.mul_add(d3, d2), c1),
+                        t.mul_add(e3, d2),
+                    )
                 } else {
-                    *a = p[0] + t * (p[1] + t * (p[2] + t * (p[3] + t * p[4])));
-                    *v = c0 + t * (c1 + t * (c2 + t * c3));
-                    *s = c1 + t * (d2 + t * d3);
-                    *c = d2 + t * e3;
-                }
+                    (
+                        p[0] + t * (p[1] + t * (p[2] + t * (p[3] + t * p[4]))),
+                        c0 + t * (c1 + t * (c2 + t * c3)),
+                        c1 + t * (d2 + t * d3),
+                        d2 + t * e3,
+                    )
+                };
+                put(i, a, derive(v, s, c));
             }
             j = end;
             if piece == last {
@@ -927,9 +960,9 @@ impl PiecewiseCubic {
             piece += 1;
         }
         // Held above x_{n−1}.
-        for i in j..count {
-            integral[i] = self.integral_last + self.y_last * (xs[i] - self.x_last);
-            (value[i], slope[i], curvature[i]) = (self.y_last, 0.0, 0.0);
+        let d = derive(self.y_last, 0.0, 0.0);
+        for (i, &x) in xs.iter().enumerate().skip(j) {
+            put(i, self.integral_last + self.y_last * (x - self.x_last), d);
         }
         count
     }

@@ -955,3 +955,49 @@ fn fused_jet_columns_agree_with_the_plain_ones_to_rounding() {
         }
     }
 }
+
+#[test]
+fn derived_columns_are_the_derivation_of_the_jet_columns() {
+    let x = [0.0, 1.0, 2.5, 3.0, 4.5];
+    let y = [0.3, -1.0, 0.7, 2.0, -0.4];
+    let xs: Vec<f64> = (0..150).map(|i| -2.0 + 0.06 * i as f64).collect();
+    let grid = Ascending::new(xs.clone()).expect("ascending");
+    let derive = |v: f64, s: f64, c: f64| [v * s, c - v * v * v];
+    for fused in [false, true] {
+        for extrapolation in [Extrapolation::Extend, Extrapolation::Constant] {
+            let mut s = PiecewiseCubic::with_capacity(8);
+            s.fit(SplineKind::NotAKnot, extrapolation, &x, &y)
+                .expect("fit");
+            let n = xs.len();
+            let [mut a, mut v, mut d, mut c] =
+                [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            let columns = JetColumns {
+                integral: &mut a,
+                value: &mut v,
+                slope: &mut d,
+                curvature: &mut c,
+            };
+            if fused {
+                s.jet_columns_fused(&grid, columns);
+            } else {
+                s.jet_columns(&grid, columns);
+            }
+            let (mut a2, mut u, mut w) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            assert_eq!(
+                s.jet_derived(fused, &grid, &mut a2, [&mut u, &mut w], derive),
+                n
+            );
+            for i in 0..n {
+                let want = derive(v[i], d[i], c[i]);
+                assert_eq!(a2[i].to_bits(), a[i].to_bits(), "x = {}", xs[i]);
+                assert_eq!([u[i], w[i]].map(f64::to_bits), want.map(f64::to_bits));
+            }
+            // The count is bounded by the shortest column.
+            let mut short = vec![7.0; 4];
+            assert_eq!(
+                s.jet_derived(fused, &grid, &mut a2, [&mut u, &mut short], derive),
+                4
+            );
+        }
+    }
+}
