@@ -6,10 +6,15 @@
 //! bound of about 8 cycles per point however wide the machine. Here the grid points
 //! 1, 2, …, N−1 are taken in groups of [`LANES`]: lane l of group g is point 1 + 8g + l.
 //!
-//! - e^{iθ} is advanced per lane by e^{i(θ_i − θ_{i−8})}, eight independent chains, with
-//!   a four-term series for the (still small) eight-step angle;
-//! - the running sum Σ f_k is an in-group prefix sum plus a carry;
-//! - everything else is elementwise.
+//! It runs in three passes over the grid, each a loop whose iterations do not wait on one
+//! another except through a short carry:
+//!
+//! 1. the spline's jet: θ and the end-correction terms (elementwise);
+//! 2. e^{i(θ_i − θ_{i−8})} for each point's eight-step turn, by a four-term series for
+//!    that still small angle (elementwise: the long chain of the series overlaps across
+//!    groups);
+//! 3. the walk: e^{iθ} advanced per lane by that factor (eight independent chains), the
+//!    running sum Σ f_k as an in-group prefix sum plus a carry, and the points.
 //!
 //! The walk is written once, generic over [`Lanes`]: eight `f64` lanes with the handful
 //! of operations it needs. [`Portable`] holds them in `[f64; 8]` and leaves vectorising
@@ -58,6 +63,10 @@ pub(crate) struct PlanarScratch {
     q: Vec<f64>,
     /// Im F = c4·(κ'' − κ³) − c2·κ.
     p: Vec<f64>,
+    /// e^{iδ} of each point's eight-step turn δ_i = θ_i − θ_{i−8} (θ_{i−8} = 0 before the
+    /// grid), from point 1 on.
+    step_cos: Vec<f64>,
+    step_sin: Vec<f64>,
 }
 
 impl PlanarScratch {
@@ -73,6 +82,8 @@ impl PlanarScratch {
             integral: vec![0.0; padded],
             q: vec![0.0; padded],
             p: vec![0.0; padded],
+            step_cos: vec![0.0; padded - 1],
+            step_sin: vec![0.0; padded - 1],
         }
     }
 }
@@ -354,6 +365,8 @@ fn walk<L: Lanes>(
         integral,
         q,
         p,
+        step_cos,
+        step_sin,
     } = scratch;
     let (sub, mul, c) = (
         |a, b| simd.sub(a, b),
@@ -379,22 +392,35 @@ fn walk<L: Lanes>(
     let (q0, p0) = (q[0], p[0]);
     points[0] = [0.0, 0.0, 0.0];
 
-    // f = e^{iθ} at the previous group's points (at the start: θ = 0 in every lane, so
-    // the first group's "step" is its own angle).
-    let (mut fc, mut fs) = (c(1.0), c(0.0));
-    let mut theta_prev = c(0.0);
-    // Σ_{k ≤ i} f_k less half of f_0 = 1, in every lane.
-    let (mut carry_c, mut carry_s) = (c(0.5), c(0.0));
     // Points 1.. in groups; the columns are padded to whole groups, the points are not.
     let (ia, _) = integral[1..].as_chunks::<LANES>();
+    // The eight-step turns' e^{iδ}, in a pass of their own: no group waits on another, so
+    // this long chain of dependent operations overlaps across groups, and the walk below
+    // is left with short ones (at the start θ = 0 in every lane, so the first group's
+    // "step" is its own angle).
+    let (cos_a, _) = step_cos.as_chunks_mut::<LANES>();
+    let (sin_a, _) = step_sin.as_chunks_mut::<LANES>();
+    let mut theta_prev = c(0.0);
+    for ((a, cos), sin) in ia.iter().zip(cos_a.iter_mut()).zip(sin_a.iter_mut()) {
+        let theta = sub(simd.load(a), c(base));
+        let (cc, ss) = cis_lanes(simd, sub(theta, theta_prev));
+        (*cos, *sin) = (simd.store(cc), simd.store(ss));
+        theta_prev = theta;
+    }
+
+    // f = e^{iθ} at the previous group's points.
+    let (mut fc, mut fs) = (c(1.0), c(0.0));
+    // Σ_{k ≤ i} f_k less half of f_0 = 1, in every lane.
+    let (mut carry_c, mut carry_s) = (c(0.5), c(0.0));
     let (qa, _) = q[1..].as_chunks::<LANES>();
     let (pa, _) = p[1..].as_chunks::<LANES>();
+    let (cos_a, _) = step_cos.as_chunks::<LANES>();
+    let (sin_a, _) = step_sin.as_chunks::<LANES>();
     let (full, rest) = points[1..].as_chunks_mut::<LANES>();
     let mut full = full.iter_mut();
     let mut tip = [0.0; 3];
-    for ((a, q), p) in ia.iter().zip(qa).zip(pa) {
-        let theta = sub(simd.load(a), c(base));
-        let (cc, ss) = cis_lanes(simd, sub(theta, theta_prev));
+    for (((q, p), cc), ss) in qa.iter().zip(pa).zip(cos_a).zip(sin_a) {
+        let (cc, ss) = (simd.load(cc), simd.load(ss));
         (fc, fs) = (fms(fc, cc, mul(fs, ss)), fma(fs, cc, mul(fc, ss)));
         let sum_c = simd.prefix(fc, carry_c);
         let sum_s = simd.prefix(fs, carry_s);
@@ -418,16 +444,15 @@ fn walk<L: Lanes>(
                 }
             }
         }
-        theta_prev = theta;
     }
     debug_assert_eq!(tip, points[n - 1]);
     // The tip is point N − 1: lane (N − 2) mod 8 of the last group.
     let l = (n - 2) % LANES;
-    let (fc, fs, theta) = (simd.store(fc), simd.store(fs), simd.store(theta_prev));
+    let (fc, fs) = (simd.store(fc), simd.store(fs));
     PlanarTip {
         cos: fc[l],
         sin: fs[l],
-        angle_rad: theta[l],
+        angle_rad: integral[n - 1] - base,
     }
 }
 
