@@ -834,47 +834,21 @@ impl PiecewiseCubic {
             slope,
             curvature,
         } = out;
-        self.columns(false, xs, integral, [value, slope, curvature], |v, s, c| {
-            [v, s, c]
-        })
-    }
-
-    /// [`jet_columns`](Self::jet_columns) with each Horner step a fused multiply-add
-    /// (`mul_add`, one rounding): within a few units in the last place of it, and half the
-    /// operations where the processor has FMA (in software elsewhere: much slower).
-    #[inline(always)]
-    pub fn jet_columns_fused(&self, xs: &Ascending, out: JetColumns<'_>) -> usize {
-        let JetColumns {
-            integral,
-            value,
-            slope,
-            curvature,
-        } = out;
-        self.columns(true, xs, integral, [value, slope, curvature], |v, s, c| {
+        self.jet_derived(false, xs, integral, [value, slope, curvature], |v, s, c| {
             [v, s, c]
         })
     }
 
     /// A(x) into `integral` and `derive(p(x), p'(x), p''(x))` into `columns`, on an
-    /// ascending grid, as [`jet_columns`](Self::jet_columns) (`fused`: as
-    /// [`jet_columns_fused`](Self::jet_columns_fused)). For a caller that needs only
+    /// ascending grid, as [`jet_columns`](Self::jet_columns). For a caller that needs only
     /// functions of the jet: it is computed where the jet is, in the same vectorised loop,
-    /// and fewer columns are written. Evaluates `min(xs.len(), column lengths)` points and
+    /// and fewer columns are written. `fused`: each Horner step a fused multiply-add
+    /// (`mul_add`, one rounding), within a few units in the last place of the plain
+    /// evaluation and half the operations where the processor has FMA (in software
+    /// elsewhere: much slower). Evaluates `min(xs.len(), column lengths)` points and
     /// returns that count.
     #[inline(always)]
     pub fn jet_derived<const K: usize>(
-        &self,
-        fused: bool,
-        xs: &Ascending,
-        integral: &mut [f64],
-        columns: [&mut [f64]; K],
-        derive: impl Fn(f64, f64, f64) -> [f64; K],
-    ) -> usize {
-        self.columns(fused, xs, integral, columns, derive)
-    }
-
-    #[inline(always)]
-    fn columns<const K: usize>(
         &self,
         fused: bool,
         xs: &Ascending,

@@ -919,17 +919,7 @@ fn fused_jet_columns_agree_with_the_plain_ones_to_rounding() {
             let mut fused = plain.clone();
             for (out, fused_too) in [(&mut plain, false), (&mut fused, true)] {
                 let [a, v, d, c] = out;
-                let columns = JetColumns {
-                    integral: a,
-                    value: v,
-                    slope: d,
-                    curvature: c,
-                };
-                if fused_too {
-                    s.jet_columns_fused(&grid, columns);
-                } else {
-                    s.jet_columns(&grid, columns);
-                }
+                s.jet_derived(fused_too, &grid, a, [v, d, c], |v, d, c| [v, d, c]);
             }
             let scale = s
                 .pieces()
@@ -971,17 +961,9 @@ fn derived_columns_are_the_derivation_of_the_jet_columns() {
             let n = xs.len();
             let [mut a, mut v, mut d, mut c] =
                 [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
-            let columns = JetColumns {
-                integral: &mut a,
-                value: &mut v,
-                slope: &mut d,
-                curvature: &mut c,
-            };
-            if fused {
-                s.jet_columns_fused(&grid, columns);
-            } else {
-                s.jet_columns(&grid, columns);
-            }
+            s.jet_derived(fused, &grid, &mut a, [&mut v, &mut d, &mut c], |v, d, c| {
+                [v, d, c]
+            });
             let (mut a2, mut u, mut w) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
             assert_eq!(
                 s.jet_derived(fused, &grid, &mut a2, [&mut u, &mut w], derive),
