@@ -188,7 +188,7 @@ fn several_files_report_each_and_fail_if_any_fails() {
     let stdout = text(&out.stdout);
     assert_eq!(stdout.matches("`two-core-rod` is valid").count(), 2);
     assert!(
-        stdout.contains(&format!("{invalid}: invalid, 8 errors")),
+        stdout.contains(&format!("{invalid}: invalid, 9 errors")),
         "{stdout}"
     );
 
@@ -201,7 +201,7 @@ fn several_files_report_each_and_fail_if_any_fails() {
     assert_eq!(lines.len(), 2);
     assert_eq!(lines[0]["valid"], true);
     assert_eq!(lines[1]["valid"], false);
-    assert_eq!(lines[1]["errors"].as_array().map(Vec::len), Some(8));
+    assert_eq!(lines[1]["errors"].as_array().map(Vec::len), Some(9));
 
     let out = bragg(&["check", valid, valid]);
     assert_eq!(code(&out), 0);

@@ -58,7 +58,17 @@ fn load(text: &str) -> Validated {
 
 fn reference() -> Sensor {
     let v = load(REFERENCE);
-    assert!(v.warnings.is_empty(), "{:#?}", v.warnings);
+    // One warning, and it is the reference model's known limit: nodes at 5, 15, 25 mm
+    // leave the proximal 35 − 25 = 10 mm (29 % > 25 %) to extrapolation.
+    let paths: Vec<&str> = v.warnings.iter().map(|w| w.path.as_str()).collect();
+    assert_eq!(paths, ["nodes[2].arc_position_mm"], "{:#?}", v.warnings);
+    assert!(
+        v.warnings[0]
+            .message
+            .contains("the proximal 10 mm of the 35 mm flexible length (29 %)"),
+        "{:#?}",
+        v.warnings
+    );
     v.sensor
 }
 

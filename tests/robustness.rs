@@ -157,12 +157,13 @@ fn alias_bombs_are_cut_short() {
     // At the top level: rejected at the first unknown key, nothing expanded.
     let d = only_error("billion laughs", laughs("").as_bytes());
     assert_contains("billion laughs", &d, "unknown field `a`");
-    // Inside a `kind`-tagged element, whose mapping is read as a whole before its fields
-    // are checked: serde_yaml_ng's repetition limit must stop the expansion of `*i`.
+    // Inside a `kind`-tagged element, under a known field whose value is read as a whole
+    // before its type is checked: serde_yaml_ng's repetition limit must stop the
+    // expansion of `*i`. (An unknown key is rejected at once, before its value is read.)
     let mut text =
-        String::from("name: x\ncross_section:\n  elements:\n    - kind: solid\n      junk:\n");
+        String::from("name: x\ncross_section:\n  elements:\n    - kind: solid\n      center:\n");
     text.push_str(&laughs("        "));
-    text.push_str("      more: *i\n");
+    text.push_str("      host: *i\n");
     let started = std::time::Instant::now();
     let d = only_error("bomb inside an element", text.as_bytes());
     assert!(
@@ -181,11 +182,12 @@ fn alias_bombs_are_cut_short() {
 #[test]
 fn repeated_aliases_inside_an_element_hit_the_repetition_limit() {
     // 2¹⁸ leaves through 18 doubling aliases, all inside one element mapping.
+    // They sit in the value of a known field (`center`), which is read whole.
     let mut s = String::from(
-        "name: x\nsensor_length_mm: 1\ncross_section:\n  elements:\n    - kind: solid\n      l0: &l0 [x, x]\n",
+        "name: x\nsensor_length_mm: 1\ncross_section:\n  elements:\n    - kind: solid\n      center:\n        l0: &l0 [x, x]\n",
     );
     for i in 1..18 {
-        s.push_str(&format!("      l{i}: &l{i} [*l{}, *l{}]\n", i - 1, i - 1));
+        s.push_str(&format!("        l{i}: &l{i} [*l{}, *l{}]\n", i - 1, i - 1));
     }
     let d = &load("doubling aliases", s.as_bytes()).expect_err("invalid")[0];
     assert_eq!(d.message, "repetition limit exceeded", "{d}");

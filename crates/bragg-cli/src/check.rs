@@ -29,6 +29,10 @@ pub struct CheckReport {
     /// Per node.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub nodes: Vec<NodeReport>,
+    /// The layout's spread under 1 pm of independent noise on every grating, at the
+    /// straight frame.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_gain: Option<LayoutNoise>,
     /// Errors (empty when valid).
     pub errors: Vec<DiagnosticReport>,
     /// Warnings.
@@ -74,8 +78,35 @@ pub struct NodeReport {
     pub singular_values: Vec<f64>,
     /// 2-norm condition number (null when infinite).
     pub condition_number: f64,
+    /// Condition number of the matrix with unit-norm columns (null when infinite): unit
+    /// free, comparable across designs.
+    pub scaled_condition_number: f64,
+    /// Spread of the node's solution under 1 pm of independent noise per core.
+    pub noise_gain: NodeNoise,
     /// Largest curvature before any core reaches the strain limit, 1/mm.
     pub max_curvature_per_mm: f64,
+}
+
+/// The layout's noise gain (`bragg_engine::NoiseGain`).
+#[derive(Debug, Serialize)]
+pub struct LayoutNoise {
+    /// RMS radial tip spread, mm per pm.
+    pub tip_mm_per_pm: f64,
+    /// RMS tip direction spread, degrees per pm.
+    pub tip_angle_deg_per_pm: f64,
+    /// Largest RMS spread of a centreline point, mm per pm.
+    pub max_point_mm_per_pm: f64,
+}
+
+/// A node's noise gain (`bragg_model::NoiseGain`).
+#[derive(Debug, Serialize)]
+pub struct NodeNoise {
+    /// Curvature spread, 1/mm per pm: in-plane curvature (planar) or curvature vector
+    /// (spatial).
+    pub curvature_per_mm_per_pm: f64,
+    /// Temperature spread, K per pm (when the node solves for temperature).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub temperature_k_per_pm: Option<f64>,
 }
 
 /// A diagnostic in the JSON report.
@@ -169,6 +200,11 @@ impl Checked {
                         product: p.bending.product,
                     }),
                     nodes: node_reports(s),
+                    noise_gain: layout_noise(s).map(|g| LayoutNoise {
+                        tip_mm_per_pm: g.tip_mm_per_pm,
+                        tip_angle_deg_per_pm: g.tip_angle_deg_per_pm,
+                        max_point_mm_per_pm: g.max_point_mm_per_pm,
+                    }),
                     errors: Vec::new(),
                     warnings: v.warnings.iter().map(DiagnosticReport::from).collect(),
                 }
@@ -181,6 +217,7 @@ impl Checked {
                 bending_stiffness_n_mm2: None,
                 bending_stiffness_tensor_n_mm2: None,
                 nodes: Vec::new(),
+                noise_gain: None,
                 errors: of_severity(diagnostics, Severity::Error),
                 warnings: of_severity(diagnostics, Severity::Warning),
             },
@@ -231,6 +268,17 @@ impl Checked {
                         fmt_num(sys.condition_number, 4),
                         fmt_num(n.max_curvature_per_mm, 6)
                     );
+                    let temperature = n
+                        .noise
+                        .temperature_k_per_pm
+                        .map(|t| format!(", ΔT {} K", fmt_sci(t)))
+                        .unwrap_or_default();
+                    let _ = writeln!(
+                        out,
+                        "    noise gain per pm: curvature {} 1/mm{temperature}; scaled condition number {}",
+                        fmt_sci(n.noise.curvature_per_mm_per_pm),
+                        fmt_num(sys.scaled_condition_number, 4),
+                    );
                     write_matrix(&mut out, "A", &sys.matrix, &row_labels(s, n));
                     write_matrix(
                         &mut out,
@@ -239,12 +287,36 @@ impl Checked {
                         &column_labels(sys.matrix.ncols()),
                     );
                 }
+                if let Some(g) = layout_noise(s) {
+                    let _ = writeln!(
+                        out,
+                        "  noise gain per pm (σ on every grating, straight): tip {} mm, tip direction {}°, worst point {} mm",
+                        fmt_sci(g.tip_mm_per_pm),
+                        fmt_sci(g.tip_angle_deg_per_pm),
+                        fmt_sci(g.max_point_mm_per_pm)
+                    );
+                }
                 for d in &v.warnings {
                     out.push_str(&render(&self.file, self.text.as_deref(), d, color));
                 }
             }
         }
         out
+    }
+}
+
+/// The layout's noise gain, from the engine at the straight frame.
+fn layout_noise(s: &Sensor) -> Option<bragg_engine::NoiseGain> {
+    bragg_engine::Engine::new(bragg_compile::compile(s))
+        .noise_gain()
+        .ok()
+}
+
+fn fmt_sci(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.4e}")
+    } else {
+        "∞".to_owned()
     }
 }
 
@@ -264,6 +336,11 @@ fn node_reports(s: &Sensor) -> Vec<NodeReport> {
             rank: n.system.rank,
             singular_values: n.system.singular_values.clone(),
             condition_number: n.system.condition_number,
+            scaled_condition_number: n.system.scaled_condition_number,
+            noise_gain: NodeNoise {
+                curvature_per_mm_per_pm: n.noise.curvature_per_mm_per_pm,
+                temperature_k_per_pm: n.noise.temperature_k_per_pm,
+            },
             max_curvature_per_mm: n.max_curvature_per_mm,
         })
         .collect()

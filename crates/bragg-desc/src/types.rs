@@ -61,10 +61,20 @@ pub struct Optics {
     #[serde(default = "default_strain_limit_percent")]
     #[schemars(default = "default_strain_limit_percent")]
     pub strain_limit_percent: f64,
+    /// Smallest spacing of two reference wavelengths in one fiber that the interrogator
+    /// can tell apart, in nm. Default 1.0 nm: a few times the 0.1–0.3 nm bandwidth of a
+    /// millimetre-long grating, so that two peaks stay resolved at rest.
+    #[serde(default = "default_min_peak_spacing_nm")]
+    #[schemars(default = "default_min_peak_spacing_nm")]
+    pub min_peak_spacing_nm: f64,
 }
 
 fn default_strain_limit_percent() -> f64 {
     1.5
+}
+
+fn default_min_peak_spacing_nm() -> f64 {
+    1.0
 }
 
 /// The strain coefficient K_ε of eq. (3), in one of two equivalent forms.

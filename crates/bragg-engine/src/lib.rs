@@ -29,4 +29,4 @@ pub use error::FrameError;
 pub use frame::{Frame, FrameDiagnostics, NodeState};
 pub use planar::Simd;
 pub use run::Engine;
-pub use uncertainty::{Jacobian, Spread};
+pub use uncertainty::{Jacobian, NoiseGain, Spread};

@@ -146,6 +146,35 @@ impl Jacobian {
     }
 }
 
+/// How much independent wavelength noise moves a layout's reconstruction: the spread of
+/// the straight frame (the reference wavelengths themselves) under σ = 1 pm on every
+/// grating — a figure that compares layouts whatever their lever arms, node count or
+/// temperature model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseGain {
+    /// RMS radial tip spread, mm per pm.
+    pub tip_mm_per_pm: f64,
+    /// RMS angle by which the tip direction moves, degrees per pm.
+    pub tip_angle_deg_per_pm: f64,
+    /// The largest RMS spread of any centreline point, mm per pm.
+    pub max_point_mm_per_pm: f64,
+}
+
+impl Engine {
+    /// The layout's [`NoiseGain`]: the linearised spread at the straight frame for 1 pm of
+    /// noise (the spread is linear in σ). Errors only if the reference frame itself is
+    /// rejected, which a validated plan excludes.
+    pub fn noise_gain(&mut self) -> Result<NoiseGain, FrameError> {
+        let straight = self.reference_nm().to_vec();
+        let spread = self.uncertainty(&straight, 1.0)?;
+        Ok(NoiseGain {
+            tip_mm_per_pm: spread.tip_std_mm,
+            tip_angle_deg_per_pm: spread.tip_angle_std_rad.to_degrees(),
+            max_point_mm_per_pm: spread.point_std_mm.iter().copied().fold(0.0, f64::max),
+        })
+    }
+}
+
 /// How the friction gain's derivative is taken.
 #[derive(Clone, Copy)]
 enum GainSlope {

@@ -18,6 +18,11 @@ pub const GEOMETRY_TOLERANCE_MM: f64 = 1.0e-9;
 /// Node matrices with a 2-norm condition number above this get a warning.
 pub const ILL_CONDITIONED: f64 = 1.0e3;
 
+/// Spatial node matrices whose column-scaled condition number is above this get a
+/// warning: their weakest combination of unknowns is amplified a hundred times more than
+/// with orthogonal columns.
+pub const ILL_CONDITIONED_SCALED: f64 = 1.0e2;
+
 /// Is `x` a finite number greater than zero? False for NaN and infinities.
 pub fn is_positive(x: f64) -> bool {
     x > 0.0 && x.is_finite()

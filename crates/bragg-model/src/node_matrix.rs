@@ -18,6 +18,14 @@ pub struct NodeSystem {
     pub rank: usize,
     /// σ_max / σ_min over the min(m, n) singular values; infinite when rank-deficient.
     pub condition_number: f64,
+    /// The condition number of A_j with every column scaled to unit 2-norm (infinite
+    /// when rank-deficient). The bending columns are in mm and the temperature column is
+    /// unitless, so the plain condition number changes with the units; this one does not,
+    /// and compares designs (1 for orthogonal columns).
+    pub scaled_condition_number: f64,
+    /// A basis of the null space of A_j (unit vectors over the unknowns): the
+    /// combinations of unknowns no core sees. Empty when every unknown is determined.
+    pub null_space: Vec<Vec<f64>>,
     /// A_j⁺, unknowns × cores (eq. 9: B = A⁺Λ, the minimum-norm least-squares solution).
     pub pseudo_inverse: DMat,
 }
@@ -57,13 +65,44 @@ pub fn analyse(matrix: DMat) -> Option<NodeSystem> {
     };
     let pinv = svd.pseudoinverse();
     let pseudo_inverse = DMat::from_fn(n, m, |i, j| pinv[(i, j)]);
+    // The full SVD's right singular vectors beyond the rank span the null space.
+    let full = a.svd().ok()?;
+    let v = full.V();
+    let null_space = (rank..n)
+        .map(|c| (0..n).map(|r| v[(r, c)]).collect())
+        .collect();
     Some(NodeSystem {
+        scaled_condition_number: scaled_condition_number(&matrix),
         matrix,
         singular_values,
         rank,
         condition_number,
+        null_space,
         pseudo_inverse,
     })
+}
+
+/// The condition number of `matrix` with its columns scaled to unit 2-norm; infinite when
+/// a column is zero or the scaled matrix is rank-deficient.
+pub fn scaled_condition_number(matrix: &DMat) -> f64 {
+    let (m, n) = matrix.shape();
+    let norms: Vec<f64> = (0..n).map(|j| matrix.column(j).norm()).collect();
+    if norms.iter().any(|&c| !(c > 0.0)) || m == 0 {
+        return f64::INFINITY;
+    }
+    let a = faer::Mat::<f64>::from_fn(m, n, |i, j| matrix[(i, j)] / norms[j]);
+    let Ok(svd) = a.thin_svd() else {
+        return f64::INFINITY;
+    };
+    let s: Vec<f64> = svd.S().column_vector().iter().copied().collect();
+    let largest = s.first().copied().unwrap_or(0.0);
+    let smallest = s.last().copied().unwrap_or(0.0);
+    let tolerance = largest * (m.max(n) as f64) * f64::EPSILON;
+    if s.len() == n && smallest > tolerance {
+        largest / smallest
+    } else {
+        f64::INFINITY
+    }
 }
 
 #[cfg(test)]

@@ -125,6 +125,20 @@ pub struct Node {
     /// Largest curvature (1/mm) before any core here reaches the strain limit: in the
     /// bending plane for planar manipulators, in the worst direction for spatial ones.
     pub max_curvature_per_mm: f64,
+    /// How much independent wavelength noise moves this node's solution.
+    pub noise: NoiseGain,
+}
+
+/// The noise gain of a node: the standard deviation of its solution under independent
+/// wavelength noise of 1 pm (σ) on each of its cores. Unit-free in the sense that matters:
+/// it compares designs whatever their lever-arm scale or temperature model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseGain {
+    /// Curvature spread, 1/mm per pm: of the in-plane curvature k (planar) or of the
+    /// curvature vector (spatial, √(σ₁² + σ₂²)), friction gain included.
+    pub curvature_per_mm_per_pm: f64,
+    /// Temperature spread, K per pm, when the node solves for temperature.
+    pub temperature_k_per_pm: Option<f64>,
 }
 
 impl Node {

@@ -9,7 +9,9 @@ use std::collections::HashMap;
 use bragg_desc as desc;
 use bragg_desc::Diagnostic;
 
-use crate::math::{GEOMETRY_TOLERANCE_MM, ILL_CONDITIONED, N_PER_MM2_PER_GPA, Vec2};
+use crate::math::{
+    GEOMETRY_TOLERANCE_MM, ILL_CONDITIONED, ILL_CONDITIONED_SCALED, N_PER_MM2_PER_GPA, Vec2,
+};
 use crate::node_matrix::{analyse, node_matrix};
 use crate::section::{self, ElementRole, SectionElement};
 use crate::sensor::*;
@@ -128,6 +130,7 @@ impl Validator {
         let reconstruction = self.reconstruction(&d.reconstruction);
         let node_ids = self.index_ids("nodes", d.nodes.iter().map(|n| n.id.as_str()));
         let fibers = self.fibers(d, &node_ids);
+        self.grating_layout(d);
         let nodes = self.nodes(
             d,
             &fibers,
@@ -135,6 +138,7 @@ impl Validator {
             section.as_ref(),
             sensor_length,
             manipulator.as_ref(),
+            reconstruction.as_ref(),
         );
         if d.fibers.is_empty() {
             self.error(
@@ -396,8 +400,21 @@ impl Validator {
                 }
                 let spacing = (a.center - b.center).norm();
                 let needed = (a.diameter_mm + b.diameter_mm) / 2.0;
-                let hint = if a.role == ElementRole::Hole && b.role == ElementRole::Hole {
+                let on_pitch_circle = a.role == ElementRole::Hole
+                    && b.role == ElementRole::Hole
+                    && a.host.is_some_and(|h| {
+                        // Both on one circle about the host centre, and apart once that
+                        // circle's radius is doubled: the radius-for-diameter slip of D1.
+                        let c = elements[h].center;
+                        let (ra, rb) = ((a.center - c).norm(), (b.center - c).norm());
+                        (ra - rb).abs() <= GEOMETRY_TOLERANCE_MM.max(1e-6 * ra)
+                            && ra > 0.0
+                            && 2.0 * spacing >= needed
+                    });
+                let hint = if on_pitch_circle {
                     "lumens placed on a pitch circle? Its radius, not its diameter, sets the centres: the paper's '100 µm diameter' lumen circle only works as a 100 µm radius (deviation D1)"
+                } else if a.role == ElementRole::Hole && b.role == ElementRole::Hole {
+                    "holes cut from one host must not overlap: check their centres, and that diameters, not radii, are given"
                 } else {
                     "elements sharing a host must not overlap, or their material is counted twice"
                 };
@@ -535,6 +552,7 @@ impl Validator {
         section: Option<&Section>,
         sensor_length: Option<f64>,
         manipulator: Option<&Manipulator>,
+        reconstruction: Option<&Reconstruction>,
     ) -> Option<Vec<Node>> {
         let fiber_ids: HashMap<&str, usize> = d
             .fibers
@@ -657,14 +675,62 @@ impl Validator {
                         TemperatureModel::None,
                     ))
                     .map_or(0, |b| b.rank);
+                    let spatial = matches!(
+                        manipulator.map(|m| m.kind),
+                        Some(ManipulatorKind::Spatial { .. })
+                    );
                     match sys {
                         Some(_) if bending_rank < 2 => {
+                            let unseen = analyse(node_matrix(
+                                arms,
+                                o.strain_coefficient,
+                                TemperatureModel::None,
+                            ))
+                            .and_then(|b| b.null_space.first().map(|v| unseen_direction(v)))
+                            .unwrap_or_default();
                             self.error(
                                 format!("{base}.lever_arms"),
-                                format!("the matrix of node `{}` has bending rank {bending_rank} (columns κ·sin φ, κ·cos φ): curvature and direction cannot both be measured here", n.id),
+                                format!("the matrix of node `{}` has bending rank {bending_rank} (columns κ·sin φ, κ·cos φ): curvature and direction cannot both be measured here{unseen}", n.id),
                                 "a node needs at least two cores whose lever arms are not parallel (not on one line through the neutral axis)",
                             );
                             None
+                        }
+                        Some(sys) if spatial && sys.rank < sys.matrix.ncols() => {
+                            // A spatial node solves for every unknown: the whole curvature
+                            // vector and, where modelled, the temperature term.
+                            let combos: Vec<String> = sys
+                                .null_space
+                                .iter()
+                                .map(|v| undetermined(v, o.temperature_coefficient_per_k))
+                                .collect();
+                            self.error(
+                                format!("{base}.lever_arms"),
+                                format!(
+                                    "node `{}` is not observable: {} cores for {} unknowns (κ·sin φ, κ·cos φ{}), rank {}: {}",
+                                    n.id,
+                                    sys.matrix.nrows(),
+                                    sys.matrix.ncols(),
+                                    if sys.matrix.ncols() == 3 { ", K_T·ΔT" } else { "" },
+                                    sys.rank,
+                                    combos.join("; ")
+                                ),
+                                if sys.matrix.ncols() == 3 {
+                                    "a spatial node with a temperature term needs three cores whose lever arms do not lie on one line; add a core, or use `temperature_compensation: none` if the temperature is constant"
+                                } else {
+                                    "add a core whose lever arm is not parallel to the others"
+                                },
+                            );
+                            None
+                        }
+                        Some(sys) if spatial => {
+                            if sys.scaled_condition_number > ILL_CONDITIONED_SCALED {
+                                self.warn(
+                                    format!("{base}.lever_arms"),
+                                    format!("node `{}` is nearly unobservable: the condition number of its column-scaled matrix is {:.4e}", n.id, sys.scaled_condition_number),
+                                    "the weakest combination of unknowns is amplified by up to this factor more than with orthogonal columns; spread the cores around the neutral axis",
+                                );
+                            }
+                            Some(sys)
                         }
                         Some(sys) => {
                             if sys.condition_number > ILL_CONDITIONED {
@@ -693,6 +759,18 @@ impl Validator {
                 continue;
             };
             let max_curvature = max_curvature(&arms, o.strain_limit, manipulator.map(|m| m.kind));
+            let reference: Vec<f64> = rows
+                .iter()
+                .map(|(_, g)| g.reference_wavelength_nm)
+                .collect();
+            let noise = noise_gain(
+                &system.pseudo_inverse,
+                &reference,
+                friction,
+                twist.to_radians(),
+                manipulator.map(|m| m.kind),
+                o.temperature_coefficient_per_k,
+            );
             out.push(Some(Node {
                 id: n.id.clone(),
                 arc_position_mm: s,
@@ -711,13 +789,102 @@ impl Validator {
                 twist_offset_rad: twist.to_radians(),
                 system,
                 max_curvature_per_mm: max_curvature,
+                noise,
             }));
         }
         let nodes = out.into_iter().collect::<Option<Vec<_>>>()?;
         if let (Some(m), Some(o)) = (manipulator, optics) {
             self.strain_limit_warnings(&nodes, m, o.strain_limit);
         }
+        // Only for a node list that is otherwise sound: out-of-order or misplaced nodes
+        // are errors of their own, and their extents would mean nothing.
+        if let (Some(m), Some(r), false) = (manipulator, reconstruction, self.has_errors()) {
+            self.extrapolation_warnings(&nodes, m, r.extrapolation);
+        }
         Some(nodes)
+    }
+
+    /// Within one fiber, gratings must not overlap along it, and their reference
+    /// wavelengths must be far enough apart for an interrogator to tell the peaks apart.
+    fn grating_layout(&mut self, d: &desc::SensorDescription) {
+        let arcs: HashMap<&str, f64> = d
+            .nodes
+            .iter()
+            .filter(|n| n.arc_position_mm.is_finite())
+            .map(|n| (n.id.as_str(), n.arc_position_mm))
+            .collect();
+        let spacing = d.optics.min_peak_spacing_nm;
+        let spacing_ok = spacing >= 0.0 && spacing.is_finite();
+        if !spacing_ok {
+            self.error(
+                "optics.min_peak_spacing_nm",
+                format!("the minimum peak spacing must be a finite number ≥ 0, got {spacing}"),
+                "it is the closest two reference wavelengths of one fiber may be; the default is 1.0 nm",
+            );
+        }
+        for (k, f) in d.fibers.iter().enumerate() {
+            // (grating index, start, end) of the gratings with a known, valid extent.
+            let mut extents: Vec<(usize, f64, f64)> = f
+                .gratings
+                .iter()
+                .enumerate()
+                .filter_map(|(g, grating)| {
+                    let s = *arcs.get(grating.node.as_str())?;
+                    positive(grating.length_mm).then(|| {
+                        let half = grating.length_mm / 2.0;
+                        (g, s - half, s + half)
+                    })
+                })
+                .collect();
+            extents.sort_by(|a, b| a.1.total_cmp(&b.1));
+            for pair in extents.windows(2) {
+                let ((ga, a0, a1), (gb, b0, b1)) = (pair[0], pair[1]);
+                // Two gratings at one node, or nodes at one position, are reported as such.
+                let same_place = f.gratings[ga].node == f.gratings[gb].node
+                    || arcs.get(f.gratings[ga].node.as_str())
+                        == arcs.get(f.gratings[gb].node.as_str());
+                if !same_place && a1 > b0 + GEOMETRY_TOLERANCE_MM {
+                    let (first, second) = (ga.min(gb), ga.max(gb));
+                    self.error(
+                        format!("fibers[{k}].gratings[{second}]"),
+                        format!(
+                            "the gratings of fiber `{}` at nodes `{}` ({a0} to {a1} mm) and `{}` ({b0} to {b1} mm) overlap by {:.6} mm (also gratings[{first}])",
+                            f.id,
+                            f.gratings[ga].node,
+                            f.gratings[gb].node,
+                            a1 - b0
+                        ),
+                        "a fiber cannot hold two gratings at the same place: move the nodes apart or shorten the gratings",
+                    );
+                }
+            }
+            if !spacing_ok {
+                continue;
+            }
+            let mut waves: Vec<(usize, f64)> = f
+                .gratings
+                .iter()
+                .enumerate()
+                .filter(|(_, g)| positive(g.reference_wavelength_nm))
+                .map(|(g, grating)| (g, grating.reference_wavelength_nm))
+                .collect();
+            waves.sort_by(|a, b| a.1.total_cmp(&b.1));
+            for pair in waves.windows(2) {
+                let ((ga, la), (gb, lb)) = (pair[0], pair[1]);
+                if lb - la < spacing {
+                    let (first, second) = (ga.min(gb), ga.max(gb));
+                    self.error(
+                        format!("fibers[{k}].gratings[{second}].reference_wavelength_nm"),
+                        format!(
+                            "fiber `{}` has gratings at {la} nm and {lb} nm, {:.4} nm apart (also gratings[{first}]): closer than the {spacing} nm an interrogator needs to tell two peaks apart",
+                            f.id,
+                            lb - la
+                        ),
+                        "give the gratings of one fiber distinct reference wavelengths (a few nm apart), or set optics.min_peak_spacing_nm to what your interrogator resolves",
+                    );
+                }
+            }
+        }
     }
 
     fn gain(&mut self, path: &str, c: f64) -> Option<f64> {
@@ -899,6 +1066,62 @@ impl Validator {
         }
     }
 
+    /// Beyond the outer nodes the profile is extrapolated. On the straight manipulator
+    /// the distal stretch is the first node's arc position and the proximal one the
+    /// flexible length beyond the last node; either longer than
+    /// [`EXTRAPOLATED_FRACTION`] of the flexible length gets a warning that says what
+    /// the reconstruction will do there.
+    fn extrapolation_warnings(
+        &mut self,
+        nodes: &[Node],
+        m: &Manipulator,
+        extrapolation: Extrapolation,
+    ) {
+        let (Some(first), Some(last)) = (nodes.first(), nodes.last()) else {
+            return;
+        };
+        let length = m.flexible_length_mm;
+        let how = match extrapolation {
+            Extrapolation::Extend => {
+                "`extrapolation: extend` continues the end piece of the curvature profile there"
+            }
+            Extrapolation::Constant => {
+                "`extrapolation: constant` holds the end node's curvature there"
+            }
+        };
+        let hint = match extrapolation {
+            Extrapolation::Extend => {
+                "add a node nearer that end, or choose `reconstruction.extrapolation: constant`, which cannot run away; each frame reports the extrapolated lengths and whether the profile exceeds the strain limit"
+            }
+            Extrapolation::Constant => {
+                "add a node nearer that end; each frame reports the extrapolated lengths and whether the profile exceeds the strain limit"
+            }
+        };
+        let ends = [
+            (0, first, first.arc_position_mm, "distal", "tip"),
+            (
+                nodes.len() - 1,
+                last,
+                (length - last.arc_position_mm).max(0.0),
+                "proximal",
+                "base",
+            ),
+        ];
+        for (j, node, stretch, which, end) in ends {
+            if stretch > EXTRAPOLATED_FRACTION * length {
+                self.warn(
+                    format!("nodes[{j}].arc_position_mm"),
+                    format!(
+                        "the {which} {stretch} mm of the {length} mm flexible length ({:.0} %) lie beyond node `{}`, between it and the {end}: no grating measures them and {how}",
+                        100.0 * stretch / length,
+                        node.id
+                    ),
+                    hint,
+                );
+            }
+        }
+    }
+
     fn manipulator(&mut self, m: &desc::Manipulator) -> Option<Manipulator> {
         let (kind, length, offset, mount, max_kappa) = match m {
             desc::Manipulator::Planar {
@@ -1030,6 +1253,101 @@ pub fn max_curvature(arms: &[Vec2], strain_limit: f64, kind: Option<ManipulatorK
     }
 }
 
+/// Above this fraction of the flexible length, an end stretch beyond the outer nodes is
+/// "a large part" and `bragg check` warns about its extrapolation.
+pub const EXTRAPOLATED_FRACTION: f64 = 0.25;
+
+/// The spread of a node's solution under independent wavelength noise of 1 pm on every
+/// core: δB = A⁺·diag(1/λ₀)·δλ, so each unknown's standard deviation is the 2-norm of its
+/// row of A⁺·diag(1/λ₀), times 1e-3 nm. The curvature is the in-plane component
+/// k = κ·cos φ (planar, after the twist offset) or the whole curvature vector (spatial:
+/// √(σ₁² + σ₂²), which the twist offset does not change), times the larger friction gain.
+pub fn noise_gain(
+    pseudo_inverse: &crate::math::DMat,
+    reference_nm: &[f64],
+    friction: FrictionGains,
+    twist_rad: f64,
+    kind: Option<ManipulatorKind>,
+    temperature_coefficient_per_k: f64,
+) -> NoiseGain {
+    const PM: f64 = 1.0e-3; // nm
+    let row = |r: usize, c: usize| pseudo_inverse[(r, c)] / reference_nm[c];
+    let cores = reference_nm.len();
+    let gain = friction.positive.max(friction.negative);
+    let (ct, st) = (twist_rad.cos(), twist_rad.sin());
+    let variance: f64 = (0..cores)
+        .map(|c| match kind {
+            Some(ManipulatorKind::Planar) => {
+                let k = row(1, c) * ct + row(0, c) * st;
+                k * k
+            }
+            _ => row(0, c).powi(2) + row(1, c).powi(2),
+        })
+        .sum();
+    let temperature =
+        (pseudo_inverse.nrows() == 3 && temperature_coefficient_per_k != 0.0).then(|| {
+            (0..cores).map(|c| row(2, c).powi(2)).sum::<f64>().sqrt() * PM
+                / temperature_coefficient_per_k.abs()
+        });
+    NoiseGain {
+        curvature_per_mm_per_pm: gain * variance.sqrt() * PM,
+        temperature_k_per_pm: temperature,
+    }
+}
+
+/// ", bending toward φ° (and away from it) is not seen by any core" for a null vector of
+/// the bending columns (B1, B2) = κ·(sin φ, cos φ).
+fn unseen_direction(v: &[f64]) -> String {
+    let phi = v[0].atan2(v[1]).to_degrees();
+    let phi = if phi <= -90.0 {
+        phi + 180.0
+    } else if phi > 90.0 {
+        phi - 180.0
+    } else {
+        phi
+    };
+    format!(
+        ": bending toward φ = {:.1}° (and {:.1}°) is not seen by any core",
+        phi + 0.0,
+        phi + if phi > 0.0 { -180.0 } else { 180.0 }
+    )
+}
+
+/// What a null vector (B1, B2[, B3]) of a node matrix leaves undetermined, in words.
+fn undetermined(v: &[f64], temperature_coefficient_per_k: f64) -> String {
+    // A null vector's sign is arbitrary: take the one whose bend points into
+    // (−90°, 90°], so the sentence does not depend on the SVD's choice.
+    let flip = {
+        let phi = v[0].atan2(v[1]);
+        !(phi > -std::f64::consts::FRAC_PI_2 && phi <= std::f64::consts::FRAC_PI_2)
+    };
+    let v: Vec<f64> = v.iter().map(|&x| if flip { -x } else { x }).collect();
+    let bending = v[0].hypot(v[1]);
+    let temperature = v.get(2).copied().unwrap_or(0.0);
+    if temperature.abs() <= 1e-9 * bending {
+        unseen_direction(&v).trim_start_matches(": ").to_owned()
+    } else if bending <= 1e-9 * temperature.abs() {
+        "the temperature term is not seen by any core".to_owned()
+    } else {
+        // Scaled to a 0.01 1/mm bend: A·v = 0, so adding v to the unknowns changes no
+        // wavelength; a bend of κ toward φ reads as ΔT = −κ·v3/(|v12|·K_T).
+        let phi = v[0].atan2(v[1]).to_degrees();
+        let kappa = 0.01;
+        if temperature_coefficient_per_k == 0.0 {
+            return format!(
+                "a bend toward φ = {:.1}° cannot be told apart from the temperature term",
+                phi + 0.0
+            );
+        }
+        let dt = -kappa * temperature / (bending * temperature_coefficient_per_k);
+        format!(
+            "a bend of {kappa} 1/mm toward φ = {:.1}° gives the same wavelengths as a temperature change of {:.1} K (bending and temperature cannot be told apart)",
+            phi + 0.0,
+            dt
+        )
+    }
+}
+
 fn sorted_names(map: &HashMap<&str, usize>) -> String {
     let mut names: Vec<(&str, usize)> = map.iter().map(|(&k, &v)| (k, v)).collect();
     names.sort_by_key(|&(_, v)| v);
@@ -1038,5 +1356,86 @@ fn sorted_names(map: &HashMap<&str, usize>) -> String {
         "none".to_owned()
     } else {
         names.join(", ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::DMat;
+
+    /// Three cores at radius r, 120° apart, one wavelength λ₀: AᵀA's bending block is
+    /// (3/2)·K²r²·I and the temperature column is orthogonal to it, so each bending
+    /// unknown has σ = σ_Λ/(K·r·√(3/2)) and the temperature term σ_Λ/√3, σ_Λ = σ_λ/λ₀.
+    #[test]
+    fn noise_gain_of_three_symmetric_cores_is_the_closed_form() {
+        let (k, r, lambda, kt) = (0.78, 0.2, 1550.0, 6.45e-6);
+        let arms: Vec<Vec2> = (0..3)
+            .map(|i| {
+                let a = (90.0 + 120.0 * i as f64).to_radians();
+                Vec2::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let sys = analyse(node_matrix(&arms, k, TemperatureModel::CommonMode)).expect("svd");
+        assert!((sys.scaled_condition_number - 1.0).abs() < 1e-12);
+        assert!(sys.null_space.is_empty());
+        let sigma = 1e-3 / lambda;
+        let gains = FrictionGains {
+            positive: 1.0,
+            negative: 1.0,
+        };
+        let one = sigma / (k * r * 1.5_f64.sqrt());
+        let planar = noise_gain(
+            &sys.pseudo_inverse,
+            &[lambda; 3],
+            gains,
+            0.3,
+            Some(ManipulatorKind::Planar),
+            kt,
+        );
+        assert!((planar.curvature_per_mm_per_pm / one - 1.0).abs() < 1e-12);
+        let spatial = noise_gain(
+            &sys.pseudo_inverse,
+            &[lambda; 3],
+            gains,
+            0.3,
+            Some(ManipulatorKind::Spatial {
+                channel_direction_rad: 0.0,
+            }),
+            kt,
+        );
+        assert!((spatial.curvature_per_mm_per_pm / (one * 2.0_f64.sqrt()) - 1.0).abs() < 1e-12);
+        let t = spatial.temperature_k_per_pm.expect("temperature column");
+        assert!((t / (sigma / 3.0_f64.sqrt() / kt) - 1.0).abs() < 1e-12);
+    }
+
+    /// Scaling a column changes the plain condition number, not the scaled one.
+    #[test]
+    fn scaled_condition_number_ignores_column_units() {
+        let a = DMat::from_row_slice(3, 3, &[0.1, 0.0, 1.0, 0.0, 0.1, 1.0, -0.1, -0.1, 1.0]);
+        let mut b = a.clone();
+        b.column_mut(2).scale_mut(1e3);
+        let (sa, sb) = (analyse(a).expect("svd"), analyse(b).expect("svd"));
+        assert!((sa.condition_number - sb.condition_number).abs() > 1.0);
+        assert!((sa.scaled_condition_number - sb.scaled_condition_number).abs() < 1e-9);
+    }
+
+    /// Two cores and three unknowns: one null vector, orthogonal to both rows.
+    #[test]
+    fn null_space_is_what_no_core_sees() {
+        let arms = [Vec2::new(0.3, 0.0), Vec2::new(0.0, 0.3)];
+        let sys = analyse(node_matrix(&arms, 0.78, TemperatureModel::CommonMode)).expect("svd");
+        assert_eq!(sys.null_space.len(), 1);
+        let v = &sys.null_space[0];
+        for i in 0..2 {
+            let dot: f64 = (0..3).map(|j| sys.matrix[(i, j)] * v[j]).sum();
+            assert!(dot.abs() < 1e-12);
+        }
+        // Bending toward −45° strains both cores alike: like heating (see the fixture
+        // invalid/spatial-two-cores-common-mode.yaml for the numbers).
+        let text = undetermined(v, 6.45e-6);
+        assert!(text.contains("toward φ = -45.0°"), "{text}");
+        let dt = 0.01 * 0.78 * 0.3 / (2.0_f64.sqrt() * 6.45e-6);
+        assert!(text.contains(&format!("{dt:.1} K")), "{text} vs {dt}");
     }
 }
