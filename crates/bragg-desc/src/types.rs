@@ -13,7 +13,13 @@ use serde::{Deserialize, Serialize};
 ///
 /// Frames: the cross-section frame {n} has its origin at a point of the designer's choice
 /// (the reference sensor uses the NiTi rod centre), +x toward fiber 1 and +z across. Arc
-/// length `s` along the sensor runs from its distal tip toward the proximal end.
+/// length `s` along the sensor runs from its distal tip toward the proximal end. In the
+/// right-handed output frame (x the φ = 0 bending direction, toward the channel of a planar
+/// manipulator; y along the straight base tangent; z the φ = 90° direction) a section point
+/// (x_mm, z_mm) lies at (−x_mm, z_mm): the section drawn with x_mm to the right and z_mm up
+/// is seen from the distal tip looking toward the base, and a bend toward output +x
+/// stretches a core on the section's +x side of the neutral axis (docs/reference-model.md,
+/// "Units and frames").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SensorDescription {
@@ -104,13 +110,18 @@ pub struct CrossSection {
     pub elements: Vec<Element>,
 }
 
-/// A point in the cross-section frame {n}.
+/// A point in the cross-section frame {n}, drawn with x_mm to the right and z_mm up as
+/// seen from the sensor's distal tip looking toward the base.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Point {
-    /// x coordinate in mm (toward fiber 1 in the reference sensor).
+    /// x coordinate in mm (toward fiber 1 in the reference sensor). Section +x points along
+    /// the output frame's −x: a bend toward output +x (φ = 0) stretches a core on the +x
+    /// side of the neutral axis.
     pub x_mm: f64,
-    /// z coordinate in mm (toward the tube centre in the reference sensor).
+    /// z coordinate in mm (toward the tube centre in the reference sensor). Section +z
+    /// points along the output frame's +z: a bend toward output +z (φ = 90°) compresses a
+    /// core on the +z side of the neutral axis.
     pub z_mm: f64,
 }
 
