@@ -58,8 +58,11 @@ pub struct Frame {
     /// Per node, in the plan's node order.
     pub nodes: Vec<NodeState>,
     /// Centreline points at the output grid s' = i·L/(N−1), mm, in the manipulator frame
-    /// {cm_p}: x toward the channel (positive deflection), y along the straight tangent,
-    /// z = the φ = 90° bending direction (0 for planar manipulators).
+    /// {cm_p}: x the φ = 0 bending direction (toward the channel, positive deflection,
+    /// for planar manipulators; for spatial ones the channel sits at its own direction),
+    /// y along the straight tangent, z = the φ = 90° bending direction (0 for planar
+    /// manipulators). The section frame maps onto it as (x_n, z_n) → (−x, z); see
+    /// docs/reference-model.md, "Units and frames".
     pub centerline: Vec<[f64; 3]>,
     /// Tip position, mm.
     pub tip: [f64; 3],
