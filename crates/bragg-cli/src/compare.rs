@@ -18,7 +18,7 @@
 //!   wavelengths), % of the strain limit;
 //! - or, instead of numbers, why the layout cannot carry the case: a shape the forward
 //!   model cannot place (1 − d·κ ≤ 0), a noise-free frame whose true strain or whose
-//!   reconstructed strain (`FrameDiagnostics::strain_exceeded`) is over the strain limit,
+//!   reconstructed strain at a node (`FrameDiagnostics::max_strain`) is over the strain limit,
 //!   or a frame the engine rejects (1 + d·k ≤ 0, arc order, wavelengths outside the
 //!   plausible window), noise-free or in any trial at any noise level.
 //!
@@ -624,7 +624,9 @@ fn run_case(
             Ok(frame) => {
                 tally.times.push(elapsed);
                 let d = frame.diagnostics;
-                if d.strain_exceeded() && failure.is_none() {
+                // A strain the gratings read, not an extrapolated profile running away:
+                // that is the reconstruction's failure, which the errors show.
+                if d.max_strain > d.strain_limit && failure.is_none() {
                     failure = Some(format!(
                         "frame {i} (tip {angle:+.0}°) reads a strain of {:.3} % in `{}`, over the limit {:.3} %",
                         100.0 * d.max_strain,

@@ -412,6 +412,14 @@ struct Diagnostics<'a> {
     max_strain_column: &'a str,
     strain_limit: f64,
     strain_exceeded: bool,
+    /// The largest sensor curvature on the whole profile, extrapolated parts included.
+    profile_max_curvature_per_mm: f64,
+    /// Does the profile somewhere exceed the strain limit (part of `strain_exceeded`)?
+    profile_strain_exceeded: bool,
+    /// Manipulator arc between its base and the most proximal node, mm.
+    extrapolated_proximal_mm: f64,
+    /// Manipulator arc between the most distal node and its tip, mm.
+    extrapolated_distal_mm: f64,
     max_out_of_plane_per_mm: f64,
     /// ΔT per node in K (null without a temperature column or with K_T = 0).
     temperature_k: Vec<Option<f64>>,
@@ -505,6 +513,10 @@ fn write_json(
                 .map_or("", String::as_str),
             strain_limit: frame.diagnostics.strain_limit,
             strain_exceeded: frame.diagnostics.strain_exceeded(),
+            profile_max_curvature_per_mm: frame.diagnostics.profile_max_curvature_per_mm,
+            profile_strain_exceeded: frame.diagnostics.profile_strain_exceeded(),
+            extrapolated_proximal_mm: frame.diagnostics.extrapolated_proximal_mm,
+            extrapolated_distal_mm: frame.diagnostics.extrapolated_distal_mm,
             max_out_of_plane_per_mm: frame.diagnostics.max_out_of_plane_per_mm,
             temperature_k: frame
                 .nodes

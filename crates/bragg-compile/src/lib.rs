@@ -114,6 +114,10 @@ pub struct Plan {
     pub temperature: bool,
     /// Strain limit (fraction).
     pub strain_limit: f64,
+    /// The sensor curvature at which the first core of any node reaches the strain limit,
+    /// 1/mm (in the bending plane for planar manipulators, in the worst direction for
+    /// spatial ones): the limit the whole reconstructed profile is checked against.
+    pub curvature_limit_per_mm: f64,
 }
 
 impl Plan {
@@ -288,6 +292,11 @@ pub fn compile(sensor: &Sensor) -> Plan {
         temperature_coefficient_per_k: sensor.optics.temperature_coefficient_per_k,
         temperature: sensor.optics.temperature == TemperatureModel::CommonMode,
         strain_limit: sensor.optics.strain_limit,
+        curvature_limit_per_mm: sensor
+            .nodes
+            .iter()
+            .map(|n| n.max_curvature_per_mm)
+            .fold(f64::INFINITY, f64::min),
     }
 }
 

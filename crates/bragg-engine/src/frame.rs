@@ -43,12 +43,33 @@ pub struct FrameDiagnostics {
     /// Largest |out-of-plane curvature| κ·|sin φ| over the nodes, 1/mm (planar: how far
     /// the measurement leaves the bending plane).
     pub max_out_of_plane_per_mm: f64,
+    /// Arc length of the manipulator between its proximal end and the most proximal node
+    /// on the segment, mm: where the profile is extrapolated, not measured.
+    pub extrapolated_proximal_mm: f64,
+    /// Arc length between the most distal node and the manipulator tip, mm.
+    pub extrapolated_distal_mm: f64,
+    /// Largest sensor curvature anywhere on the reconstructed profile over [0, L], the
+    /// extrapolated parts included, 1/mm (infinite where the profile bends tighter than
+    /// the channel offset allows). Planar: exact (the cubic pieces' extremes). Spatial:
+    /// the largest magnitude found at the pieces' ends and the components' extremes, and,
+    /// on pieces whose bound reaches the limit, at 33 points per piece.
+    pub profile_max_curvature_per_mm: f64,
+    /// The strain that curvature gives the core farthest from the neutral axis (of any
+    /// node): the strain check of the whole profile.
+    pub profile_max_strain: f64,
 }
 
 impl FrameDiagnostics {
-    /// Has a core exceeded the strain limit?
+    /// Has a core exceeded the strain limit, at a node or anywhere on the reconstructed
+    /// profile (extrapolated parts included)?
     pub fn strain_exceeded(&self) -> bool {
-        self.max_strain > self.strain_limit
+        self.max_strain > self.strain_limit || self.profile_strain_exceeded()
+    }
+
+    /// Does the reconstructed profile, somewhere on [0, L], bend the sensor beyond the
+    /// strain limit (typically an extrapolation that runs away)?
+    pub fn profile_strain_exceeded(&self) -> bool {
+        !(self.profile_max_strain <= self.strain_limit)
     }
 }
 

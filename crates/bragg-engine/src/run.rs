@@ -135,6 +135,7 @@ impl Engine {
         self.node_states();
         self.manipulator_nodes()?;
         self.fit_profiles()?;
+        self.profile_diagnostics();
         match self.plan.geometry {
             Geometry::Planar => self.integrate_planar(),
             Geometry::Spatial { .. } => self.integrate_spatial(),
@@ -331,6 +332,69 @@ impl Engine {
             // can only mean non-finite curvatures, which the checks above exclude.
             Err(FrameError::ArcOrder { node: 0 })
         }
+    }
+
+    /// The whole profile against the strain limit, and how much of it is extrapolated.
+    fn profile_diagnostics(&mut self) {
+        let plan = &self.plan;
+        let (length, d) = (plan.length_mm, plan.offset_mm);
+        let active = self.active;
+        let (first, last) = (self.knots[0], self.knots[active - 1]);
+        // The sensor's curvature for the manipulator's κ: κ/(1 − d·κ_along), infinite
+        // where 1 − d·κ_along ≤ 0 (the sensor's curve would not exist).
+        let sensor = |kappa: f64, along: f64| -> f64 {
+            let stretch = 1.0 - d * along;
+            if stretch > 0.0 {
+                kappa / stretch
+            } else {
+                f64::INFINITY
+            }
+        };
+        let max_curvature = match plan.geometry {
+            Geometry::Planar => {
+                let (lo, hi) = self.profile.range_on(0.0, length);
+                // κ/(1 − dκ) increases with κ below 1/d: the extremes map to extremes.
+                sensor(hi, hi).abs().max(sensor(lo, lo).abs())
+            }
+            Geometry::Spatial {
+                channel_cos,
+                channel_sin,
+            } => {
+                let limit = plan.curvature_limit_per_mm;
+                let (p1, p2) = (&self.profile, &self.profile_z);
+                let at = |s: f64| -> f64 {
+                    let (k1, k2) = (p1.eval(s), p2.eval(s));
+                    sensor(k1.hypot(k2), k1 * channel_cos + k2 * channel_sin)
+                };
+                let mut best = 0.0_f64;
+                // Both components are fitted on the same knots, so their parts coincide.
+                p1.for_each_part(0.0, length, |_, u, v| {
+                    let (l1, h1) = p1.range_on(u, v);
+                    let (l2, h2) = p2.range_on(u, v);
+                    let m1 = l1.abs().max(h1.abs());
+                    let m2 = l2.abs().max(h2.abs());
+                    let bound = m1.hypot(m2);
+                    best = best.max(at(u)).max(at(v));
+                    if sensor(bound, bound) >= limit {
+                        const POINTS: usize = 33;
+                        for i in 1..POINTS - 1 {
+                            let s = u + (v - u) * i as f64 / (POINTS - 1) as f64;
+                            best = best.max(at(s));
+                        }
+                    }
+                });
+                best
+            }
+        };
+        let diagnostics = &mut self.frame.diagnostics;
+        diagnostics.extrapolated_proximal_mm = first.max(0.0);
+        diagnostics.extrapolated_distal_mm = (length - last).max(0.0);
+        diagnostics.profile_max_curvature_per_mm = max_curvature;
+        diagnostics.profile_max_strain = if plan.curvature_limit_per_mm.is_finite() {
+            max_curvature / plan.curvature_limit_per_mm * plan.strain_limit
+        } else {
+            0.0
+        };
     }
 
     /// Steps 12–13, planar: θ(s') = ∫₀^{s'} κ_cm exactly (the spline's antiderivative),

@@ -1094,5 +1094,7 @@ fn primitive(p: &[f64; 5], t: f64) -> f64 {
     t * (p[1] + t * (p[2] + t * (p[3] + t * p[4])))
 }
 
+mod range;
+
 #[cfg(test)]
 mod tests;
