@@ -20,9 +20,42 @@
 //!    s_j; optionally its mean over s ∈ [s_j − ℓ/2, s_j + ℓ/2] along the sensor (clipped
 //!    at the sensor tip s = 0), with the curvature at each point.
 //!
-//! Spatial manipulators bend in the plane through the channel direction φ_c: the truth
-//! centreline is (X cos φ_c, Y, X sin φ_c) for the planar curve (X, Y), which is how the
-//! engine's frame orients the φ = 90° direction along z.
+//! A planar [`Profile`] on a spatial manipulator ([`simulate`]) bends in the plane through
+//! the channel direction φ_c: the truth centreline is (X cos φ_c, Y, X sin φ_c) for the
+//! planar curve (X, Y), which is how the engine's frame orients the φ = 90° direction
+//! along z.
+//!
+//! ## Spatial manipulators ([`simulate_spatial`])
+//!
+//! The manipulator's curvature vector κ(s') = (κ₁, κ₂) is given in its Bishop frame
+//! (T, N₁, N₂), which starts at the base as (+y, +x, +z) — the sensor section frame's φ = 0
+//! and φ = 90° directions and the engine's output frame ([`crate::SpatialProfile`]).
+//!
+//! 1. **Placement.** The sensor runs at the constant offset d·(cos φ_c N₁ + sin φ_c N₂)
+//!    from the centreline r(s'): a Bishop frame does not turn about T, so the offset is
+//!    constant in it and d/ds' [r + d(cos φ_c N₁ + sin φ_c N₂)] = (1 − d·κ_along)·T with
+//!    κ_along = κ₁ cos φ_c + κ₂ sin φ_c = |κ| cos(ψ − φ_c), the component of the curvature
+//!    along the channel. So ds = (1 − d·κ_along) ds', and the sensor's tangent and frame are
+//!    the manipulator's. The sliding mount solves s_j = ∫_{s'_j}^{L} (1 − d·κ_along) for
+//!    s'_j by root finding exactly as in the planar case (nodes past the segment sit on the
+//!    straight shaft, κ = 0); bonded: s'_j = L − s_j. 1 − d·κ_along ≤ 0 anywhere is an
+//!    error.
+//! 2. **Sensor curvature.** With the shared frame, dT/ds = (dT/ds')/(1 − d·κ_along): the
+//!    sensor's curvature vector is k = κ/(1 − d·κ_along), in the same (N₁, N₂) components.
+//! 3. **Raw reading.** Direction φ = atan2(k₂, k₁), gain C = C_p if cos φ ≥ 0 else C_n,
+//!    κ' = |k|/C, φ' = φ + φ_t (exactly step 3 above with the direction now free).
+//! 4. **Strain** ε = κ'(ℓx cos φ' − ℓz sin φ') and the wavelength as in step 4 above;
+//!    with grating averaging, the mean over the grating of the strain of the curvature
+//!    vector at each point.
+//! 5. **Truth.** The centreline integrates the frame ODE T' = κ₁N₁ + κ₂N₂, N₁' = −κ₁T,
+//!    N₂' = −κ₂T, p' = T by Gauss–Legendre collocation
+//!    ([`crate::SpatialProfile::centerline`]); the tip angle is the (unsigned) angle
+//!    between the tip tangent and the base tangent +y, as the engine reports it.
+//!
+//! With κ = κ(s')·(cos φ_c, sin φ_c) this is the planar model in the channel plane.
+//!
+//! Temperature: [`Temperature::Uniform`], one value per node, or a linear gradient along
+//! the sensor ([`Temperature::Gradient`]), each node at its grating centre.
 
 use std::fmt;
 
@@ -30,6 +63,7 @@ use bragg_model::{ManipulatorKind, Mount, Sensor};
 
 use crate::profile::{PlanarCurve, Profile};
 use crate::quadrature;
+use crate::spatial::SpatialProfile;
 
 /// Temperature change ΔT of the gratings against the reference, K.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,6 +72,15 @@ pub enum Temperature {
     Uniform(f64),
     /// One ΔT per node, in node order.
     PerNode(Vec<f64>),
+    /// A linear gradient along the sensor: ΔT(s) = tip + (base − tip)·s/L at each node's
+    /// sensor arc s_j, L the flexible length (so `base_k` is the ΔT a node at s = L would
+    /// see: the proximal end of the flexible segment for a straight or bonded sensor).
+    Gradient {
+        /// ΔT at the sensor tip s = 0, K.
+        tip_k: f64,
+        /// ΔT at s = L, K.
+        base_k: f64,
+    },
 }
 
 impl Default for Temperature {
@@ -121,10 +164,18 @@ pub struct NodeTruth {
     pub sensor_arc_mm: f64,
     /// Where it sits on the manipulator, s'_j from the proximal end, mm.
     pub cdm_arc_mm: f64,
-    /// κ_cm(s'_j), 1/mm.
+    /// κ_cm(s'_j), 1/mm: signed in the bending plane for a planar profile, the magnitude
+    /// |κ| for a spatial one.
     pub cdm_curvature_per_mm: f64,
-    /// The sensor's signed curvature k_j = κ_cm/(1 − d·κ_cm), 1/mm.
+    /// The sensor's curvature k_j = κ_cm/(1 − d·κ_cm), 1/mm: signed for a planar profile,
+    /// the magnitude |k| = |κ|/(1 − d·κ_along) for a spatial one.
     pub sensor_curvature_per_mm: f64,
+    /// The manipulator's curvature vector (κ₁, κ₂) at s'_j in the Bishop frame (along +x
+    /// and +z at the base), 1/mm; a planar profile's is κ_cm·(cos φ_c, sin φ_c).
+    pub cdm_curvature_vector: [f64; 2],
+    /// The sensor's curvature vector k = κ/(1 − d·κ_along) in the same components, 1/mm:
+    /// what the engine's `curvature_vector` should find.
+    pub sensor_curvature_vector: [f64; 2],
     /// ΔT, K.
     pub temperature_k: f64,
 }
@@ -138,8 +189,12 @@ pub struct Truth {
     pub centerline: Vec<[f64; 3]>,
     /// The tip, mm.
     pub tip: [f64; 3],
-    /// The signed tip angle θ(L) in the bending plane, rad, from +y toward the positive
-    /// bending direction (for spatial manipulators the engine reports |θ(L)|).
+    /// The unit tangent at the tip.
+    pub tip_tangent: [f64; 3],
+    /// Planar profiles: the signed tip angle θ(L) in the bending plane, rad, from +y
+    /// toward the positive bending direction (for spatial manipulators the engine reports
+    /// |θ(L)|). Spatial profiles: the angle between the tip tangent and the base tangent,
+    /// in [0, π].
     pub tip_angle_rad: f64,
     /// Per node, in node order.
     pub nodes: Vec<NodeTruth>,
@@ -222,6 +277,45 @@ pub fn strain_bound(sensor: &Sensor) -> f64 {
     if d > 0.0 { bound.min(1.0 / d) } else { bound }
 }
 
+/// The largest |κ| (1/mm) of a bend in *any* direction ψ for which no core of `sensor`
+/// exceeds its strain limit (temperature not counted); at most below 1/d.
+///
+/// Per direction the bound is closed-form — the largest sensor curvature
+/// k = ε_max·C(ψ)/max_core |ℓx cos(ψ + φ_t) − ℓz sin(ψ + φ_t)| and κ = k/(1 + d·k·cos(ψ − φ_c))
+/// — and this takes its minimum over 3600 directions 0.1° apart plus φ_c and φ_c + π
+/// (so it may overstate the exact minimum by the variation within 0.1°).
+pub fn strain_bound_any_direction(sensor: &Sensor) -> f64 {
+    let d = sensor.manipulator.channel_offset_mm;
+    let limit = sensor.optics.strain_limit;
+    let phi_c = channel_direction(sensor);
+    let mut bound = f64::INFINITY;
+    let directions = (0..3600)
+        .map(|i| (i as f64 * 0.1).to_radians())
+        .chain([phi_c, phi_c + std::f64::consts::PI]);
+    for psi in directions {
+        for node in &sensor.nodes {
+            let raw = psi + node.twist_offset_rad;
+            let reach = node
+                .cores
+                .iter()
+                .map(|c| (c.lever_arm.x * raw.cos() - c.lever_arm.y * raw.sin()).abs())
+                .fold(0.0, f64::max);
+            if reach == 0.0 {
+                continue;
+            }
+            let k = limit * gain(node, psi) / reach;
+            let stretch = 1.0 + d * k * (psi - phi_c).cos();
+            let kappa = if stretch > 0.0 {
+                k / stretch
+            } else {
+                f64::INFINITY
+            };
+            bound = bound.min(kappa);
+        }
+    }
+    if d > 0.0 { bound.min(1.0 / d) } else { bound }
+}
+
 /// The friction gain for compensated direction φ (reference-model step 6).
 fn gain(node: &bragg_model::Node, phi: f64) -> f64 {
     if phi.cos() >= 0.0 {
@@ -231,32 +325,38 @@ fn gain(node: &bragg_model::Node, phi: f64) -> f64 {
     }
 }
 
-/// The sensor arc ↔ manipulator arc map of one profile.
+/// The sensor arc ↔ manipulator arc map of one profile, through κ_along(s'), the
+/// component of the manipulator's curvature along the channel direction (the signed
+/// κ_cm for planar profiles).
 struct ArcMap<'a> {
-    profile: &'a Profile,
+    along: &'a (dyn Fn(f64) -> f64 + 'a),
     breaks: Vec<f64>,
     offset: f64,
     length: f64,
     mount: Mount,
     /// Increasing knots on [0, L] (every ≤ 0.25 mm and at the break points).
     knots: Vec<f64>,
-    /// ∫_{knot}^{L} (1 − d·κ_cm), decreasing to 0 at L.
+    /// ∫_{knot}^{L} (1 − d·κ_along), decreasing to 0 at L.
     remaining: Vec<f64>,
 }
 
 impl<'a> ArcMap<'a> {
-    /// Build the map, checking 1 − d·κ_cm > 0 and finiteness at every quadrature node.
-    fn new(profile: &'a Profile, sensor: &Sensor) -> Result<ArcMap<'a>, ForwardError> {
+    /// Build the map, checking 1 − d·κ_along > 0 and finiteness at every quadrature node
+    /// (`along` returns NaN where the profile is not finite).
+    fn new(
+        along: &'a (dyn Fn(f64) -> f64 + 'a),
+        breaks: Vec<f64>,
+        sensor: &Sensor,
+    ) -> Result<ArcMap<'a>, ForwardError> {
         let m = &sensor.manipulator;
         let (length, offset) = (m.flexible_length_mm, m.channel_offset_mm);
-        let breaks = profile.breaks();
         let mut knots = Vec::new();
         quadrature::pieces(0.0, length, &breaks, 0.25, |a, _| knots.push(a));
         knots.push(length);
         let mut remaining = vec![0.0; knots.len()];
         let mut failure = None;
         let mut stretch = |s: f64| -> f64 {
-            let k = profile.curvature(s);
+            let k = along(s);
             let value = 1.0 - offset * k;
             if failure.is_none() {
                 if !k.is_finite() {
@@ -291,7 +391,7 @@ impl<'a> ArcMap<'a> {
             return Err(error);
         }
         Ok(ArcMap {
-            profile,
+            along,
             breaks,
             offset,
             length,
@@ -302,7 +402,7 @@ impl<'a> ArcMap<'a> {
     }
 
     fn stretch(&self, s: f64) -> f64 {
-        1.0 - self.offset * self.profile.curvature(s)
+        1.0 - self.offset * (self.along)(s)
     }
 
     /// The sensor arc of the manipulator point s' ∈ [0, L].
@@ -347,13 +447,9 @@ impl<'a> ArcMap<'a> {
         }
     }
 
-    /// κ_cm at s' (0 off the flexible segment).
-    fn curvature(&self, cdm: f64) -> f64 {
-        if (0.0..=self.length).contains(&cdm) {
-            self.profile.curvature(cdm)
-        } else {
-            0.0
-        }
+    /// Is s' on the flexible segment (elsewhere the manipulator is straight)?
+    fn on_segment(&self, cdm: f64) -> bool {
+        (0.0..=self.length).contains(&cdm)
     }
 }
 
@@ -370,14 +466,25 @@ fn core_strain(node: &bragg_model::Node, core: &bragg_model::NodeCore, phi_c: f6
     raw_curvature * (core.lever_arm.x * c - core.lever_arm.y * s)
 }
 
-/// Simulate one frame of `sensor` bent by `profile`.
-pub fn simulate(
-    sensor: &Sensor,
-    profile: &Profile,
-    options: &ForwardOptions,
-) -> Result<Simulated, ForwardError> {
+/// The strain ε of `core` of `node` when the sensor's curvature vector is k = (k₁, k₂):
+/// its direction φ = atan2(k₂, k₁), the gain C(φ), κ' = |k|/C, φ' = φ + φ_t and
+/// ε = κ'(ℓx cos φ' − ℓz sin φ').
+fn core_strain_vector(node: &bragg_model::Node, core: &bragg_model::NodeCore, k: [f64; 2]) -> f64 {
+    let magnitude = k[0].hypot(k[1]);
+    if magnitude == 0.0 {
+        return 0.0;
+    }
+    let phi = k[1].atan2(k[0]);
+    let raw_curvature = magnitude / gain(node, phi);
+    let raw_direction = phi + node.twist_offset_rad;
+    let (s, c) = raw_direction.sin_cos();
+    raw_curvature * (core.lever_arm.x * c - core.lever_arm.y * s)
+}
+
+/// ΔT per node from the options, checked.
+fn temperatures(sensor: &Sensor, temperature: &Temperature) -> Result<Vec<f64>, ForwardError> {
     let n = sensor.nodes.len();
-    let temperatures = match &options.temperature {
+    let values = match temperature {
         Temperature::Uniform(t) => vec![*t; n],
         Temperature::PerNode(values) => {
             if values.len() != n {
@@ -388,16 +495,63 @@ pub fn simulate(
             }
             values.clone()
         }
+        &Temperature::Gradient { tip_k, base_k } => {
+            let length = sensor.manipulator.flexible_length_mm;
+            sensor
+                .nodes
+                .iter()
+                .map(|node| tip_k + (base_k - tip_k) * node.arc_position_mm / length)
+                .collect()
+        }
     };
-    if temperatures.iter().any(|t| !t.is_finite()) {
+    if values.iter().any(|t| !t.is_finite()) {
         return Err(ForwardError::NonFiniteTemperature);
     }
-    let map = ArcMap::new(profile, sensor)?;
+    Ok(values)
+}
+
+/// The wavelength of `core` at strain ε and temperature change ΔT.
+fn wavelength(sensor: &Sensor, core: &bragg_model::NodeCore, strain: f64, dt: f64) -> f64 {
+    let optics = &sensor.optics;
+    let ratio = optics.strain_coefficient * strain + optics.temperature_coefficient_per_k * dt;
+    core.reference_wavelength_nm * (1.0 + ratio)
+}
+
+/// The grating window [lo, hi] of `core` at node arc s_j, clipped at the sensor tip, if
+/// the strain is to be averaged over it.
+fn grating_window(
+    options: &ForwardOptions,
+    core: &bragg_model::NodeCore,
+    s_j: f64,
+) -> Option<(f64, f64)> {
+    (options.grating_average && core.grating_length_mm > 0.0).then(|| {
+        let lo = (s_j - 0.5 * core.grating_length_mm).max(0.0);
+        (lo, s_j + 0.5 * core.grating_length_mm)
+    })
+}
+
+/// Simulate one frame of `sensor` bent by the planar `profile` (in the channel plane of a
+/// spatial manipulator).
+pub fn simulate(
+    sensor: &Sensor,
+    profile: &Profile,
+    options: &ForwardOptions,
+) -> Result<Simulated, ForwardError> {
+    let n = sensor.nodes.len();
+    let temperatures = temperatures(sensor, &options.temperature)?;
+    let along = |s: f64| profile.curvature(s);
+    let map = ArcMap::new(&along, profile.breaks(), sensor)?;
     let d = sensor.manipulator.channel_offset_mm;
     let phi_c = channel_direction(sensor);
-    let optics = &sensor.optics;
+    let curvature = |cdm: f64| {
+        if map.on_segment(cdm) {
+            profile.curvature(cdm)
+        } else {
+            0.0
+        }
+    };
     let sensor_curvature = |cdm: f64| {
-        let kappa = map.curvature(cdm);
+        let kappa = curvature(cdm);
         kappa / (1.0 - d * kappa)
     };
     // Break points of the profile in sensor arc, for the grating averages.
@@ -407,30 +561,28 @@ pub fn simulate(
         .filter(|&&b| b > 0.0 && b < map.length)
         .map(|&b| map.sensor_arc(b))
         .collect();
+    let (sin_c, cos_c) = plane_direction(phi_c);
     let mut wavelengths = Vec::with_capacity(columns(sensor).len());
     let mut nodes = Vec::with_capacity(n);
     for (node, &dt) in sensor.nodes.iter().zip(&temperatures) {
         let s_j = node.arc_position_mm;
         let cdm = map.cdm_arc(s_j);
-        let kappa = map.curvature(cdm);
+        let kappa = curvature(cdm);
         let k = kappa / (1.0 - d * kappa);
         for core in &node.cores {
-            let strain = if options.grating_average && core.grating_length_mm > 0.0 {
-                let lo = (s_j - 0.5 * core.grating_length_mm).max(0.0);
-                let hi = s_j + 0.5 * core.grating_length_mm;
-                let total = quadrature::integrate(
-                    |s| core_strain(node, core, phi_c, sensor_curvature(map.cdm_arc(s))),
-                    lo,
-                    hi,
-                    &sensor_breaks,
-                );
-                total / (hi - lo)
-            } else {
-                core_strain(node, core, phi_c, k)
+            let strain = match grating_window(options, core, s_j) {
+                Some((lo, hi)) => {
+                    let total = quadrature::integrate(
+                        |s| core_strain(node, core, phi_c, sensor_curvature(map.cdm_arc(s))),
+                        lo,
+                        hi,
+                        &sensor_breaks,
+                    );
+                    total / (hi - lo)
+                }
+                None => core_strain(node, core, phi_c, k),
             };
-            let ratio =
-                optics.strain_coefficient * strain + optics.temperature_coefficient_per_k * dt;
-            wavelengths.push(core.reference_wavelength_nm * (1.0 + ratio));
+            wavelengths.push(wavelength(sensor, core, strain, dt));
         }
         nodes.push(NodeTruth {
             id: node.id.clone(),
@@ -438,6 +590,8 @@ pub fn simulate(
             cdm_arc_mm: cdm,
             cdm_curvature_per_mm: kappa,
             sensor_curvature_per_mm: k,
+            cdm_curvature_vector: [kappa * cos_c, kappa * sin_c],
+            sensor_curvature_vector: [k * cos_c, k * sin_c],
             temperature_k: dt,
         });
     }
@@ -451,12 +605,146 @@ pub fn simulate(
     })
 }
 
-fn truth(curve: PlanarCurve, phi_c: f64, nodes: Vec<NodeTruth>) -> Truth {
-    let (s, c) = if phi_c == 0.0 {
+/// Simulate one frame of a spatial manipulator's `sensor` bent by the curvature-vector
+/// profile `profile` (see the module documentation). On a planar sensor (φ_c = 0) the
+/// channel component is κ₁ and the out-of-plane κ₂ still reaches the cores: the
+/// wavelengths are what such a bend would make, whatever a planar reconstruction makes of
+/// them.
+pub fn simulate_spatial(
+    sensor: &Sensor,
+    profile: &SpatialProfile,
+    options: &ForwardOptions,
+) -> Result<Simulated, ForwardError> {
+    let n = sensor.nodes.len();
+    let temperatures = temperatures(sensor, &options.temperature)?;
+    let phi_c = channel_direction(sensor);
+    let (sin_c, cos_c) = plane_direction(phi_c);
+    let along = |s: f64| {
+        let k = profile.curvature(s);
+        if k[0].is_finite() && k[1].is_finite() {
+            k[0] * cos_c + k[1] * sin_c
+        } else {
+            f64::NAN
+        }
+    };
+    let map = ArcMap::new(&along, profile.breaks(), sensor)?;
+    let d = sensor.manipulator.channel_offset_mm;
+    let curvature = |cdm: f64| {
+        if map.on_segment(cdm) {
+            profile.curvature(cdm)
+        } else {
+            [0.0; 2]
+        }
+    };
+    // k = κ/(1 − d·κ_along): the offset curve shares the manipulator's tangent and frame.
+    let sensor_curvature = |kappa: [f64; 2]| {
+        let stretch = 1.0 - d * (kappa[0] * cos_c + kappa[1] * sin_c);
+        [kappa[0] / stretch, kappa[1] / stretch]
+    };
+    let sensor_breaks: Vec<f64> = map
+        .breaks
+        .iter()
+        .filter(|&&b| b > 0.0 && b < map.length)
+        .map(|&b| map.sensor_arc(b))
+        .collect();
+    let mut wavelengths = Vec::with_capacity(columns(sensor).len());
+    let mut nodes = Vec::with_capacity(n);
+    for (node, &dt) in sensor.nodes.iter().zip(&temperatures) {
+        let s_j = node.arc_position_mm;
+        let cdm = map.cdm_arc(s_j);
+        let kappa = curvature(cdm);
+        let k = sensor_curvature(kappa);
+        for core in &node.cores {
+            let strain = match grating_window(options, core, s_j) {
+                Some((lo, hi)) => {
+                    let total = quadrature::integrate(
+                        |s| {
+                            core_strain_vector(
+                                node,
+                                core,
+                                sensor_curvature(curvature(map.cdm_arc(s))),
+                            )
+                        },
+                        lo,
+                        hi,
+                        &sensor_breaks,
+                    );
+                    total / (hi - lo)
+                }
+                None => core_strain_vector(node, core, k),
+            };
+            wavelengths.push(wavelength(sensor, core, strain, dt));
+        }
+        nodes.push(NodeTruth {
+            id: node.id.clone(),
+            sensor_arc_mm: s_j,
+            cdm_arc_mm: cdm,
+            cdm_curvature_per_mm: kappa[0].hypot(kappa[1]),
+            sensor_curvature_per_mm: k[0].hypot(k[1]),
+            cdm_curvature_vector: kappa,
+            sensor_curvature_vector: k,
+            temperature_k: dt,
+        });
+    }
+    let curve = profile.centerline(
+        sensor.manipulator.flexible_length_mm,
+        sensor.reconstruction.samples,
+    );
+    let tip_angle_rad = curve.tip_angle();
+    let tip = curve.tip();
+    let tip_tangent = curve.tip_tangent();
+    Ok(Simulated {
+        wavelengths_nm: wavelengths,
+        truth: Truth {
+            arc_mm: curve.arc,
+            centerline: curve.points,
+            tip,
+            tip_tangent,
+            tip_angle_rad,
+            nodes,
+        },
+    })
+}
+
+/// A frame's shape: a planar profile or a spatial one.
+#[derive(Debug, Clone)]
+pub enum Shape {
+    /// Bends in the channel plane ([`simulate`]).
+    Planar(Profile),
+    /// A curvature vector in the Bishop frame ([`simulate_spatial`]).
+    Spatial(SpatialProfile),
+}
+
+impl Shape {
+    /// Does it need a spatial manipulator?
+    pub fn is_spatial(&self) -> bool {
+        matches!(self, Shape::Spatial(_))
+    }
+}
+
+/// [`simulate`] or [`simulate_spatial`], whichever `shape` is.
+pub fn simulate_shape(
+    sensor: &Sensor,
+    shape: &Shape,
+    options: &ForwardOptions,
+) -> Result<Simulated, ForwardError> {
+    match shape {
+        Shape::Planar(profile) => simulate(sensor, profile, options),
+        Shape::Spatial(profile) => simulate_spatial(sensor, profile, options),
+    }
+}
+
+/// (sin φ_c, cos φ_c), exactly (0, 1) for φ_c = 0.
+fn plane_direction(phi_c: f64) -> (f64, f64) {
+    if phi_c == 0.0 {
         (0.0, 1.0)
     } else {
         phi_c.sin_cos()
-    };
+    }
+}
+
+fn truth(curve: PlanarCurve, phi_c: f64, nodes: Vec<NodeTruth>) -> Truth {
+    let (s, c) = plane_direction(phi_c);
     let centerline: Vec<[f64; 3]> = curve
         .points
         .iter()
@@ -464,10 +752,12 @@ fn truth(curve: PlanarCurve, phi_c: f64, nodes: Vec<NodeTruth>) -> Truth {
         .collect();
     let tip = centerline.last().copied().unwrap_or([0.0; 3]);
     let tip_angle_rad = curve.tip_angle();
+    let (sin_t, cos_t) = tip_angle_rad.sin_cos();
     Truth {
         arc_mm: curve.arc,
         centerline,
         tip,
+        tip_tangent: [sin_t * c, cos_t, sin_t * s],
         tip_angle_rad,
         nodes,
     }

@@ -12,6 +12,19 @@
 //! adds seeded interrogator noise, and [`metrics`] computes the shape and tip errors of the
 //! paper's Tables IV–V.
 //!
+//! **Spatial manipulators** bend in space: a [`SpatialProfile`] gives the manipulator's
+//! curvature vector (κ₁, κ₂) along its arc in the rotation-minimising (Bishop) frame that
+//! starts at the base as the sensor's section frame (+x the φ = 0 direction, +z φ = 90°,
+//! base tangent +y — the engine's output frame). [`simulate_spatial`] keeps the sensor at
+//! the constant offset d in the channel direction φ_c of that frame, so ds = (1 −
+//! d·κ_along) ds' with κ_along = |κ| cos(ψ − φ_c) the curvature's component along the
+//! channel, the sensor's curvature vector is κ/(1 − d·κ_along), the raw reading is its
+//! magnitude and direction through the node's gain and twist, and the truth centreline is
+//! the frame ODE integrated by Gauss–Legendre collocation (module docs of
+//! `forward` and [`spatial`]). [`shapes::spatial_family_with`] names the spatial families
+//! (a bend in each direction, a turning bend, helices, a two-direction S-curve, random
+//! smooth curvature vectors); [`Shape`] and [`simulate_shape`] take either kind.
+//!
 //! This crate is written **apart from the reconstruction path** so that each checks the
 //! other: it depends on `bragg-model` for the validated [`bragg_model::Sensor`] only, never
 //! on `bragg-compile`, `bragg-engine` or `bragg-numeric`, and does its own quadrature
@@ -30,13 +43,19 @@ mod profile;
 pub mod quadrature;
 pub mod rod;
 pub mod shapes;
+pub mod spatial;
 
 pub use forward::{
-    ForwardError, ForwardOptions, NodeTruth, Simulated, Temperature, Truth, columns, simulate,
-    straight_reference, strain_bound,
+    ForwardError, ForwardOptions, NodeTruth, Shape, Simulated, Temperature, Truth, columns,
+    simulate, simulate_shape, simulate_spatial, straight_reference, strain_bound,
+    strain_bound_any_direction,
 };
 pub use metrics::{FrameMetrics, Overall, frame_metrics, overall};
 pub use noise::{BadSigma, FRAME_STREAM, Noise, REFERENCE_STREAM};
 pub use profile::{PlanarCurve, Profile};
 pub use rod::{ContactRod, RodError};
-pub use shapes::{SHAPES, ShapeError, UnknownShape, family, family_with};
+pub use shapes::{
+    ALL_SHAPES, SHAPES, SPATIAL_SHAPES, ShapeError, SpatialFrame, UnknownShape, family,
+    family_with, is_spatial_shape, spatial_family, spatial_family_with,
+};
+pub use spatial::{SpatialCurve, SpatialProfile};
