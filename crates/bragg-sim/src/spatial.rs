@@ -36,7 +36,7 @@ use crate::profile::Profile;
 use crate::quadrature;
 
 /// Largest collocation step of [`SpatialProfile::centerline`], mm.
-pub const STEP_MM: f64 = 0.025;
+pub const STEP_MM: f64 = 0.05;
 
 /// A spatial manipulator curvature profile: the curvature vector κ(s') = (κ₁, κ₂), 1/mm,
 /// in the Bishop frame from the base (see the module documentation).
@@ -292,37 +292,6 @@ impl State {
     fn p(&self) -> [f64; 3] {
         [self.0[9], self.0[10], self.0[11]]
     }
-
-    /// The right-hand side of the frame ODE for the curvature vector k.
-    fn derivative(&self, k: [f64; 2]) -> State {
-        let y = &self.0;
-        let mut d = [0.0; 12];
-        for c in 0..3 {
-            d[c] = k[0] * y[3 + c] + k[1] * y[6 + c];
-            d[3 + c] = -k[0] * y[c];
-            d[6 + c] = -k[1] * y[c];
-            d[9 + c] = y[c];
-        }
-        State(d)
-    }
-
-    /// self + Σ w_i·d_i.
-    fn plus(&self, terms: &[(f64, &State)]) -> State {
-        let mut out = *self;
-        for &(w, d) in terms {
-            for (o, v) in out.0.iter_mut().zip(&d.0) {
-                *o += w * v;
-            }
-        }
-        out
-    }
-
-    fn distance(&self, other: &State) -> f64 {
-        self.0
-            .iter()
-            .zip(&other.0)
-            .fold(0.0, |m: f64, (a, b)| m.max((a - b).abs()))
-    }
 }
 
 /// The state carried along with Neumaier-compensated sums, so that thousands of small
@@ -364,9 +333,16 @@ impl Carried {
 }
 
 /// One step of the three-stage Gauss–Legendre collocation method (order 6) from a to b:
-/// the increment of the state. The stage equations are solved by fixed-point iteration,
-/// which contracts by about h·max(|κ|, 1) per sweep: a few sweeps reach round-off for
-/// the steps used here.
+/// the increment of the state.
+///
+/// Each coordinate row f = (T_r, N₁_r, N₂_r) of the frame obeys the same linear ODE
+/// f' = f·A(s), A = [[0, −κ₁, −κ₂], [κ₁, 0, 0], [κ₂, 0, 0]], so the stage equations
+/// F_i = f + h·Σ_j a_ij·F_j·A_j are one 9×9 linear system with three right-hand sides
+/// (the rows), solved exactly by Gaussian elimination with partial pivoting (the matrix is
+/// I − O(h·|κ|), far from singular). The increments are Δf = h·Σ b_i·F_i·A_i and, as
+/// p' = T, Δp_r = h·Σ b_i·(F_i)_{r,0}.
+// Index loops: the stage algebra reads as its formula.
+#[allow(clippy::needless_range_loop)]
 fn gauss_step(profile: &SpatialProfile, y: &State, a: f64, b: f64) -> State {
     let h = b - a;
     let r = 15f64.sqrt();
@@ -377,35 +353,80 @@ fn gauss_step(profile: &SpatialProfile, y: &State, a: f64, b: f64) -> State {
         [5.0 / 36.0 + r / 30.0, 2.0 / 9.0 + r / 15.0, 5.0 / 36.0],
     ];
     let weights = [5.0 / 18.0, 4.0 / 9.0, 5.0 / 18.0];
-    let k = c.map(|ci| profile.curvature(a + ci * h));
-    let mut stages = [*y; 3];
-    let mut slopes = [0, 1, 2].map(|i| stages[i].derivative(k[i]));
-    let scale = 1.0 + y.0.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    let mut previous = f64::INFINITY;
-    for _ in 0..50 {
-        let mut change: f64 = 0.0;
-        let mut next = stages;
-        for i in 0..3 {
-            next[i] = y.plus(&[
-                (h * coef[i][0], &slopes[0]),
-                (h * coef[i][1], &slopes[1]),
-                (h * coef[i][2], &slopes[2]),
-            ]);
-            change = change.max(next[i].distance(&stages[i]));
+    let generator = |k: [f64; 2]| [[0.0, -k[0], -k[1]], [k[0], 0.0, 0.0], [k[1], 0.0, 0.0]];
+    let gens = c.map(|ci| generator(profile.curvature(a + ci * h)));
+    // Unknown x[3i + m] = (F_i)_m (one row r at a time, the three rows as columns of the
+    // right-hand side): x[3i + m] − h Σ_j a_ij Σ_l x[3j + l]·A_j[l][m] = f_m.
+    let mut matrix = [[0.0; 9]; 9];
+    for i in 0..3 {
+        for m in 0..3 {
+            let row = 3 * i + m;
+            matrix[row][row] = 1.0;
+            for j in 0..3 {
+                for l in 0..3 {
+                    matrix[row][3 * j + l] -= h * coef[i][j] * gens[j][l][m];
+                }
+            }
         }
-        stages = next;
-        slopes = [0, 1, 2].map(|i| stages[i].derivative(k[i]));
-        // Converged to round-off, or stagnating there.
-        if !(change > 2.3e-16 * scale && change < previous) {
-            break;
-        }
-        previous = change;
     }
-    State([0.0; 12]).plus(&[
-        (h * weights[0], &slopes[0]),
-        (h * weights[1], &slopes[1]),
-        (h * weights[2], &slopes[2]),
-    ])
+    // Right-hand sides: column r is f of coordinate row r, repeated for the three stages.
+    let mut rhs = [[0.0; 3]; 9];
+    for i in 0..3 {
+        for m in 0..3 {
+            for (row, value) in rhs[3 * i + m].iter_mut().enumerate() {
+                *value = y.0[3 * m + row];
+            }
+        }
+    }
+    solve(&mut matrix, &mut rhs);
+    let mut increment = [0.0; 12];
+    for row in 0..3 {
+        for i in 0..3 {
+            let w = h * weights[i];
+            let stage = [rhs[3 * i][row], rhs[3 * i + 1][row], rhs[3 * i + 2][row]];
+            for m in 0..3 {
+                let slope: f64 = (0..3).map(|l| stage[l] * gens[i][l][m]).sum();
+                increment[3 * m + row] += w * slope;
+            }
+            increment[9 + row] += w * stage[0];
+        }
+    }
+    State(increment)
+}
+
+/// Solve `matrix`·X = `rhs` in place (X in `rhs`) by Gaussian elimination with partial
+/// pivoting.
+#[allow(clippy::needless_range_loop)]
+fn solve(matrix: &mut [[f64; 9]; 9], rhs: &mut [[f64; 3]; 9]) {
+    for col in 0..9 {
+        let pivot = (col..9)
+            .max_by(|&p, &q| matrix[p][col].abs().total_cmp(&matrix[q][col].abs()))
+            .unwrap_or(col);
+        matrix.swap(col, pivot);
+        rhs.swap(col, pivot);
+        let diagonal = matrix[col][col];
+        for row in col + 1..9 {
+            let factor = matrix[row][col] / diagonal;
+            if factor == 0.0 {
+                continue;
+            }
+            for k in col..9 {
+                matrix[row][k] -= factor * matrix[col][k];
+            }
+            for k in 0..3 {
+                rhs[row][k] -= factor * rhs[col][k];
+            }
+        }
+    }
+    for col in (0..9).rev() {
+        for k in 0..3 {
+            let mut value = rhs[col][k];
+            for j in col + 1..9 {
+                value -= matrix[col][j] * rhs[j][k];
+            }
+            rhs[col][k] = value / matrix[col][col];
+        }
+    }
 }
 
 #[cfg(test)]
