@@ -387,3 +387,115 @@ fn usage_errors_exit_2() {
     ]);
     assert_eq!(run.code, 1);
 }
+
+/// The three-fiber sensor on a spatial manipulator, channel at 30°.
+fn three_fiber_spatial() -> PathBuf {
+    let text = std::fs::read_to_string(repo("sensors/three-fiber-120.yaml"))
+        .expect("read the three-fiber sensor");
+    let text = text.replace(
+        "  kind: planar\n",
+        "  kind: spatial\n  channel_direction_deg: 30.0\n",
+    );
+    let path = scratch("three-fiber-spatial.yaml");
+    std::fs::write(&path, text).expect("write the spatial sensor");
+    path
+}
+
+#[test]
+fn spatial_families_on_a_spatial_sensor() {
+    let sensor = three_fiber_spatial();
+    // Constant curvature in every direction: the three-core node matrices invert the
+    // forward model exactly and a constant curvature vector is what the spline holds.
+    let (frames, truth) = simulate(
+        &sensor,
+        "bend-direction",
+        "bend-direction",
+        &["--steps", "4"],
+    );
+    let (code, report) = evaluate_json(&sensor, &frames, &truth, &[]);
+    assert_eq!(code, 0);
+    let per_frame = report["frames"].as_array().expect("frames");
+    assert_eq!(per_frame.len(), 4);
+    for f in per_frame {
+        assert!(number(f, "shape_max_mm") < 1e-6, "{f}");
+        // 90° of turning over L in every direction.
+        assert!((number(f, "tip_angle_deg") - 90.0).abs() < 1e-9, "{f}");
+    }
+    let truth: Value =
+        serde_json::from_str(&std::fs::read_to_string(truth).expect("read")).expect("JSON");
+    let frame = &truth["frames"][1];
+    assert_eq!(frame["label"], "ψ = 90.0°");
+    // ψ = 90°: the bend lies in the y–z plane; the tip at (0, R, R), R = L/(π/2).
+    let r = 35.0 / std::f64::consts::FRAC_PI_2;
+    let tip: Vec<f64> = frame["tip_mm"]
+        .as_array()
+        .expect("tip")
+        .iter()
+        .map(|v| v.as_f64().expect("number"))
+        .collect();
+    assert_eq!(tip.len(), 3);
+    assert!(tip[0].abs() < 1e-10 && (tip[1] - r).abs() < 1e-10 && (tip[2] - r).abs() < 1e-10);
+    let vector = frame["nodes"][0]["cdm_curvature_vector_per_mm"]
+        .as_array()
+        .expect("a curvature vector");
+    let k = std::f64::consts::FRAC_PI_2 / 35.0;
+    assert!(vector[0].as_f64().expect("κ₁").abs() < 1e-15);
+    assert!((vector[1].as_f64().expect("κ₂") - k).abs() < 1e-15);
+    // Every spatial family writes frames `bragg reconstruct` reads.
+    for shape in ["bend-twisting", "helix", "s-curve-3d", "random-smooth-3d"] {
+        let (frames, _) = simulate(&sensor, shape, shape, &["--steps", "3"]);
+        let run = bragg(["reconstruct", path_str(&sensor), path_str(&frames)]);
+        assert_eq!(run.code, 0, "{shape}: {}", run.stderr);
+        assert_eq!(run.stdout.lines().count(), 3, "{shape}");
+    }
+}
+
+#[test]
+fn spatial_family_on_a_planar_sensor_is_unusable_input() {
+    let planar = repo("sensors/three-fiber-120.yaml");
+    let out = scratch("planar-helix.csv");
+    let run = bragg([
+        "simulate",
+        path_str(&planar),
+        "--shape",
+        "helix",
+        "-o",
+        path_str(&out),
+    ]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("needs a spatial manipulator") && run.stderr.contains("planar"),
+        "{}",
+        run.stderr
+    );
+    // A planar reconstruction sensor with a spatial truth sensor is refused too.
+    let run = bragg([
+        "simulate",
+        path_str(&planar),
+        "--shape",
+        "helix",
+        "--truth-sensor",
+        path_str(&three_fiber_spatial()),
+        "-o",
+        path_str(&out),
+    ]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("the sensor `three-fiber-120`"),
+        "{}",
+        run.stderr
+    );
+    // Planar families still run on spatial sensors, in the channel plane.
+    let (_, truth) = simulate(
+        &three_fiber_spatial(),
+        "constant",
+        "planar-on-spatial",
+        &["--steps", "3"],
+    );
+    let truth: Value =
+        serde_json::from_str(&std::fs::read_to_string(truth).expect("read")).expect("JSON");
+    assert!(truth["frames"][0].get("label").is_none());
+    let tip = truth["frames"][2]["tip_mm"].as_array().expect("tip");
+    let (x, z) = (tip[0].as_f64().expect("x"), tip[2].as_f64().expect("z"));
+    assert!((z - x * 30f64.to_radians().tan()).abs() < 1e-10);
+}

@@ -78,8 +78,10 @@ pub enum Command {
     Simulate {
         /// Sensor description (YAML): its gratings name the columns.
         sensor: PathBuf,
-        /// Shape family.
-        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(bragg_sim::SHAPES))]
+        /// Shape family: a planar one, or (for a spatial manipulator only) one of the
+        /// spatial families bend-direction, bend-twisting, helix, s-curve-3d,
+        /// random-smooth-3d.
+        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(bragg_sim::ALL_SHAPES))]
         shape: String,
         /// Frames (the family's sweep is spread over them, ends included).
         #[arg(long, default_value_t = 19, value_parser = parse_steps)]

@@ -5,7 +5,8 @@
 //! `frame,<fiber id>.<node id>,…` in the engine's column order, then one row per frame.
 //! The wavelengths come from the *truth* sensor (`--truth-sensor`, else the sensor
 //! itself), whose gratings must be the sensor's; shapes use the truth sensor's flexible
-//! length and output samples. Noise (`--noise-pm`) is seeded (`--seed`): the same command
+//! length and output samples. The spatial families ([`bragg_sim::SPATIAL_SHAPES`]) bend
+//! out of any one plane and need a spatial manipulator in both sensors. Noise (`--noise-pm`) is seeded (`--seed`): the same command
 //! writes the same files on every platform.
 
 use std::fs::File;
@@ -13,7 +14,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use bragg_model::{ManipulatorKind, Sensor};
-use bragg_sim::{ForwardOptions, Noise, Temperature};
+use bragg_sim::{ForwardOptions, Noise, Shape, Temperature};
 use serde::Serialize;
 
 use crate::reconstruct::Fatal;
@@ -23,7 +24,8 @@ use crate::reconstruct::Fatal;
 pub struct Request {
     /// The sensor description (its columns name the output).
     pub sensor: PathBuf,
-    /// Shape family, one of [`bragg_sim::SHAPES`].
+    /// Shape family, one of [`bragg_sim::ALL_SHAPES`] (the spatial ones need spatial
+    /// sensors).
     pub shape: String,
     /// Frames.
     pub steps: usize,
@@ -58,11 +60,15 @@ pub struct Request {
 ///       "frame": 0,                    // the `frame` column of the frames CSV
 ///       "centerline_mm": [[0.0, 0.0], [x, y], …],   // [x, y, z] if spatial
 ///       "tip_mm": [x, y],
-///       "tip_angle_deg": -90.0,        // signed, in the bending plane
+///       "label": "ψ = 90.0°",          // spatial families only: the swept value
+///       "tip_angle_deg": -90.0,        // signed, in the bending plane (spatial
+///                                      // families: the angle between tip and base tangents)
 ///       "nodes": [
 ///         { "id": "aa1", "sensor_arc_mm": 5.0, "cdm_arc_mm": 29.44,
 ///           "cdm_curvature_per_mm": -0.0449, "sensor_curvature_per_mm": -0.0405,
-///           "temperature_k": 0.0 },
+///           "temperature_k": 0.0 },     // spatial sensors add the vectors
+///                                      // "cdm_curvature_vector_per_mm": [κ₁, κ₂] and
+///                                      // "sensor_curvature_vector_per_mm": [k₁, k₂]
 ///         …
 ///       ]
 ///     },
@@ -101,11 +107,15 @@ pub struct TruthFile {
 pub struct TruthFrame {
     /// Frame id (the frames CSV's `frame` column).
     pub frame: usize,
+    /// What the frame's sweep value is (spatial families).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
     /// Centreline, mm: [x, y] (planar) or [x, y, z] (spatial).
     pub centerline_mm: Vec<Vec<f64>>,
     /// Tip, mm.
     pub tip_mm: Vec<f64>,
-    /// Signed tip angle in the bending plane, degrees.
+    /// Signed tip angle in the bending plane, degrees (spatial families: the angle
+    /// between the tip and base tangents).
     pub tip_angle_deg: f64,
     /// Per node.
     pub nodes: Vec<TruthNode>,
@@ -122,8 +132,16 @@ pub struct TruthNode {
     pub cdm_arc_mm: f64,
     /// κ_cm(s'_j), 1/mm.
     pub cdm_curvature_per_mm: f64,
-    /// k_j = κ_cm/(1 − d·κ_cm), 1/mm.
+    /// k_j = κ_cm/(1 − d·κ_cm), 1/mm (spatial families: the magnitudes |κ| and |k|).
     pub sensor_curvature_per_mm: f64,
+    /// Spatial sensors: the manipulator's curvature vector (κ₁, κ₂) in the Bishop frame
+    /// (+x, +z at the base), 1/mm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cdm_curvature_vector_per_mm: Option<[f64; 2]>,
+    /// Spatial sensors: the sensor's curvature vector, 1/mm (the engine's
+    /// `curvature_vector`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_curvature_vector_per_mm: Option<[f64; 2]>,
     /// ΔT, K.
     pub temperature_k: f64,
 }
@@ -189,20 +207,41 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         }
     }
     let length = truth_sensor.manipulator.flexible_length_mm;
-    let bound = (std::f64::consts::FRAC_PI_2 / length).min(bragg_sim::strain_bound(&truth_sensor));
-    let profiles =
+    let is_spatial = |s: &Sensor| matches!(s.manipulator.kind, ManipulatorKind::Spatial { .. });
+    let shapes: Vec<(Option<String>, Shape)> = if bragg_sim::is_spatial_shape(&request.shape) {
+        for (which, s) in [("sensor", &sensor), ("truth sensor", &truth_sensor)] {
+            if !is_spatial(s) {
+                return Err(Fatal(format!(
+                    "shape `{}` bends out of the plane and needs a spatial manipulator, but the {which} `{}` is planar (manipulator kind: planar); use a planar shape ({}) or a sensor with `kind: spatial`",
+                    request.shape,
+                    s.name,
+                    bragg_sim::SHAPES.join(", ")
+                )));
+            }
+        }
+        let bound = (std::f64::consts::FRAC_PI_2 / length)
+            .min(bragg_sim::strain_bound_any_direction(&truth_sensor));
+        bragg_sim::spatial_family_with(&request.shape, request.steps, length, request.seed, bound)
+            .map_err(|e| Fatal(e.to_string()))?
+            .into_iter()
+            .map(|f| (Some(f.label), Shape::Spatial(f.profile)))
+            .collect()
+    } else {
+        let bound =
+            (std::f64::consts::FRAC_PI_2 / length).min(bragg_sim::strain_bound(&truth_sensor));
         bragg_sim::family_with(&request.shape, request.steps, length, request.seed, bound)
-            .map_err(|e| Fatal(e.to_string()))?;
+            .map_err(|e| Fatal(e.to_string()))?
+            .into_iter()
+            .map(|p| (None, Shape::Planar(p)))
+            .collect()
+    };
     let options = ForwardOptions {
         temperature: Temperature::Uniform(request.temperature_k),
         grating_average: request.grating_average,
     };
     let mut noise = Noise::new(request.noise_pm, request.seed, bragg_sim::FRAME_STREAM)
         .map_err(|e| Fatal(e.to_string()))?;
-    let spatial = matches!(
-        truth_sensor.manipulator.kind,
-        ManipulatorKind::Spatial { .. }
-    );
+    let spatial = is_spatial(&truth_sensor);
     let point = |p: [f64; 3]| -> Vec<f64> {
         if spatial {
             p.to_vec()
@@ -216,9 +255,9 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
     frames_out
         .write_all(format!("frame,{}\n", columns.join(",")).as_bytes())
         .map_err(&werr)?;
-    let mut truth_frames = Vec::with_capacity(profiles.len());
-    for (i, profile) in profiles.iter().enumerate() {
-        let mut sim = bragg_sim::simulate(&truth_sensor, profile, &options)
+    let mut truth_frames = Vec::with_capacity(shapes.len());
+    for (i, (label, shape)) in shapes.into_iter().enumerate() {
+        let mut sim = bragg_sim::simulate_shape(&truth_sensor, &shape, &options)
             .map_err(|e| Fatal(format!("shape `{}`, frame {i}: {e}", request.shape)))?;
         noise.apply(&mut sim.wavelengths_nm);
         row(&mut frames_out, Some(i), &sim.wavelengths_nm).map_err(&werr)?;
@@ -226,6 +265,7 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
             let t = sim.truth;
             truth_frames.push(TruthFrame {
                 frame: i,
+                label,
                 centerline_mm: t.centerline.iter().map(|&p| point(p)).collect(),
                 tip_mm: point(t.tip),
                 tip_angle_deg: t.tip_angle_rad.to_degrees(),
@@ -238,6 +278,9 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
                         cdm_arc_mm: n.cdm_arc_mm,
                         cdm_curvature_per_mm: n.cdm_curvature_per_mm,
                         sensor_curvature_per_mm: n.sensor_curvature_per_mm,
+                        cdm_curvature_vector_per_mm: spatial.then_some(n.cdm_curvature_vector),
+                        sensor_curvature_vector_per_mm: spatial
+                            .then_some(n.sensor_curvature_vector),
                         temperature_k: n.temperature_k,
                     })
                     .collect(),
