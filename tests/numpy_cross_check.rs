@@ -21,10 +21,103 @@ use serde_json::Value;
 
 const REFERENCE: &str = include_str!("../sensors/reference-cdm.yaml");
 const FIVE_NODE: &str = include_str!("../sensors/two-fiber-five-node.yaml");
+const NEEDLE: &str = include_str!("../sensors/needle-three-fiber.yaml");
 const FRAMES: &str = include_str!("fixtures/numpy/frames.csv");
 const EXPECTED: &str = include_str!("fixtures/numpy/expected.json");
 const FRAMES_FIVE: &str = include_str!("fixtures/numpy/frames-five-node.csv");
 const EXPECTED_FIVE: &str = include_str!("fixtures/numpy/expected-five-node.json");
+const FRAMES_NEEDLE: &str = include_str!("fixtures/numpy/frames-needle.csv");
+const EXPECTED_NEEDLE: &str = include_str!("fixtures/numpy/expected-needle.json");
+
+/// The planar variants: (fixture, base sensor, its frames, text replacements, expected).
+/// The replacements are the ones `VARIANTS` in benches/numpy/pipeline.py applies (the
+/// JSON records them and `variants_are_the_ones_numpy_reconstructed` compares).
+type Variant = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static [(&'static str, &'static str)],
+    &'static str,
+);
+const VARIANTS: &[Variant] = &[
+    (
+        "natural",
+        REFERENCE,
+        FRAMES,
+        &[("interpolation", "natural")],
+        include_str!("fixtures/numpy/expected-natural.json"),
+    ),
+    (
+        "linear",
+        REFERENCE,
+        FRAMES,
+        &[("interpolation", "linear")],
+        include_str!("fixtures/numpy/expected-linear.json"),
+    ),
+    (
+        "constant",
+        REFERENCE,
+        FRAMES,
+        &[("extrapolation", "constant")],
+        include_str!("fixtures/numpy/expected-constant.json"),
+    ),
+    (
+        "linear-constant",
+        REFERENCE,
+        FRAMES,
+        &[("interpolation", "linear"), ("extrapolation", "constant")],
+        include_str!("fixtures/numpy/expected-linear-constant.json"),
+    ),
+    (
+        "bonded",
+        REFERENCE,
+        FRAMES,
+        &[("mount", "bonded")],
+        include_str!("fixtures/numpy/expected-bonded.json"),
+    ),
+    (
+        "no-temperature",
+        REFERENCE,
+        FRAMES,
+        &[("temperature", "none")],
+        include_str!("fixtures/numpy/expected-no-temperature.json"),
+    ),
+    (
+        "five-node-natural",
+        FIVE_NODE,
+        FRAMES_FIVE,
+        &[("interpolation", "natural")],
+        include_str!("fixtures/numpy/expected-five-node-natural.json"),
+    ),
+    (
+        "five-node-linear-constant",
+        FIVE_NODE,
+        FRAMES_FIVE,
+        &[("interpolation", "linear"), ("extrapolation", "constant")],
+        include_str!("fixtures/numpy/expected-five-node-linear-constant.json"),
+    ),
+];
+
+/// The sensor text with `key: <reference choice>` replaced by `key: value` for each
+/// change, as benches/numpy/pipeline.py's `variant_yaml` does: the reference files'
+/// `interpolation: not_a_knot`, `extrapolation: extend`, `mount: tip_fixed_sliding` and
+/// `temperature_compensation: common_mode`, each of which must occur exactly once.
+fn variant_yaml(text: &str, changes: &[(&str, &str)]) -> String {
+    let mut text = text.to_owned();
+    for &(key, value) in changes {
+        let old = match key {
+            "interpolation" => "interpolation: not_a_knot",
+            "extrapolation" => "extrapolation: extend",
+            "mount" => "mount: tip_fixed_sliding",
+            "temperature" => "temperature_compensation: common_mode",
+            other => panic!("no variant key {other}"),
+        };
+        assert_eq!(text.matches(old).count(), 1, "{old} occurs once");
+        let field = old.split(':').next().expect("field");
+        text = text.replace(old, &format!("{field}: {value}"));
+    }
+    text
+}
 
 /// Relative tolerance of curvatures (1/mm), with an absolute floor for values at zero.
 const CURVATURE_REL: f64 = 1e-12;
@@ -33,10 +126,53 @@ const CURVATURE_FLOOR: f64 = 1e-16;
 const ANGLE_ABS: f64 = 1e-12;
 /// Absolute tolerance of arc positions, mm.
 const ARC_ABS: f64 = 1e-12;
-/// Absolute tolerance of centreline points and the tip, mm.
+/// Absolute tolerance of centreline points and the tip, mm (planar manipulators).
 const POINT_ABS: f64 = 1e-11;
-/// Absolute tolerance of the tip angle, rad.
+/// Absolute tolerance of the tip angle and the tip tangent, rad (planar manipulators).
 const TIP_ANGLE_ABS: f64 = 1e-11;
+/// Absolute tolerance of centreline points and the tip of planar manipulators whose
+/// curvature profile has a kink (linear interpolation: at every node; constant
+/// extrapolation: at the end nodes), mm. The NumPy side splits its Gauss–Legendre rule at
+/// every breakpoint (1e-14 mm); the engine's end-corrected trapezoidal rule assumes a
+/// smooth integrand, and across a jump of κ_cm' its error falls only as h²–h³ (measured
+/// on these fixtures at 351 / 701 / 1401 samples: 4.0e-8 / 4.7e-9 / 9.1e-10 mm, converging
+/// on the NumPy values). Largest difference now 4.0e-8 mm, inside the reference model's
+/// 1e-6 mm.
+const KINKED_POINT_ABS: f64 = 1e-7;
+/// Absolute tolerance of centreline points and the tip of spatial manipulators, mm.
+/// The NumPy side integrates the Bishop frame by Gauss–Legendre collocation to ~1e-12 mm
+/// (checked against the closed-form circle and DOP853, benches/numpy/README.md). This is
+/// what the engine's spatial walk meets today: largest difference 5.9e-5 mm on the needle
+/// fixture (random bends whose direction turns between nodes; constant bends and the
+/// single-direction cantilever agree to 8e-12 mm), second order in the step (2.3e-4 /
+/// 5.9e-5 / 1.5e-5 / 3.7e-6 mm at 166 / 331 / 661 / 1321 samples). The walk is being
+/// made more accurate (target 1e-9 mm): tighten this when that lands.
+const SPATIAL_POINT_ABS: f64 = 1e-4;
+/// Absolute tolerance of the tip tangent and tip angle of spatial manipulators, rad;
+/// measured now 3.9e-7 (tangent) and 6.1e-8 (angle), same cause as SPATIAL_POINT_ABS.
+const SPATIAL_TANGENT_ABS: f64 = 1e-6;
+
+/// Tolerances of the centreline, the tip and its tangent for one fixture.
+#[derive(Clone, Copy)]
+struct ShapeTolerance {
+    /// Points and tip, mm.
+    point: f64,
+    /// Tip tangent and tip angle, rad.
+    tangent: f64,
+}
+
+const PLANAR: ShapeTolerance = ShapeTolerance {
+    point: POINT_ABS,
+    tangent: TIP_ANGLE_ABS,
+};
+const PLANAR_KINKED: ShapeTolerance = ShapeTolerance {
+    point: KINKED_POINT_ABS,
+    tangent: TIP_ANGLE_ABS,
+};
+const SPATIAL: ShapeTolerance = ShapeTolerance {
+    point: SPATIAL_POINT_ABS,
+    tangent: SPATIAL_TANGENT_ABS,
+};
 
 /// One CSV fixture: column names and frames (wavelengths, nm).
 struct Frames {
@@ -135,6 +271,14 @@ impl Tally {
         self.check(what, ctx, got, want, (got - want).abs(), tol);
     }
 
+    /// A component of a curvature vector, relative to the vector's magnitude: the second
+    /// component κ sin φ of a near-in-plane bend is a small difference, whose absolute
+    /// error is that of κ times the direction's (~1e-14 rad), not its own relative one.
+    fn component(&mut self, what: &'static str, ctx: &str, got: f64, want: f64, magnitude: f64) {
+        let tol = CURVATURE_REL * magnitude.abs().max(CURVATURE_FLOOR / CURVATURE_REL);
+        self.check(what, ctx, got, want, (got - want).abs(), tol);
+    }
+
     fn report(&self, name: &str) -> String {
         let mut out = format!("{name}: {} comparisons\n", self.checks);
         for (what, m) in &self.worst {
@@ -144,7 +288,7 @@ impl Tally {
     }
 }
 
-fn cross_check(name: &str, yaml: &str, csv: &str, json: &str) -> Tally {
+fn cross_check(name: &str, yaml: &str, csv: &str, json: &str, tol: ShapeTolerance) -> Tally {
     let sensor = match bragg_model::load(yaml.as_bytes()) {
         Ok(v) => v.sensor,
         Err(d) => panic!("{name} does not validate: {d:?}"),
@@ -188,6 +332,7 @@ fn cross_check(name: &str, yaml: &str, csv: &str, json: &str) -> Tally {
         "sample count"
     );
 
+    let spatial = expected["spatial"].as_bool().expect("spatial flag");
     let mut t = Tally::default();
     for (row, exp) in frames.rows.iter().zip(exp_frames) {
         let fname = exp["name"].as_str().expect("name").to_owned();
@@ -269,6 +414,24 @@ fn cross_check(name: &str, yaml: &str, csv: &str, json: &str) -> Tally {
                 got.cdm_curvature_vector[0],
                 num(want, "kappa_cm_per_mm"),
             );
+            let kv = &want["curvature_vector_per_mm"];
+            let kcm = &want["cdm_curvature_vector_per_mm"];
+            let (k1, k2) = (kv[0].as_f64().expect("k1"), kv[1].as_f64().expect("k2"));
+            let (c1, c2) = (kcm[0].as_f64().expect("c1"), kcm[1].as_f64().expect("c2"));
+            t.component(
+                "second curvature component κ sin φ (1/mm)",
+                &ctx,
+                got.curvature_vector[1],
+                k2,
+                k1.hypot(k2),
+            );
+            t.component(
+                "second CDM curvature component (1/mm)",
+                &ctx,
+                got.cdm_curvature_vector[1],
+                c2,
+                c1.hypot(c2),
+            );
         }
 
         let ctx = format!("{name} / {fname}");
@@ -278,38 +441,70 @@ fn cross_check(name: &str, yaml: &str, csv: &str, json: &str) -> Tally {
             line.len(),
             "{ctx}: centreline length"
         );
+        let (point_tol, tangent_tol) = (tol.point, tol.tangent);
+        let (point_what, tangent_what) = if spatial {
+            ("spatial centreline point (mm)", "spatial tip tangent (rad)")
+        } else {
+            ("centreline point (mm)", "tip tangent (rad)")
+        };
+        let xyz = |q: &Value| -> [f64; 3] {
+            let c = |i: usize| q.get(i).map_or(0.0, |v| v.as_f64().expect("coordinate"));
+            [c(0), c(1), c(2)]
+        };
+        let dist = |p: &[f64; 3], q: &[f64; 3]| {
+            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+        };
         for (i, (p, q)) in frame.centerline.iter().zip(line).enumerate() {
-            let (qx, qy) = (q[0].as_f64().expect("x"), q[1].as_f64().expect("y"));
-            let d = (p[0] - qx).hypot(p[1] - qy);
-            if d > POINT_ABS {
+            let q = xyz(q);
+            let d = dist(p, &q);
+            if d > point_tol {
                 let c = format!("{ctx} / point {i}");
-                t.check("centreline point (mm)", &c, p[0], qx, d, POINT_ABS);
+                t.check(point_what, &c, p[0], q[0], d, point_tol);
             } else {
-                t.check("centreline point (mm)", &ctx, p[0], qx, d, POINT_ABS);
+                t.check(point_what, &ctx, p[0], q[0], d, point_tol);
             }
-            t.check("centreline z (mm)", &ctx, p[2], 0.0, p[2].abs(), 0.0);
+            if !spatial {
+                t.check("centreline z (mm)", &ctx, p[2], 0.0, p[2].abs(), 0.0);
+            }
         }
-        let tip = &exp["tip_mm"];
-        let (tx, ty) = (tip[0].as_f64().expect("x"), tip[1].as_f64().expect("y"));
-        let d = (frame.tip[0] - tx).hypot(frame.tip[1] - ty);
-        t.check("tip (mm)", &ctx, frame.tip[0], tx, d, POINT_ABS);
+        let tip = xyz(&exp["tip_mm"]);
+        let d = dist(&frame.tip, &tip);
+        let tip_what = if spatial {
+            "spatial tip (mm)"
+        } else {
+            "tip (mm)"
+        };
+        t.check(tip_what, &ctx, frame.tip[0], tip[0], d, point_tol);
+        let tangent = xyz(&exp["tip_tangent"]);
+        let d = dist(&frame.tip_tangent, &tangent);
+        t.check(
+            tangent_what,
+            &ctx,
+            frame.tip_tangent[0],
+            tangent[0],
+            d,
+            tangent_tol,
+        );
         let ta = num(exp, "tip_angle_rad");
         let d = (frame.tip_angle_rad - ta).abs();
-        t.check(
-            "tip angle (rad)",
-            &ctx,
-            frame.tip_angle_rad,
-            ta,
-            d,
-            TIP_ANGLE_ABS,
-        );
+        let angle_what = if spatial {
+            "spatial tip angle (rad)"
+        } else {
+            "tip angle (rad)"
+        };
+        t.check(angle_what, &ctx, frame.tip_angle_rad, ta, d, tangent_tol);
     }
-    println!("{}", t.report(name));
+    println!(
+        "{}  (shape tolerances: points {:.0e} mm, tangent {:.0e} rad)",
+        t.report(name).trim_end(),
+        tol.point,
+        tol.tangent
+    );
     t
 }
 
-fn assert_agrees(name: &str, yaml: &str, csv: &str, json: &str) {
-    let t = cross_check(name, yaml, csv, json);
+fn assert_agrees(name: &str, yaml: &str, csv: &str, json: &str, tol: ShapeTolerance) {
+    let t = cross_check(name, yaml, csv, json, tol);
     assert!(
         t.failures.is_empty(),
         "{} disagreement(s) with the NumPy pipeline:\n{}\n{}",
@@ -326,12 +521,81 @@ fn assert_agrees(name: &str, yaml: &str, csv: &str, json: &str) {
 
 #[test]
 fn reference_sensor_agrees_with_numpy() {
-    assert_agrees("reference-cdm", REFERENCE, FRAMES, EXPECTED);
+    assert_agrees("reference-cdm", REFERENCE, FRAMES, EXPECTED, PLANAR);
 }
 
 #[test]
 fn five_node_sensor_agrees_with_numpy() {
-    assert_agrees("two-fiber-five-node", FIVE_NODE, FRAMES_FIVE, EXPECTED_FIVE);
+    assert_agrees(
+        "two-fiber-five-node",
+        FIVE_NODE,
+        FRAMES_FIVE,
+        EXPECTED_FIVE,
+        PLANAR,
+    );
+}
+
+#[test]
+fn spatial_bonded_needle_agrees_with_numpy() {
+    assert_agrees(
+        "needle-three-fiber",
+        NEEDLE,
+        FRAMES_NEEDLE,
+        EXPECTED_NEEDLE,
+        SPATIAL,
+    );
+}
+
+#[test]
+fn planar_variants_agree_with_numpy() {
+    let mut failed = Vec::new();
+    for &(name, base, csv, changes, json) in VARIANTS {
+        let yaml = variant_yaml(base, changes);
+        // linear interpolation and constant extrapolation put kinks in κ_cm(s')
+        let kinked = changes
+            .iter()
+            .any(|&(k, v)| (k, v) == ("interpolation", "linear") || k == "extrapolation");
+        let tol = if kinked { PLANAR_KINKED } else { PLANAR };
+        let t = cross_check(name, &yaml, csv, json, tol);
+        if !t.failures.is_empty() {
+            failed.push(format!(
+                "{name}: {} disagreement(s):\n{}",
+                t.failures.len(),
+                t.failures
+                    .iter()
+                    .take(20)
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            ));
+        }
+    }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
+
+#[test]
+fn variants_are_the_ones_numpy_reconstructed() {
+    for &(name, base, _, changes, json) in VARIANTS {
+        let v: Value = serde_json::from_str(json).expect("JSON");
+        let recorded = v["variant"]["changes"]
+            .as_object()
+            .expect("variant changes");
+        assert_eq!(recorded.len(), changes.len(), "{name}");
+        for &(key, value) in changes {
+            assert_eq!(recorded[key].as_str(), Some(value), "{name}: {key}");
+        }
+        let sensor = v["sensor"].as_str().expect("sensor");
+        let want = if std::ptr::eq(base, REFERENCE) {
+            "sensors/reference-cdm.yaml"
+        } else {
+            "sensors/two-fiber-five-node.yaml"
+        };
+        assert_eq!(sensor, want, "{name}");
+        // the variant really differs from its base, and still validates
+        let yaml = variant_yaml(base, changes);
+        assert_ne!(yaml, base);
+        assert!(bragg_model::load(yaml.as_bytes()).is_ok(), "{name}");
+    }
 }
 
 #[test]
@@ -342,6 +606,11 @@ fn fixtures_name_their_sensor_and_columns() {
             EXPECTED_FIVE,
             "sensors/two-fiber-five-node.yaml",
             FRAMES_FIVE,
+        ),
+        (
+            EXPECTED_NEEDLE,
+            "sensors/needle-three-fiber.yaml",
+            FRAMES_NEEDLE,
         ),
     ] {
         let v: Value = serde_json::from_str(json).expect("JSON");

@@ -27,7 +27,8 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE))
 
-from pipeline import Pipeline, cdm_bend, forward_wavelengths, in_plane_raw  # noqa: E402
+import yaml  # noqa: E402
+from pipeline import VARIANTS, Pipeline, cdm_bend, forward_wavelengths, in_plane_raw, spatial_bend, variant_yaml  # noqa: E402
 
 OUT = ROOT / "tests" / "fixtures" / "numpy"
 
@@ -89,6 +90,39 @@ def five_node_frames(pipe):
     return frames
 
 
+def needle_frames(pipe):
+    """Frames for the spatial, bonded needle (three cores, four nodes, 165 mm)."""
+    frames = [
+        ("straight", pipe.lam0.copy()),
+        ("heated +15 K", forward_wavelengths(pipe, 0.0, 0.0, 15.0)),
+    ]
+    # constant curvature vectors (a circle of the needle) in several directions
+    for kap, psi, dt in ((0.004, 0.0, 0.0), (0.003, 37.0, 12.0), (0.005, 90.0, -20.0), (0.0025, 180.0, 5.0), (0.0045, -120.0, 30.0)):
+        v = (kap * math.cos(math.radians(psi)), kap * math.sin(math.radians(psi)))
+        frames.append((f"bend {kap:g}/mm at {psi:+.0f} deg, {dt:+.0f} K", spatial_bend(pipe, v, dt)))
+    # a tip-loaded cantilever: curvature growing linearly from the tip, one direction
+    s = pipe.s
+    kap = 0.0045 * s / pipe.length
+    psi = math.radians(-65.0)
+    frames.append(("cantilever, kappa ~ s, -65 deg", forward_wavelengths(pipe, kap, psi, 0.0)))
+    # random bends: direction and temperature different at every node
+    frames.append(
+        (
+            "random bend A",
+            forward_wavelengths(pipe, [0.0012, 0.0041, 0.0027, 0.0009], np.radians([15.0, 140.0, -100.0, 60.0]), [3.0, -2.5, 7.0, 1.5]),
+        )
+    )
+    frames.append(
+        (
+            "random bend B",
+            forward_wavelengths(pipe, [0.0048, 0.0006, 0.0033, 0.0021], np.radians([-170.0, -35.0, 95.0, 175.0]), [-12.0, 4.0, -6.5, 9.0]),
+        )
+    )
+    # an S shape in space: direction turning by 180 deg along the needle
+    frames.append(("S shape in space", forward_wavelengths(pipe, 0.003, np.radians([10.0, 70.0, 130.0, 190.0]), 2.0)))
+    return frames
+
+
 def expected_frame(pipe, index, name, lam):
     r = pipe.reconstruct(lam)
     nodes = []
@@ -108,36 +142,61 @@ def expected_frame(pipe, index, name, lam):
                 "direction_defined": bool(st["kappa_raw"] >= DIRECTION_UNDEFINED_KAPPA),
                 "k_per_mm": st["k"],
                 "out_of_plane_per_mm": st["out_of_plane"],
+                "curvature_vector_per_mm": [st["k_vec"][0], st["k_vec"][1]],
                 "s_cdm_mm": float(r["s_cm"][j]),
                 "s_prime_mm": float(r["s_prime"][j]),
                 "kappa_cm_per_mm": float(r["kappa_cm"][j]),
+                "cdm_curvature_vector_per_mm": [float(v) for v in r["kappa_cm_vec"][j]],
             }
         )
-    return {
+    # every node stays on the flexible segment (the engine's slide-off rule is not modelled)
+    assert np.all(r["s_prime"] >= 0.0), (name, r["s_prime"])
+    out = {
         "frame": index,
         "name": name,
         "nodes": nodes,
-        "tip_mm": [r["tip"][0], r["tip"][1]],
+        "tip_mm": [float(v) for v in r["tip"]],
+        "tip_tangent": [float(v) for v in r["tip_tangent"]],
         "tip_angle_rad": r["tip_angle"],
         "tip_angle_deg": math.degrees(r["tip_angle"]),
-        "centerline_mm": [[float(x), float(y)] for x, y in zip(r["x"], r["y"])],
     }
+    if pipe.spatial:
+        out["centerline_mm"] = [[float(x), float(y), float(z)] for x, y, z in zip(r["x"], r["y"], r["z"])]
+    else:
+        out["centerline_mm"] = [[float(x), float(y)] for x, y in zip(r["x"], r["y"])]
+    return out
 
 
-def write(sensor_rel, frames_fn, csv_name, json_name):
-    pipe = Pipeline(ROOT / sensor_rel)
+def write(sensor_rel, frames_fn, csv_name, json_name, variant=None):
+    """Reconstruct frames_fn's frames; write the CSV (unless a variant, which reuses its
+    base sensor's frames) and the expected JSON."""
+    text = (ROOT / sensor_rel).read_text(encoding="utf-8")
+    if variant is not None:
+        text = variant_yaml(text, **VARIANTS[variant])
+    pipe = Pipeline(yaml.safe_load(text))
     frames = frames_fn(pipe)
-    with open(OUT / csv_name, "w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(["frame", *pipe.columns])
-        for i, (_, lam) in enumerate(frames):
-            w.writerow([i, *[repr(float(v)) for v in lam]])
+    if variant is None:
+        with open(OUT / csv_name, "w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(["frame", *pipe.columns])
+            for i, (_, lam) in enumerate(frames):
+                w.writerow([i, *[repr(float(v)) for v in lam]])
+    else:
+        # the variant's frames are its base sensor's, byte for byte
+        with open(OUT / csv_name, encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+        assert rows[0][1:] == pipe.columns
+        for (_, lam), row in zip(frames, rows[1:], strict=True):
+            assert [float(v) for v in row[1:]] == [float(v) for v in lam]
     # the batched path must agree with the per-frame path on the fixture frames
-    if len(pipe.nodes) == 3:
+    closed = pipe._closed_form
+    if closed:
         batch = pipe.reconstruct_batch(np.array([lam for _, lam in frames]))
     doc = {
         "generator": "benches/numpy/make_expected.py (independent NumPy/SciPy pipeline)",
         "sensor": sensor_rel,
+        "variant": None if variant is None else {"name": variant, "changes": VARIANTS[variant]},
+        "spatial": pipe.spatial,
         "frames_csv": csv_name,
         "numpy": np.__version__,
         "scipy": scipy.__version__,
@@ -150,7 +209,7 @@ def write(sensor_rel, frames_fn, csv_name, json_name):
     }
     for i, (name, lam) in enumerate(frames):
         e = expected_frame(pipe, i, name, lam)
-        if len(pipe.nodes) == 3:
+        if closed:
             c = np.array(e["centerline_mm"])
             dev = np.max(np.hypot(batch["x"][i] - c[:, 0], batch["y"][i] - c[:, 1]))
             assert dev < 1e-12, (name, dev)
@@ -158,11 +217,11 @@ def write(sensor_rel, frames_fn, csv_name, json_name):
     with open(OUT / json_name, "w", encoding="utf-8") as f:
         json.dump(doc, f, indent=1)
         f.write("\n")
-    print(f"{sensor_rel}: {len(frames)} frames -> {csv_name}, {json_name}")
+    print(f"{sensor_rel}{'' if variant is None else ' [' + variant + ']'}: {len(frames)} frames -> {csv_name}, {json_name}")
     for e in doc["frames"]:
         amb = [n["id"] for n in e["nodes"] if n["gain_ambiguous"] or not n["direction_defined"]]
         print(
-            f"  {e['frame']}: {e['name']:18s} tip ({e['tip_mm'][0]:+9.5f}, {e['tip_mm'][1]:9.5f}) mm"
+            f"  {e['frame']}: {e['name']:32s} tip ({', '.join(f'{v:+10.5f}' for v in e['tip_mm'])}) mm"
             f"  {e['tip_angle_deg']:+9.4f} deg" + (f"  round-off-ambiguous gain/direction at {amb}" if amb else "")
         )
 
@@ -171,6 +230,13 @@ def main():
     OUT.mkdir(parents=True, exist_ok=True)
     write("sensors/reference-cdm.yaml", reference_frames, "frames.csv", "expected.json")
     write("sensors/two-fiber-five-node.yaml", five_node_frames, "frames-five-node.csv", "expected-five-node.json")
+    write("sensors/needle-three-fiber.yaml", needle_frames, "frames-needle.csv", "expected-needle.json")
+    # planar variants by text replacement: the reference sensor with every variant, the
+    # five-node layout with the two other interpolations
+    for v in VARIANTS:
+        write("sensors/reference-cdm.yaml", reference_frames, "frames.csv", f"expected-{v}.json", variant=v)
+    for v in ("natural", "linear-constant"):
+        write("sensors/two-fiber-five-node.yaml", five_node_frames, "frames-five-node.csv", f"expected-five-node-{v}.json", variant=v)
 
 
 if __name__ == "__main__":

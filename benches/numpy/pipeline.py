@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PPoly
 
 # Gauss-Legendre nodes on [0, 1] for the per-frame path (8 points per sub-interval) and
 # for the batched path (4 points per 0.1 mm interval: exact for degree 7; the integrand
@@ -51,6 +51,25 @@ _GL8_W = 0.5 * _GL8_W
 _GL4_X, _GL4_W = np.polynomial.legendre.leggauss(4)
 _GL4_X = 0.5 * (_GL4_X + 1.0)
 _GL4_W = 0.5 * _GL4_W
+
+
+# Gauss-Legendre collocation for the spatial walk: 5 stages, order 10.
+_GAUSS_STAGES = 5
+
+
+def _gauss_tableau(stages):
+    """Butcher tableau (c, A, b) of the Gauss-Legendre collocation method on [0, 1]."""
+    x, w = np.polynomial.legendre.leggauss(stages)
+    c = 0.5 * (x + 1.0)
+    b = 0.5 * w
+    a = np.empty((stages, stages))
+    for j in range(stages):
+        # Lagrange basis l_j on the nodes c, integrated from 0 to c_i
+        others = np.delete(c, j)
+        poly = np.polynomial.Polynomial.fromroots(others) / np.prod(c[j] - others)
+        anti = poly.integ()
+        a[:, j] = anti(c) - anti(0.0)
+    return c, a, b
 
 
 class FrameRejected(ValueError):
@@ -115,9 +134,12 @@ class Pipeline:
 
         optics = sensor["optics"]
         response = optics["strain_response"]
-        if response["kind"] != "photo_elastic":
+        if response["kind"] == "photo_elastic":
+            self.k_eps = 1.0 - float(response["photo_elastic_coefficient"])
+        elif response["kind"] == "strain_coefficient":
+            self.k_eps = float(response["strain_coefficient"])
+        else:
             raise NotImplementedError(f"strain response {response['kind']!r}")
-        self.k_eps = 1.0 - float(response["photo_elastic_coefficient"])
         self.k_t = float(optics["temperature_coefficient_per_k"])
         comp = optics.get("temperature_compensation", "none")
         if comp not in ("common_mode", "none"):
@@ -129,18 +151,25 @@ class Pipeline:
         by_id = {e["id"]: e for e in elements}
 
         man = sensor["manipulator"]
-        if man["kind"] != "planar":
+        if man["kind"] not in ("planar", "spatial"):
             raise NotImplementedError(f"manipulator {man['kind']!r}")
-        if man["mount"] != "tip_fixed_sliding":
+        self.spatial = man["kind"] == "spatial"
+        # the channel's direction as a bending direction in the sensor frame: planar
+        # channels lie on the +x side (phi_c = 0)
+        self.channel_dir = math.radians(float(man["channel_direction_deg"])) if self.spatial else 0.0
+        if man["mount"] not in ("tip_fixed_sliding", "bonded"):
             raise NotImplementedError(f"mount {man['mount']!r}")
+        self.bonded = man["mount"] == "bonded"
         self.length = float(man["flexible_length_mm"])
         self.offset = float(man["channel_offset_mm"])
 
         rec = sensor.get("reconstruction", {}) or {}
-        if rec.get("interpolation", "not_a_knot") != "not_a_knot":
-            raise NotImplementedError(f"interpolation {rec['interpolation']!r}")
-        if rec.get("extrapolation", "extend") != "extend":
-            raise NotImplementedError(f"extrapolation {rec['extrapolation']!r}")
+        self.interpolation = rec.get("interpolation", "not_a_knot")
+        if self.interpolation not in ("not_a_knot", "natural", "linear"):
+            raise NotImplementedError(f"interpolation {self.interpolation!r}")
+        self.extrapolation = rec.get("extrapolation", "extend")
+        if self.extrapolation not in ("extend", "constant"):
+            raise NotImplementedError(f"extrapolation {self.extrapolation!r}")
         self.samples = int(rec.get("samples", 351))
 
         fibers = sensor["fibers"]
@@ -162,6 +191,10 @@ class Pipeline:
                 for _, core, _ in channels:
                     c = by_id[core]["center"]
                     lever.append((float(c["x_mm"]) - xc, float(c["z_mm"]) - zc))
+            elif arms["kind"] == "cartesian":
+                cart = {c["fiber"]: c for c in arms["cores"]}
+                for fid, _, _ in channels:
+                    lever.append((float(cart[fid]["lever_x_mm"]), float(cart[fid]["lever_z_mm"])))
             elif arms["kind"] == "polar":
                 zc = self.centroid[1]
                 polar = {c["fiber"]: c for c in arms["cores"]}
@@ -206,8 +239,16 @@ class Pipeline:
         self.s = np.array([n["s"] for n in self.nodes])
         self.grid = self.length * np.arange(self.samples) / (self.samples - 1)
 
-        # batched closed form (three nodes): integral weights of the sensor parabola
-        if len(self.nodes) == 3:
+        # batched closed form (three nodes, the reference model's choices): integral
+        # weights of the sensor parabola
+        self._closed_form = (
+            len(self.nodes) == 3
+            and not self.spatial
+            and not self.bonded
+            and self.interpolation == "not_a_knot"
+            and self.extrapolation == "extend"
+        )
+        if self._closed_form:
             self._w_sensor = _parabola_integral_weights(self.s, self.s)
 
     # ----------------------------------------------------------------- steps 1-7
@@ -224,8 +265,12 @@ class Pipeline:
             gain = n["c_p"] if math.cos(phi) >= 0.0 else n["c_n"]  # step 6
             kappa = gain * kappa_raw
             k = kappa * math.cos(phi)  # step 7 (D2)
+            k2 = kappa * math.sin(phi)
             out.append(
                 {
+                    "k_vec": (k, k2),
+                    # the component along the channel direction (planar: phi_c = 0)
+                    "k_channel": k * math.cos(self.channel_dir) + k2 * math.sin(self.channel_dir),
                     "B": b,
                     "kappa_raw": kappa_raw,
                     "phi_raw": phi_raw,
@@ -233,41 +278,99 @@ class Pipeline:
                     "gain": gain,
                     "kappa": kappa,
                     "k": k,
-                    "out_of_plane": kappa * math.sin(phi),
+                    "out_of_plane": k2,
                 }
             )
         return out
 
     # -------------------------------------------------------------- per frame
-    @staticmethod
-    def _spline(x, y):
-        """Not-a-knot spline (MATLAB `spline`), extended; one node gives a constant."""
-        if len(x) == 1:
-            from scipy.interpolate import PPoly
+    def _profile(self, x, y, lo, hi):
+        """Steps 8 and 11: the profile through (x_j, y_j), x increasing, as a SciPy PPoly.
 
-            c = np.array([[y[0]]])
-            return PPoly(c, np.array([x[0] - 1.0, x[0] + 1.0]), extrapolate=True)
-        return CubicSpline(x, y, bc_type="not-a-knot", extrapolate=True)
+        not_a_knot: CubicSpline(bc_type="not-a-knot") (MATLAB `spline`; SciPy gives the
+        parabola for three points and the line for two); natural: CubicSpline(bc_type=
+        "natural"); linear: the broken line. One node gives a constant. Extrapolation
+        extend: the end pieces continue (PPoly extrapolate=True); constant: a constant
+        piece holding the end node's value is added on each side, reaching past [lo, hi].
+        """
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        left, right = min(lo, x[0]) - 1.0, max(hi, x[-1]) + 1.0
+        if len(x) == 1:
+            return PPoly(np.array([[y[0]]]), np.array([left, right]), extrapolate=True)
+        if self.interpolation == "linear":
+            c = np.vstack([np.diff(y) / np.diff(x), y[:-1]])
+            pp = PPoly(c, x, extrapolate=True)
+        else:
+            bc = "not-a-knot" if self.interpolation == "not_a_knot" else "natural"
+            pp = CubicSpline(x, y, bc_type=bc, extrapolate=True)
+        if self.extrapolation == "extend":
+            return pp
+        c = np.zeros((pp.c.shape[0], pp.c.shape[1] + 2))
+        c[:, 1:-1] = pp.c
+        c[-1, 0] = y[0]
+        c[-1, -1] = y[-1]
+        return PPoly(c, np.concatenate(([left], x, [right])), extrapolate=True)
+
+    def _node_arcs(self, kc):
+        """Step 9: s_cm,j and s'_j from the channel component of the node curvatures.
+
+        tip_fixed_sliding (D3): s_cm,j = int_0^{s_j} (1 + d k_ss) ds, exactly, over the
+        sensor profile of step 8; bonded: s_cm,j = s_j (sensor and manipulator arcs are
+        the same length, no offset stretching).
+        """
+        if self.bonded:
+            s_cm = self.s.copy()
+        else:
+            order = np.argsort(self.s, kind="stable")
+            k_ss = self._profile(self.s[order], kc[order], 0.0, float(np.max(self.s)))
+            d = self.offset
+            s_cm = np.array([sj + d * float(k_ss.integrate(0.0, sj, extrapolate=True)) for sj in self.s])
+        return s_cm, self.length - s_cm
 
     def reconstruct(self, frame):
-        """Steps 1-13 for one frame of wavelengths (nm)."""
+        """Steps 1-13 for one frame of wavelengths (nm); spatial manipulators too."""
         states = self.node_states(frame)
-        k = np.array([st["k"] for st in states])
+        k = np.array([st["k_vec"][0] for st in states])
+        k2 = np.array([st["k_vec"][1] for st in states])
+        kc = np.array([st["k_channel"] for st in states])
         d = self.offset
-        # step 8: sensor profile
-        k_ss = self._spline(self.s, k)
-        # step 9 (D3): s_cm,j = int_0^{s_j} (1 + d k_ss) ds, exactly
-        s_cm = np.array([sj + d * float(k_ss.integrate(0.0, sj, extrapolate=True)) for sj in self.s])
-        s_prime = self.length - s_cm
-        # step 10
-        den = 1.0 + d * k
+        s_cm, s_prime = self._node_arcs(kc)  # steps 8-9
+        # step 10: the offset acts through the channel component (both mounts)
+        den = 1.0 + d * kc
         if np.any(den <= 0.0):
             bad = [self.nodes[j]["id"] for j in np.flatnonzero(den <= 0.0)]
             raise FrameRejected(f"1 + d*k <= 0 at {bad}: the channel would fold")
+        order = np.argsort(s_prime, kind="stable")
+        if self.spatial:
+            kcm = np.column_stack([k / den, k2 / den])
+            p1 = self._profile(s_prime[order], kcm[order, 0], 0.0, self.length)  # step 11
+            p2 = self._profile(s_prime[order], kcm[order, 1], 0.0, self.length)
+            w = self.bishop_walk(p1, p2, np.union1d(p1.x, p2.x))  # step 12
+            t_tip = w["T"][-1]
+            return {
+                "nodes": states,
+                "k": k,
+                "k2": k2,
+                "k_channel": kc,
+                "s_cm": s_cm,
+                "s_prime": s_prime,
+                "kappa_cm": kcm[:, 0],
+                "kappa_cm_vec": kcm,
+                "s_grid": self.grid,
+                "x": w["P"][:, 0],
+                "y": w["P"][:, 1],
+                "z": w["P"][:, 2],
+                "tangent": w["T"],
+                "tip": tuple(float(v) for v in w["P"][-1]),
+                "tip_tangent": tuple(float(v) for v in t_tip),
+                # the angle between the tip tangent and the base tangent +y
+                "tip_angle": math.atan2(math.hypot(t_tip[0], t_tip[2]), t_tip[1]),
+                "profiles": (p1, p2),
+            }
         kappa_cm = k / den
         # step 11: CDM profile through (s'_j, kappa_cm_j) sorted by s'
-        order = np.argsort(s_prime, kind="stable")
-        prof = self._spline(s_prime[order], kappa_cm[order])
+        prof = self._profile(s_prime[order], kappa_cm[order], 0.0, self.length)
         anti = prof.antiderivative(1)
         theta0 = float(anti(0.0))
 
@@ -295,17 +398,95 @@ class Pipeline:
         return {
             "nodes": states,
             "k": k,
+            "k2": k2,
+            "k_channel": kc,
             "s_cm": s_cm,
             "s_prime": s_prime,
             "kappa_cm": kappa_cm,
+            "kappa_cm_vec": np.column_stack([kappa_cm, np.zeros_like(kappa_cm)]),
             "s_grid": grid,
             "theta": theta(grid),
             "x": x,
             "y": y,
+            "z": np.zeros_like(x),
             "tip": (float(x[-1]), float(y[-1])),
+            "tip_tangent": (math.sin(tip_angle), math.cos(tip_angle), 0.0),
             "tip_angle": tip_angle,
             "theta_fn": theta,
+            "profiles": (prof,),
         }
+
+    # ------------------------------------------------------------ spatial walk
+    def bishop_walk(self, k1, k2, knots, substeps=1, stages=_GAUSS_STAGES):
+        """Step 12 for spatial manipulators: the rotation-minimising (Bishop) frame.
+
+        T' = k1 N1 + k2 N2, N1' = -k1 T, N2' = -k2 T, P' = T from T = +y, N1 = +x,
+        N2 = +z, P = 0 at s' = 0; k1, k2 callables of s'. Gauss-Legendre collocation
+        (an implicit Runge-Kutta method of order 2*stages that keeps the frame exactly
+        orthonormal up to round-off) on every output-grid interval, split at the knots
+        that fall inside it and into `substeps` equal steps. The ODE is linear, so each
+        step's propagator Y -> Phi Y (Y the 3x3 frame, rows T, N1, N2) and position
+        increment G Y are found for all steps at once by a batched linear solve, then
+        chained.
+        """
+        c, a_mat, b = _gauss_tableau(stages)
+        grid = self.grid
+        inner = knots[(knots > grid[0]) & (knots < grid[-1])]
+        edges = np.union1d(grid, inner)
+        if substeps > 1:
+            f = np.arange(substeps) / substeps
+            edges = np.concatenate([(edges[:-1, None] + np.diff(edges)[:, None] * f[None, :]).ravel(), edges[-1:]])
+        h = np.diff(edges)
+        t = edges[:-1, None] + h[:, None] * c[None, :]  # (N, s)
+        a1 = k1(t.ravel()).reshape(t.shape)
+        a2 = k2(t.ravel()).reshape(t.shape)
+        n, st = t.shape
+        kmat = np.zeros((n, st, 3, 3))
+        kmat[:, :, 0, 1] = a1
+        kmat[:, :, 0, 2] = a2
+        kmat[:, :, 1, 0] = -a1
+        kmat[:, :, 2, 0] = -a2
+        # M[(i, :), (j, :)] = delta_ij I - h a_ij K_j
+        m = -h[:, None, None, None, None] * a_mat[None, :, :, None, None] * kmat[:, None, :, :, :]
+        m = m.transpose(0, 1, 3, 2, 4).reshape(n, 3 * st, 3 * st)
+        m += np.eye(3 * st)[None]
+        e = np.tile(np.eye(3), (st, 1))
+        wz = np.linalg.solve(m, np.broadcast_to(e, (n, 3 * st, 3))).reshape(n, st, 3, 3)  # Z_i = W_i Y
+        phi = np.eye(3)[None] + h[:, None, None] * np.einsum("i,nipq,niqr->npr", b, kmat, wz)
+        g = h[:, None] * np.einsum("i,nir->nr", b, wz[:, :, 0, :])
+        y = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        p = np.zeros(3)
+        ps = np.empty((n + 1, 3))
+        ts = np.empty((n + 1, 3))
+        ps[0], ts[0] = p, y[0]
+        for i in range(n):
+            p = p + g[i] @ y
+            y = phi[i] @ y
+            ps[i + 1], ts[i + 1] = p, y[0]
+        idx = np.searchsorted(edges, grid)
+        return {"P": ps[idx], "T": ts[idx], "frame_end": y}
+
+    def bishop_walk_dop853(self, k1, k2, knots, tol=1e-13):
+        """The same ODE by scipy's DOP853, restarted on every grid interval (split at the
+        knots), for the self-checks: a method independent of the collocation."""
+        from scipy.integrate import solve_ivp
+
+        def rhs(s, u):
+            a1, a2 = float(k1(s)), float(k2(s))
+            tt, n1, n2 = u[0:3], u[3:6], u[6:9]
+            return np.concatenate([a1 * n1 + a2 * n2, -a1 * tt, -a2 * tt, tt])
+
+        grid = self.grid
+        inner = knots[(knots > grid[0]) & (knots < grid[-1])]
+        edges = np.union1d(grid, inner)
+        u = np.array([0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+        ps = [u[9:].copy()]
+        for a, bb in zip(edges[:-1], edges[1:]):
+            sol = solve_ivp(rhs, (a, bb), u, method="DOP853", rtol=tol, atol=tol)
+            u = sol.y[:, -1]
+            ps.append(u[9:].copy())
+        ps = np.array(ps)
+        return ps[np.searchsorted(edges, grid)]
 
     # ------------------------------------------------------------------ batched
     def reconstruct_batch(self, frames):
@@ -316,7 +497,7 @@ class Pipeline:
         carry NaN). Three nodes only use the closed form; others loop over frames.
         """
         frames = np.atleast_2d(np.asarray(frames, dtype=float))
-        if len(self.nodes) != 3:
+        if not self._closed_form:
             return self._batch_by_loop(frames)
         nf = frames.shape[0]
         ratio = (frames - self.lam0) / self.lam0
@@ -457,6 +638,51 @@ def cdm_bend(pipe, tip_angle_deg, delta_t=0.0):
     return forward_wavelengths(pipe, kr, pr, delta_t)
 
 
+def spatial_bend(pipe, kcm_vec, delta_t=0.0):
+    """Wavelengths for a manipulator with the CDM curvature vector kcm_vec = (k1, k2) at
+    every node (one vector, or one per node).
+
+    The sensor at offset d in the channel direction e_c reads k = kcm / (1 - d kcm.e_c)
+    (the offset curve's tangent is the manipulator's, its arc shorter by 1 - d kcm.e_c);
+    then phi = atan2(k2, k1), the gain by the sign of cos phi, kappa' = |k| / C and
+    phi' = phi + phi_t.
+    """
+    nn = len(pipe.nodes)
+    kv = np.broadcast_to(np.asarray(kcm_vec, dtype=float), (nn, 2))
+    ec = np.array([math.cos(pipe.channel_dir), math.sin(pipe.channel_dir)])
+    kr, pr = [], []
+    for (a1, a2), n in zip(kv, pipe.nodes):
+        f = 1.0 - pipe.offset * (a1 * ec[0] + a2 * ec[1])
+        k1, k2 = a1 / f, a2 / f
+        phi = math.atan2(k2, k1)
+        gain = n["c_p"] if math.cos(phi) >= 0.0 else n["c_n"]
+        kr.append(math.hypot(k1, k2) / gain)
+        pr.append(phi + n["twist"])
+    return forward_wavelengths(pipe, kr, pr, delta_t)
+
+
+def variant_yaml(text, **changes):
+    """A sensor description changed by text replacement (the fixture variants).
+
+    changes: interpolation=..., extrapolation=..., mount=..., temperature=...; each
+    replaces the reference files' `interpolation: not_a_knot`, `extrapolation: extend`,
+    `mount: tip_fixed_sliding` or `temperature_compensation: common_mode` (which must
+    occur exactly once).
+    """
+    keys = {
+        "interpolation": "interpolation: not_a_knot",
+        "extrapolation": "extrapolation: extend",
+        "mount": "mount: tip_fixed_sliding",
+        "temperature": "temperature_compensation: common_mode",
+    }
+    for key, value in changes.items():
+        old = keys[key]
+        if text.count(old) != 1:
+            raise ValueError(f"{old!r} occurs {text.count(old)} times")
+        text = text.replace(old, old.split(":")[0] + ": " + value)
+    return text
+
+
 # ------------------------------------------------------------------------ self-checks
 def self_check(sensor_paths, verbose=True):
     """Closed form vs CubicSpline, quadrature vs quad and vs the constant-curvature arc."""
@@ -535,11 +761,169 @@ def self_check(sensor_paths, verbose=True):
     return worst
 
 
+# The planar variants of the fixtures: reference-model choices changed one at a time.
+VARIANTS = {
+    "natural": {"interpolation": "natural"},
+    "linear": {"interpolation": "linear"},
+    "constant": {"extrapolation": "constant"},
+    "linear-constant": {"interpolation": "linear", "extrapolation": "constant"},
+    "bonded": {"mount": "bonded"},
+    "no-temperature": {"temperature": "none"},
+}
+
+
+def _natural_by_hand(x, y, t, extrapolation):
+    """A natural cubic spline from its second-derivative system, evaluated at t."""
+    n = len(x)
+    h = np.diff(x)
+    m = np.zeros(n)
+    if n > 2:
+        a = np.zeros((n - 2, n - 2))
+        r = np.empty(n - 2)
+        for i in range(1, n - 1):
+            a[i - 1, i - 1] = (h[i - 1] + h[i]) / 3.0
+            if i > 1:
+                a[i - 1, i - 2] = h[i - 1] / 6.0
+            if i < n - 2:
+                a[i - 1, i] = h[i] / 6.0
+            r[i - 1] = (y[i + 1] - y[i]) / h[i] - (y[i] - y[i - 1]) / h[i - 1]
+        m[1:-1] = np.linalg.solve(a, r)
+    if extrapolation == "constant":
+        t = np.clip(t, x[0], x[-1])
+    i = np.clip(np.searchsorted(x, t, side="right") - 1, 0, n - 2)
+    hi, u, v = h[i], x[i + 1] - t, t - x[i]
+    return (
+        m[i] * u**3 / (6 * hi)
+        + m[i + 1] * v**3 / (6 * hi)
+        + (y[i] / hi - m[i] * hi / 6) * u
+        + (y[i + 1] / hi - m[i + 1] * hi / 6) * v
+    )
+
+
+def self_check_extensions(root, verbose=True):
+    """Self-checks of what goes beyond the planar sliding not-a-knot/extend pipeline."""
+    import warnings
+
+    from scipy.integrate import IntegrationWarning, quad
+
+    warnings.simplefilter("ignore", IntegrationWarning)  # quad at 1e-15 is the checked side
+    rng = np.random.default_rng(2468)
+    worst = {}
+
+    def note(key, val):
+        worst[key] = max(worst.get(key, 0.0), float(val))
+
+    ref_text = (root / "sensors" / "reference-cdm-design.yaml").read_text(encoding="utf-8")
+    base = Pipeline(yaml.safe_load(ref_text))
+
+    # --- profiles: every interpolation x extrapolation against an independent evaluation
+    for n in range(1, 7):
+        for _ in range(4):
+            x = np.sort(rng.uniform(2.0, 30.0, n))
+            if n > 1 and np.min(np.diff(x)) < 0.5:
+                continue
+            y = rng.normal(scale=0.02, size=n)
+            t = np.linspace(-5.0, 40.0, 181)
+            for interp in ("not_a_knot", "natural", "linear"):
+                for extrap in ("extend", "constant"):
+                    base.interpolation, base.extrapolation = interp, extrap
+                    pp = base._profile(x, y, 0.0, 35.0)
+                    key = f"{interp}/{extrap}"
+                    if n == 1:
+                        note("profile, 1 node: constant", np.max(np.abs(pp(t) - y[0])))
+                    elif interp == "linear":
+                        if extrap == "constant":
+                            want = np.interp(t, x, y)  # holds the end values
+                        else:
+                            want = np.interp(t, x, y)
+                            lo, hi = t < x[0], t > x[-1]
+                            want[lo] = y[0] + (t[lo] - x[0]) * (y[1] - y[0]) / (x[1] - x[0])
+                            want[hi] = y[-1] + (t[hi] - x[-1]) * (y[-1] - y[-2]) / (x[-1] - x[-2])
+                        note("profile linear vs np.interp (+ end lines)", np.max(np.abs(pp(t) - want)))
+                    elif interp == "natural":
+                        want = _natural_by_hand(x, y, t, extrap)
+                        # relative: the end cubics are extended up to 28 mm past the nodes
+                        note("profile natural vs 2nd-derivative system (relative)", np.max(np.abs(pp(t) - want)) / np.max(np.abs(want)))
+                    elif extrap == "constant":
+                        inside = (t >= x[0]) & (t <= x[-1])
+                        cs = CubicSpline(x, y, bc_type="not-a-knot")
+                        note("profile not_a_knot/constant vs CubicSpline + held ends", np.max(np.abs(np.where(inside, cs(t), np.where(t < x[0], y[0], y[-1])) - pp(t))))
+                    # exact integrals against adaptive quadrature, split at the nodes
+                    for up in (0.0, x[0], 0.5 * (x[0] + x[-1]), x[-1], 35.0):
+                        q = quad(lambda u: float(pp(u)), 0.0, up, points=list(x[(x > 0) & (x < up)]) or None, epsabs=1e-15, epsrel=1e-14, limit=200)[0]
+                        note(f"profile integral vs quad ({key})", abs(float(pp.integrate(0.0, up)) - q))
+    base.interpolation, base.extrapolation = "not_a_knot", "extend"
+
+    # --- planar variants of the design sensor: a constant CDM bend must come back as the arc
+    for name, changes in VARIANTS.items():
+        pipe = Pipeline(yaml.safe_load(variant_yaml(ref_text, **changes)))
+        for a in (-90.0, -30.0, 45.0, 90.0):
+            kcm = math.radians(a) / pipe.length
+            r = pipe.reconstruct(cdm_bend(pipe, a))
+            s = pipe.grid
+            ex, ey = (1.0 - np.cos(kcm * s)) / kcm, np.sin(kcm * s) / kcm
+            note("planar variants: constant bend in, arc out (mm)", np.max(np.hypot(r["x"] - ex, r["y"] - ey)))
+            if pipe.bonded:
+                note("bonded: s' - (L - s)", np.max(np.abs(r["s_prime"] - (pipe.length - pipe.s))))
+
+    # --- spatial walk
+    needle = Pipeline(root / "sensors" / "needle-three-fiber.yaml")
+    s = needle.grid
+    for kap in (1e-4, 0.002, 0.005, 0.02):
+        for psi in np.radians([0.0, 37.0, 90.0, 180.0, -120.0]):
+            a1, a2 = kap * math.cos(psi), kap * math.sin(psi)
+            w = needle.bishop_walk(lambda u: np.full_like(u, a1), lambda u: np.full_like(u, a2), np.array([]))
+            u = np.array([math.cos(psi), 0.0, math.sin(psi)])
+            circle = np.outer((1.0 - np.cos(kap * s)) / kap, u) + np.outer(np.sin(kap * s) / kap, [0.0, 1.0, 0.0])
+            note("Bishop walk vs circle, constant curvature vector (mm)", np.max(np.linalg.norm(w["P"] - circle, axis=1)))
+            y = w["frame_end"]
+            note("Bishop walk: |Y Y^T - I| at the tip", np.max(np.abs(y @ y.T - np.eye(3))))
+    # whole needle pipeline: constant bends in several directions, with temperature
+    for kap, psi_deg, dt in ((0.004, 0.0, 0.0), (0.003, 37.0, 12.0), (0.005, 90.0, -20.0), (0.0025, 180.0, 5.0), (0.0045, -120.0, 30.0)):
+        psi = math.radians(psi_deg)
+        r = needle.reconstruct(spatial_bend(needle, (kap * math.cos(psi), kap * math.sin(psi)), dt))
+        u = np.array([math.cos(psi), 0.0, math.sin(psi)])
+        circle = np.outer((1.0 - np.cos(kap * s)) / kap, u) + np.outer(np.sin(kap * s) / kap, [0.0, 1.0, 0.0])
+        p = np.column_stack([r["x"], r["y"], r["z"]])
+        note("needle: constant bend in, circle out (mm)", np.max(np.linalg.norm(p - circle, axis=1)))
+        note("needle: tip angle vs kappa L (rad)", abs(r["tip_angle"] - kap * needle.length))
+    # random bends: convergence (halved steps), and DOP853 as a second method
+    for i in range(6):
+        fr = forward_wavelengths(needle, rng.uniform(0.0, 0.005, 4), rng.uniform(-math.pi, math.pi, 4), rng.uniform(-20, 20, 4))
+        r = needle.reconstruct(fr)
+        p1, p2 = r["profiles"]
+        knots = np.union1d(p1.x, p2.x)
+        w1 = needle.bishop_walk(p1, p2, knots)
+        w2 = needle.bishop_walk(p1, p2, knots, substeps=2)
+        note("Bishop walk: step halved (mm)", np.max(np.linalg.norm(w1["P"] - w2["P"], axis=1)))
+        if i < 2:
+            d13 = needle.bishop_walk_dop853(p1, p2, knots, 1e-13)
+            d14 = needle.bishop_walk_dop853(p1, p2, knots, 5e-14)
+            note("DOP853 rtol=atol 1e-13 vs 5e-14 (mm)", np.max(np.linalg.norm(d13 - d14, axis=1)))
+            note("Bishop walk (Gauss) vs DOP853 5e-14 (mm)", np.max(np.linalg.norm(w1["P"] - d14, axis=1)))
+    # the spatial walk on planar profiles reproduces the planar quadrature
+    planar = Pipeline(root / "sensors" / "reference-cdm.yaml")
+    for _ in range(6):
+        fr = forward_wavelengths(planar, rng.uniform(0.0, 0.04, 3), rng.uniform(-math.pi, math.pi, 3), rng.uniform(-10, 10, 3))
+        r = planar.reconstruct(fr)
+        (prof,) = r["profiles"]
+        w = planar.bishop_walk(prof, lambda u: np.zeros_like(u), np.asarray(prof.x))
+        note("Bishop walk on a planar profile vs planar quadrature (mm)", np.max(np.hypot(w["P"][:, 0] - r["x"], w["P"][:, 1] - r["y"])))
+        note("Bishop walk on a planar profile: |z| (mm)", np.max(np.abs(w["P"][:, 2])))
+
+    if verbose:
+        for key, val in worst.items():
+            print(f"  {key:60s} {val:.3e}")
+    return worst
+
+
 if __name__ == "__main__":
     root = Path(__file__).resolve().parents[2]
     paths = [root / "sensors" / n for n in ("reference-cdm.yaml", "reference-cdm-design.yaml", "two-fiber-five-node.yaml")]
-    print("self-checks:")
+    print("self-checks, planar sliding not-a-knot/extend:")
     worst = self_check(paths)
+    print("self-checks, variants and spatial:")
+    worst.update(self_check_extensions(root))
     limits = {
         "GL vs scipy quad: centreline (mm)": 1e-11,
         "GL vs closed-form arc (mm)": 1e-11,
@@ -547,7 +931,24 @@ if __name__ == "__main__":
         "batch vs per-frame: node k": 1e-15,
         "parabola weights vs CubicSpline.integrate": 1e-12,
         "CubicSpline(3 points) vs interpolating parabola": 1e-12,
+        "profile, 1 node: constant": 0.0,
+        "profile linear vs np.interp (+ end lines)": 1e-15,
+        "profile natural vs 2nd-derivative system (relative)": 1e-12,
+        "profile not_a_knot/constant vs CubicSpline + held ends": 0.0,
+        "planar variants: constant bend in, arc out (mm)": 1e-11,
+        "bonded: s' - (L - s)": 0.0,
+        "Bishop walk vs circle, constant curvature vector (mm)": 1e-12,
+        "Bishop walk: |Y Y^T - I| at the tip": 1e-13,
+        # not the walk: the wavelengths are rounded to f64 (an ulp of 1540 nm is 2.3e-13 nm,
+        # 1.5e-16 of it against strains ~1e-3: ~1e-13 relative in kappa), and a relative
+        # curvature error e moves the tip by about e * kappa L^2 / 2 = e * 68 mm.
+        "needle: constant bend in, circle out (mm)": 5e-11,
+        "Bishop walk: step halved (mm)": 1e-12,
+        "Bishop walk (Gauss) vs DOP853 5e-14 (mm)": 1e-11,
+        "Bishop walk on a planar profile vs planar quadrature (mm)": 1e-12,
+        "Bishop walk on a planar profile: |z| (mm)": 0.0,
     }
+    limits.update({k: 1e-13 for k in worst if k.startswith("profile integral vs quad")})
     bad = [k for k, lim in limits.items() if worst.get(k, 0.0) > lim]
     if bad:
         print("FAILED:", bad)
