@@ -70,7 +70,8 @@ pub struct NodeReport {
     pub fibers: Vec<String>,
     /// A_j, rows in fiber order; columns κ·sin φ, κ·cos φ (, K_T·ΔT).
     pub matrix: Vec<Vec<f64>>,
-    /// A_j⁺.
+    /// The solve map: A_j⁺, or with `reference_core` the two-stage map (temperature from
+    /// the reference cores, then bending from the others).
     pub pseudo_inverse: Vec<Vec<f64>>,
     /// Numerical rank.
     pub rank: usize,
@@ -282,7 +283,12 @@ impl Checked {
                     write_matrix(&mut out, "A", &sys.matrix, &row_labels(s, n));
                     write_matrix(
                         &mut out,
-                        "A⁺",
+                        // With `reference_core` the solve map is not the pseudo-inverse.
+                        if s.optics.temperature == bragg_model::TemperatureModel::ReferenceCore {
+                            "M"
+                        } else {
+                            "A⁺"
+                        },
                         &sys.pseudo_inverse,
                         &column_labels(sys.matrix.ncols()),
                     );

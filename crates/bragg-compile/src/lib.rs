@@ -16,9 +16,7 @@ use std::fmt::Write as _;
 use std::ops::Range;
 
 pub use bragg_model::Mount;
-use bragg_model::{
-    Extrapolation as ModelExtrapolation, Interpolation, ManipulatorKind, Sensor, TemperatureModel,
-};
+use bragg_model::{Extrapolation as ModelExtrapolation, Interpolation, ManipulatorKind, Sensor};
 use bragg_numeric::spline::{Extrapolation, PiecewiseCubic, SplineKind};
 
 /// How far (relative shift |Δλ/λ₀|) a wavelength may move before it is implausible: twice
@@ -26,7 +24,17 @@ use bragg_numeric::spline::{Extrapolation, PiecewiseCubic, SplineKind};
 /// interrogator reports as 0 nm is far outside.
 fn plausible_relative_shift(sensor: &Sensor) -> f64 {
     let o = &sensor.optics;
-    2.0 * o.strain_coefficient * o.strain_limit + 300.0 * o.temperature_coefficient_per_k.abs()
+    // The largest coefficients of any core (per-core optics may differ from the global).
+    let (k, kt) = sensor.fibers.iter().fold(
+        (o.strain_coefficient, o.temperature_coefficient_per_k.abs()),
+        |(k, kt), f| {
+            (
+                k.max(f.strain_coefficient),
+                kt.max(f.temperature_coefficient_per_k.abs()),
+            )
+        },
+    );
+    2.0 * k * o.strain_limit + 300.0 * kt
 }
 
 /// One node of the plan.
@@ -110,8 +118,14 @@ pub struct Plan {
     pub strain_coefficient: f64,
     /// K_T, 1/K.
     pub temperature_coefficient_per_k: f64,
-    /// Common-mode temperature column present?
+    /// Temperature column present (`common_mode` or `reference_core`)?
     pub temperature: bool,
+    /// Per column: the core's K_ε (the global one unless overridden).
+    pub column_strain_coefficient: Vec<f64>,
+    /// Per column: the temperature column's entry w = K_T,core / K_T.
+    pub column_temperature_weight: Vec<f64>,
+    /// Per column: a temperature-reference core (strain-free, no bending terms).
+    pub column_temperature_only: Vec<bool>,
     /// Strain limit (fraction).
     pub strain_limit: f64,
     /// The sensor curvature at which the first core of any node reaches the strain limit,
@@ -221,12 +235,23 @@ fn tidy(v: f64) -> f64 {
 pub fn compile(sensor: &Sensor) -> Plan {
     let mut columns = Vec::new();
     let mut reference_nm = Vec::new();
+    let mut column_strain_coefficient = Vec::new();
+    let mut column_temperature_weight = Vec::new();
+    let mut column_temperature_only = Vec::new();
+    let kt = sensor.optics.temperature_coefficient_per_k;
     let mut nodes = Vec::with_capacity(sensor.nodes.len());
     for node in &sensor.nodes {
         let start = columns.len();
         for core in &node.cores {
             columns.push(format!("{}.{}", sensor.fibers[core.fiber].id, node.id));
             reference_nm.push(core.reference_wavelength_nm);
+            column_strain_coefficient.push(core.strain_coefficient);
+            column_temperature_weight.push(if kt == 0.0 {
+                1.0
+            } else {
+                core.temperature_coefficient_per_k / kt
+            });
+            column_temperature_only.push(core.temperature_only);
         }
         let pinv = &node.system.pseudo_inverse;
         let (unknowns, m) = pinv.shape();
@@ -290,7 +315,10 @@ pub fn compile(sensor: &Sensor) -> Plan {
         samples: sensor.reconstruction.samples,
         strain_coefficient: sensor.optics.strain_coefficient,
         temperature_coefficient_per_k: sensor.optics.temperature_coefficient_per_k,
-        temperature: sensor.optics.temperature == TemperatureModel::CommonMode,
+        temperature: sensor.optics.temperature.has_column(),
+        column_strain_coefficient,
+        column_temperature_weight,
+        column_temperature_only,
         strain_limit: sensor.optics.strain_limit,
         curvature_limit_per_mm: sensor
             .nodes

@@ -192,7 +192,19 @@ impl<'de, T: Tagged> DeserializeSeed<'de> for Seed<T> {
     }
 }
 
-use crate::types::{Element, Friction, LeverArms, Manipulator, StrainResponse};
+use crate::types::{Element, Friction, LeverArms, Manipulator, MulticoreCore, StrainResponse};
+
+impl Tagged for MulticoreCore {
+    const EXPECTING: &'static str = "a mapping with `kind: polar` or `kind: cartesian`";
+
+    fn fields(kind: &str) -> Option<&'static [&'static str]> {
+        match kind {
+            "polar" => Some(&["id", "radius_mm", "angle_deg"]),
+            "cartesian" => Some(&["id", "x_mm", "z_mm"]),
+            _ => None,
+        }
+    }
+}
 
 impl Tagged for StrainResponse {
     const EXPECTING: &'static str =
@@ -208,13 +220,22 @@ impl Tagged for StrainResponse {
 }
 
 impl Tagged for Element {
-    const EXPECTING: &'static str = "a mapping with `kind: solid`, `kind: hole` or `kind: core`";
+    const EXPECTING: &'static str =
+        "a mapping with `kind: solid`, `kind: hole`, `kind: core` or `kind: multicore`";
 
     fn fields(kind: &str) -> Option<&'static [&'static str]> {
         match kind {
             "solid" | "core" => {
                 Some(&["id", "diameter_mm", "center", "youngs_modulus_gpa", "host"])
             }
+            "multicore" => Some(&[
+                "id",
+                "diameter_mm",
+                "center",
+                "youngs_modulus_gpa",
+                "host",
+                "cores",
+            ]),
             "hole" => Some(&["id", "diameter_mm", "center", "host"]),
             _ => None,
         }
@@ -307,7 +328,8 @@ mod tests {
     #[test]
     fn field_lists_are_serdes() {
         check::<StrainResponse>(&["strain_coefficient", "photo_elastic"]);
-        check::<Element>(&["solid", "hole", "core"]);
+        check::<Element>(&["solid", "hole", "core", "multicore"]);
+        check::<MulticoreCore>(&["polar", "cartesian"]);
         check::<LeverArms>(&["cross_section", "cartesian", "polar"]);
         check::<Friction>(&["none", "per_sign"]);
         check::<Manipulator>(&["planar", "spatial"]);

@@ -105,8 +105,14 @@ pub enum StrainResponse {
 pub enum TemperatureCompensation {
     /// No temperature term: node matrices have only the two bending columns.
     None,
-    /// One common-mode term K_T·ΔT per active area (eq. 8's third column of ones).
+    /// One common-mode term K_T·ΔT per active area (eq. 8's third column of ones),
+    /// solved for by least squares together with the bending terms.
     CommonMode,
+    /// The temperature term of each active area is read from its `temperature_reference`
+    /// cores alone (cores that see temperature only, such as the central core of a
+    /// multicore fiber, or a fiber loose in its lumen), and subtracted from the others
+    /// before their bending terms are solved for.
+    ReferenceCore,
 }
 
 /// The cross-section: a list of circular elements, the truth from which the neutral axis,
@@ -164,6 +170,25 @@ pub enum Element {
         /// The solid this hole is cut from; its modulus is the one removed.
         host: String,
     },
+    /// A multicore fiber: a glass cladding (a solid circle) holding several cores at
+    /// given positions from its centre. A fiber names it with `multicore:` and lists its
+    /// cores with their gratings.
+    Multicore {
+        /// Unique element id; a fiber names it as its `multicore` element.
+        id: String,
+        /// Diameter of the cladding (with its coating if that carries load), in mm.
+        diameter_mm: f64,
+        /// Centre of the fiber in the section frame.
+        center: Point,
+        /// Young's modulus of the fiber, in GPa.
+        youngs_modulus_gpa: f64,
+        /// Optional element this one sits inside (the lumen it is glued in); checked.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        host: Option<String>,
+        /// The cores, each by its position relative to the fiber centre.
+        #[serde(deserialize_with = "crate::located::tagged_seq")]
+        cores: Vec<MulticoreCore>,
+    },
     /// An optical fiber (its coated cross-section, as a solid) whose centre is a core.
     Core {
         /// Unique element id; a fiber names it as its core.
@@ -184,21 +209,105 @@ impl Element {
     /// The element's id.
     pub fn id(&self) -> &str {
         match self {
-            Element::Solid { id, .. } | Element::Hole { id, .. } | Element::Core { id, .. } => id,
+            Element::Solid { id, .. }
+            | Element::Hole { id, .. }
+            | Element::Core { id, .. }
+            | Element::Multicore { id, .. } => id,
         }
     }
 }
 
-/// An optical fiber with one core and its gratings.
+/// One core of a multicore fiber, placed relative to the fiber's centre.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MulticoreCore {
+    /// At radius r and angle α from the fiber centre: offset (r cos α, r sin α) in the
+    /// section frame (α from +x toward +z). r = 0 is the central core.
+    Polar {
+        /// Core id, unique within its fiber.
+        id: String,
+        /// Distance from the fiber centre, in mm (≥ 0).
+        radius_mm: f64,
+        /// Angle from the section's +x axis toward +z, in degrees.
+        angle_deg: f64,
+    },
+    /// At offset (x, z) from the fiber centre.
+    Cartesian {
+        /// Core id, unique within its fiber.
+        id: String,
+        /// x offset from the fiber centre, in mm.
+        x_mm: f64,
+        /// z offset from the fiber centre, in mm.
+        z_mm: f64,
+    },
+}
+
+impl MulticoreCore {
+    /// The core's id.
+    pub fn id(&self) -> &str {
+        match self {
+            MulticoreCore::Polar { id, .. } | MulticoreCore::Cartesian { id, .. } => id,
+        }
+    }
+}
+
+/// Optical coefficients of one fiber or core where they differ from `optics`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OpticsOverride {
+    /// K_ε of this fiber or core, dimensionless (default: the global one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strain_coefficient: Option<f64>,
+    /// K_T of this fiber or core, 1/K (default: the global one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_coefficient_per_k: Option<f64>,
+}
+
+/// A core of a multicore fiber with its gratings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FiberCore {
+    /// Id of the core in the fiber's `multicore` element. Its grating columns are
+    /// `<fiber id>.<core id>.<node id>`, and lever-arm lists name it `<fiber id>.<core id>`.
+    pub core: String,
+    /// Does this core see temperature only (a strain-free reference: the central core of
+    /// a multicore fiber on the neutral axis)? Used by `reference_core` compensation.
+    #[serde(default)]
+    pub temperature_reference: bool,
+    /// Optical coefficients of this core where they differ from the fiber's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optics: Option<OpticsOverride>,
+    /// The gratings written in this core, one per node it covers.
+    pub gratings: Vec<Grating>,
+}
+
+/// An optical fiber: a single-core fiber (`core` and `gratings`) or a multicore fiber
+/// (`multicore` and `cores`, each with its gratings).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Fiber {
-    /// Unique fiber id; grating columns in frame files are `<fiber id>.<node id>`.
+    /// Unique fiber id; grating columns in frame files are `<fiber id>.<node id>`
+    /// (single core) or `<fiber id>.<core id>.<node id>` (multicore).
     pub id: String,
-    /// Id of the `core` element of the cross-section this fiber's core is.
-    pub core: String,
-    /// The gratings written in this fiber, one per node it covers.
+    /// Single-core fiber: id of the `core` element of the cross-section it is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub core: Option<String>,
+    /// Multicore fiber: id of its `multicore` element.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multicore: Option<String>,
+    /// Single-core fiber: does it see temperature only (loose in its lumen)? Used by
+    /// `reference_core` compensation.
+    #[serde(default)]
+    pub temperature_reference: bool,
+    /// Optical coefficients of this fiber where they differ from `optics`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optics: Option<OpticsOverride>,
+    /// Single-core fiber: the gratings written in it, one per node it covers.
+    #[serde(default)]
     pub gratings: Vec<Grating>,
+    /// Multicore fiber: its cores with their gratings.
+    #[serde(default)]
+    pub cores: Vec<FiberCore>,
 }
 
 /// One grating (FBG) of a fiber.

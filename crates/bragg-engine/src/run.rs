@@ -223,10 +223,27 @@ impl Engine {
             diagnostics.max_out_of_plane_per_mm =
                 diagnostics.max_out_of_plane_per_mm.max(k[1].abs());
             for (i, &l) in ratio.iter().enumerate() {
-                let strain = ((l - b3) * inv_k).abs();
+                let c = node.columns.start + i;
+                if plan.column_temperature_only[c] {
+                    continue; // strain-free by description
+                }
+                // (Λ − w·B3)/K_ε with the core's own coefficients; the global K_ε's
+                // reciprocal where the core has it (bit-identical to before).
+                let weight = plan.column_temperature_weight[c];
+                let k = plan.column_strain_coefficient[c];
+                let inv = if k == plan.strain_coefficient {
+                    inv_k
+                } else {
+                    1.0 / k
+                };
+                let strain = if weight == 1.0 {
+                    ((l - b3) * inv).abs()
+                } else {
+                    ((l - weight * b3) * inv).abs()
+                };
                 if strain > diagnostics.max_strain {
                     diagnostics.max_strain = strain;
-                    diagnostics.max_strain_column = node.columns.start + i;
+                    diagnostics.max_strain_column = c;
                 }
             }
         }

@@ -147,6 +147,7 @@ fn section_lever_arms(yaml: &str) -> Vec<(String, (f64, f64))> {
                 host,
                 ..
             } => (-modulus(host), diameter_mm, center),
+            Element::Multicore { .. } => panic!("the frame tests use single-core fibers"),
         };
         let a = weight * std::f64::consts::PI * d * d / 4.0;
         ea += a;
@@ -162,7 +163,9 @@ fn section_lever_arms(yaml: &str) -> Vec<(String, (f64, f64))> {
                 .elements
                 .iter()
                 .find_map(|e| match e {
-                    Element::Core { id, center, .. } if *id == f.core => Some(*center),
+                    Element::Core { id, center, .. } if f.core.as_ref() == Some(id) => {
+                        Some(*center)
+                    }
                     _ => None,
                 })
                 .expect("fiber core");

@@ -26,21 +26,92 @@ pub struct NodeSystem {
     /// A basis of the null space of A_j (unit vectors over the unknowns): the
     /// combinations of unknowns no core sees. Empty when every unknown is determined.
     pub null_space: Vec<Vec<f64>>,
-    /// A_j⁺, unknowns × cores (eq. 9: B = A⁺Λ, the minimum-norm least-squares solution).
+    /// The solve map, unknowns × cores: A_j⁺ (eq. 9: B = A⁺Λ, the minimum-norm
+    /// least-squares solution), or with `reference_core` compensation the two-stage map
+    /// of [`reference_core_solve`].
     pub pseudo_inverse: DMat,
 }
 
 /// A_j for lever arms `arms` (fiber order).
 pub fn node_matrix(arms: &[Vec2], strain_coefficient: f64, temperature: TemperatureModel) -> DMat {
-    let cols = match temperature {
-        TemperatureModel::None => 2,
-        TemperatureModel::CommonMode => 3,
-    };
+    let cols = if temperature.has_column() { 3 } else { 2 };
     DMat::from_fn(arms.len(), cols, |i, j| match j {
         0 => -strain_coefficient * arms[i].y,
         1 => strain_coefficient * arms[i].x,
         _ => 1.0,
     })
+}
+
+/// One row of a node matrix in general: a core's lever arm, its own K_ε, the weight of
+/// the temperature term (its K_T over the global K_T) and whether it sees temperature only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoreRow {
+    /// Lever arm (ℓx, ℓz), mm.
+    pub lever_arm: Vec2,
+    /// K_ε of the core.
+    pub strain_coefficient: f64,
+    /// K_T,k / K_T: the temperature column's entry.
+    pub temperature_weight: f64,
+    /// A strain-free reference: no bending terms.
+    pub temperature_only: bool,
+}
+
+/// A_j for general rows: `[−K_ε,k·ℓz, K_ε,k·ℓx (, w_k)]`, a temperature-only row
+/// `[0, 0 (, w_k)]`. With one K_ε, unit weights and no reference rows this is
+/// [`node_matrix`] exactly.
+pub fn node_matrix_rows(rows: &[CoreRow], temperature: TemperatureModel) -> DMat {
+    let cols = if temperature.has_column() { 3 } else { 2 };
+    DMat::from_fn(rows.len(), cols, |i, j| {
+        let r = &rows[i];
+        match j {
+            0 if r.temperature_only => 0.0,
+            1 if r.temperature_only => 0.0,
+            0 => -r.strain_coefficient * r.lever_arm.y,
+            1 => r.strain_coefficient * r.lever_arm.x,
+            _ => r.temperature_weight,
+        }
+    })
+}
+
+/// The solve map of `reference_core` compensation (3 × m): the temperature term from the
+/// temperature-only rows alone, B3 = Σ_r w_r Λ_r / Σ_r w_r² (their least squares), then
+/// the bending terms from the other rows with it subtracted,
+/// (B1, B2) = P·(Λ_o − w_o·B3), P the pseudo-inverse of their bending columns. A left
+/// inverse of A_j whenever those columns have full rank. `None` without a reference row
+/// or without another row.
+pub fn reference_core_solve(matrix: &DMat, temperature_only: &[bool]) -> Option<DMat> {
+    let m = matrix.nrows();
+    let refs: Vec<usize> = (0..m).filter(|&i| temperature_only[i]).collect();
+    let others: Vec<usize> = (0..m).filter(|&i| !temperature_only[i]).collect();
+    if refs.is_empty() || others.is_empty() || matrix.ncols() != 3 {
+        return None;
+    }
+    let norm: f64 = refs.iter().map(|&r| matrix[(r, 2)].powi(2)).sum();
+    if !(norm > 0.0) {
+        return None;
+    }
+    let bending = DMat::from_fn(others.len(), 2, |i, j| matrix[(others[i], j)]);
+    let p = analyse(bending)?.pseudo_inverse; // 2 × others
+    let mut map = DMat::zeros(3, m);
+    for &r in &refs {
+        let t = matrix[(r, 2)] / norm; // ∂B3/∂Λ_r
+        map[(2, r)] = t;
+        for row in 0..2 {
+            // −P·w_o·t: the temperature estimate subtracted from the other rows.
+            let pw: f64 = others
+                .iter()
+                .enumerate()
+                .map(|(i, &o)| p[(row, i)] * matrix[(o, 2)])
+                .sum();
+            map[(row, r)] = -pw * t;
+        }
+    }
+    for (i, &o) in others.iter().enumerate() {
+        for row in 0..2 {
+            map[(row, o)] = p[(row, i)];
+        }
+    }
+    Some(map)
 }
 
 /// Singular values, rank, condition number and pseudo-inverse of `matrix`.

@@ -37,6 +37,16 @@ pub enum TemperatureModel {
     None,
     /// A common-mode column of ones: one K_T·ΔT per node.
     CommonMode,
+    /// The same column, but the term is read from the node's temperature-reference cores
+    /// alone and subtracted from the others before their bending terms are solved for.
+    ReferenceCore,
+}
+
+impl TemperatureModel {
+    /// Does the node system carry a temperature unknown?
+    pub fn has_column(self) -> bool {
+        !matches!(self, TemperatureModel::None)
+    }
 }
 
 /// Optical coefficients in engine units.
@@ -61,15 +71,22 @@ pub struct Section {
     pub properties: SectionProperties,
 }
 
-/// A fiber with one core.
+/// One optical core: a single-core fiber, or one core of a multicore fiber (the rows of
+/// the node matrices, in description order).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fiber {
-    /// Fiber id.
+    /// Id: the fiber's, or `<fiber id>.<core id>` for a core of a multicore fiber.
     pub id: String,
-    /// Index of its core element in [`Section::elements`].
+    /// Index of its core (or multicore) element in [`Section::elements`].
     pub core_element: usize,
     /// Core centre in the section frame, mm.
     pub core_center: Vec2,
+    /// K_ε of this core (the global one unless overridden).
+    pub strain_coefficient: f64,
+    /// K_T of this core, 1/K (the global one unless overridden).
+    pub temperature_coefficient_per_k: f64,
+    /// Does this core see temperature only (a strain-free reference)?
+    pub temperature_reference: bool,
 }
 
 /// One row of a node's system: a core with a grating at the node.
@@ -83,6 +100,12 @@ pub struct NodeCore {
     pub reference_wavelength_nm: f64,
     /// Grating length, mm.
     pub grating_length_mm: f64,
+    /// K_ε of the core.
+    pub strain_coefficient: f64,
+    /// K_T of the core, 1/K.
+    pub temperature_coefficient_per_k: f64,
+    /// Does the core see temperature only? Its row has no bending terms.
+    pub temperature_only: bool,
 }
 
 /// Friction gains of one node (eq. 12); both 1 when the description says `none`.

@@ -12,7 +12,7 @@ use bragg_desc::Diagnostic;
 use crate::math::{
     GEOMETRY_TOLERANCE_MM, ILL_CONDITIONED, ILL_CONDITIONED_SCALED, N_PER_MM2_PER_GPA, Vec2,
 };
-use crate::node_matrix::{analyse, node_matrix};
+use crate::node_matrix::{CoreRow, analyse, node_matrix_rows, reference_core_solve};
 use crate::section::{self, ElementRole, SectionElement};
 use crate::sensor::*;
 
@@ -129,10 +129,12 @@ impl Validator {
         let manipulator = self.manipulator(&d.manipulator);
         let reconstruction = self.reconstruction(&d.reconstruction);
         let node_ids = self.index_ids("nodes", d.nodes.iter().map(|n| n.id.as_str()));
-        let fibers = self.fibers(d, &node_ids);
-        self.grating_layout(d);
+        let flat = flatten(d);
+        let fibers = self.fibers(d, &flat, &node_ids, optics.as_ref());
+        self.grating_layout(d, &flat);
         let nodes = self.nodes(
             d,
+            &flat,
             &fibers,
             optics.as_ref(),
             section.as_ref(),
@@ -205,6 +207,7 @@ impl Validator {
         let temperature = match o.temperature_compensation {
             desc::TemperatureCompensation::None => TemperatureModel::None,
             desc::TemperatureCompensation::CommonMode => TemperatureModel::CommonMode,
+            desc::TemperatureCompensation::ReferenceCore => TemperatureModel::ReferenceCore,
         };
         Some(Optics {
             strain_coefficient: k?,
@@ -246,6 +249,24 @@ impl Validator {
                     Some(*youngs_modulus_gpa),
                     host.as_deref(),
                 ),
+                desc::Element::Multicore {
+                    id,
+                    diameter_mm,
+                    center,
+                    youngs_modulus_gpa,
+                    host,
+                    cores,
+                } => {
+                    ok &= self.multicore_cores(&base, id, *diameter_mm, cores);
+                    (
+                        ElementRole::Core,
+                        id,
+                        *diameter_mm,
+                        *center,
+                        Some(*youngs_modulus_gpa),
+                        host.as_deref(),
+                    )
+                }
                 desc::Element::Core {
                     id,
                     diameter_mm,
@@ -448,10 +469,79 @@ impl Validator {
         }
     }
 
+    /// The cores of a multicore element: unique ids, valid positions inside the cladding.
+    fn multicore_cores(
+        &mut self,
+        base: &str,
+        id: &str,
+        diameter: f64,
+        cores: &[desc::MulticoreCore],
+    ) -> bool {
+        let mut ok = true;
+        if cores.is_empty() {
+            self.error(
+                format!("{base}.cores"),
+                format!("multicore fiber `{id}` has no cores"),
+                "list its cores by `kind: polar` (radius_mm, angle_deg) or `kind: cartesian` (x_mm, z_mm)",
+            );
+            return false;
+        }
+        let mut seen: HashMap<&str, usize> = HashMap::new();
+        for (k, core) in cores.iter().enumerate() {
+            let path = format!("{base}.cores[{k}]");
+            if core.id().trim().is_empty() {
+                self.error(format!("{path}.id"), "id must not be empty", "");
+                ok = false;
+            } else if let Some(&first) = seen.get(core.id()) {
+                self.error(
+                    format!("{path}.id"),
+                    format!(
+                        "duplicate core id `{}` (first used at cores[{first}])",
+                        core.id()
+                    ),
+                    "core ids must be unique within their fiber",
+                );
+                ok = false;
+            } else {
+                seen.insert(core.id(), k);
+            }
+            match core_offset(core) {
+                None => {
+                    let field = match core {
+                        desc::MulticoreCore::Polar { .. } => "radius_mm",
+                        desc::MulticoreCore::Cartesian { .. } => "x_mm",
+                    };
+                    self.error(
+                        format!("{path}.{field}"),
+                        "the core position must be finite, with a radius ≥ 0",
+                        "",
+                    );
+                    ok = false;
+                }
+                Some(o) if positive(diameter) && o.norm() >= diameter / 2.0 => {
+                    self.error(
+                        path,
+                        format!(
+                            "core `{}` at {:.6} mm from the centre of `{id}` is not inside its Ø{diameter} mm cladding",
+                            core.id(),
+                            o.norm()
+                        ),
+                        "core positions are measured from the fiber centre; check radius versus diameter",
+                    );
+                    ok = false;
+                }
+                Some(_) => {}
+            }
+        }
+        ok
+    }
+
     fn fibers(
         &mut self,
         d: &desc::SensorDescription,
+        flat: &[Flat<'_>],
         node_ids: &HashMap<&str, usize>,
+        optics: Option<&Optics>,
     ) -> Vec<Option<Fiber>> {
         self.index_ids("fibers", d.fibers.iter().map(|f| f.id.as_str()));
         let element_ids: HashMap<&str, usize> = d
@@ -461,50 +551,144 @@ impl Validator {
             .enumerate()
             .map(|(i, e)| (e.id(), i))
             .collect();
-        let mut core_users: HashMap<&str, usize> = HashMap::new();
-        let mut out = Vec::with_capacity(d.fibers.len());
+        let mut element_users: HashMap<usize, usize> = HashMap::new();
+        // Per description fiber: the element index and the centre of each of its cores.
+        let mut placed: Vec<Option<(usize, Vec<Option<Vec2>>)>> =
+            Vec::with_capacity(d.fibers.len());
         for (i, f) in d.fibers.iter().enumerate() {
             let base = format!("fibers[{i}]");
-            let core = match element_ids.get(f.core.as_str()) {
-                None => {
+            let (name, field, want_multi) = match (&f.core, &f.multicore) {
+                (Some(c), None) => (c.as_str(), "core", false),
+                (None, Some(m)) => (m.as_str(), "multicore", true),
+                (Some(_), Some(_)) => {
                     self.error(
-                        format!("{base}.core"),
-                        format!("core `{}` is not an element of the cross-section", f.core),
-                        &format!("defined elements: {}", sorted_names(&element_ids)),
+                        base.clone(),
+                        format!("fiber `{}` names both a `core` and a `multicore` element", f.id),
+                        "a single-core fiber names its `core`; a multicore fiber its `multicore` element and lists its `cores`",
                     );
-                    None
+                    placed.push(None);
+                    continue;
                 }
-                Some(&e) => match &d.cross_section.elements[e] {
-                    desc::Element::Core { center, .. } => {
-                        if let Some(&other) = core_users.get(f.core.as_str()) {
-                            self.error(
-                                format!("{base}.core"),
-                                format!("core `{}` is already used by fibers[{other}]", f.core),
-                                "each fiber has its own core element",
-                            );
-                            None
-                        } else {
-                            core_users.insert(f.core.as_str(), i);
-                            Some((e, Vec2::new(center.x_mm, center.z_mm)))
-                        }
-                    }
-                    other => {
-                        let kind = match other {
-                            desc::Element::Solid { .. } => "solid",
-                            _ => "hole",
-                        };
-                        self.error(
-                            format!("{base}.core"),
-                            format!("element `{}` is a {kind}, not a core", f.core),
-                            "give the fiber's element `kind: core`",
-                        );
-                        None
-                    }
-                },
+                (None, None) => {
+                    self.error(
+                        base.clone(),
+                        format!("fiber `{}` names no element: `core` or `multicore` is needed", f.id),
+                        "a single-core fiber names its `core` element; a multicore fiber its `multicore` element",
+                    );
+                    placed.push(None);
+                    continue;
+                }
             };
+            if want_multi && !f.gratings.is_empty() {
+                self.error(
+                    format!("{base}.gratings"),
+                    format!("multicore fiber `{}` lists gratings outside its cores", f.id),
+                    "put each grating under the core it is written in: `cores: [{ core: …, gratings: […] }]`",
+                );
+            }
+            if !want_multi && !f.cores.is_empty() {
+                self.error(
+                    format!("{base}.cores"),
+                    format!("single-core fiber `{}` lists cores", f.id),
+                    "name a `multicore` element instead of a `core` to give a fiber several cores",
+                );
+            }
+            if want_multi && f.cores.is_empty() {
+                self.error(
+                    format!("{base}.cores"),
+                    format!("multicore fiber `{}` lists no cores", f.id),
+                    "list the cores that carry gratings",
+                );
+            }
+            let Some(&e) = element_ids.get(name) else {
+                self.error(
+                    format!("{base}.{field}"),
+                    format!("{field} `{name}` is not an element of the cross-section"),
+                    &format!("defined elements: {}", sorted_names(&element_ids)),
+                );
+                placed.push(None);
+                continue;
+            };
+            if let Some(&other) = element_users.get(&e) {
+                self.error(
+                    format!("{base}.{field}"),
+                    format!("element `{name}` is already used by fibers[{other}]"),
+                    "each fiber has its own core or multicore element",
+                );
+                placed.push(None);
+                continue;
+            }
+            element_users.insert(e, i);
+            match (&d.cross_section.elements[e], want_multi) {
+                (desc::Element::Core { center, .. }, false) => {
+                    placed.push(Some((e, vec![Some(Vec2::new(center.x_mm, center.z_mm))])));
+                }
+                (desc::Element::Multicore { center, cores, .. }, true) => {
+                    let c = Vec2::new(center.x_mm, center.z_mm);
+                    let ids: HashMap<&str, &desc::MulticoreCore> =
+                        cores.iter().map(|k| (k.id(), k)).collect();
+                    let mut seen: HashMap<&str, usize> = HashMap::new();
+                    let centres = f
+                        .cores
+                        .iter()
+                        .enumerate()
+                        .map(|(k, fc)| {
+                            let path = format!("{base}.cores[{k}].core");
+                            if let Some(&first) = seen.get(fc.core.as_str()) {
+                                self.error(
+                                    path,
+                                    format!(
+                                        "core `{}` is listed twice (also cores[{first}])",
+                                        fc.core
+                                    ),
+                                    "list each core once, with all its gratings",
+                                );
+                                return None;
+                            }
+                            seen.insert(fc.core.as_str(), k);
+                            match ids.get(fc.core.as_str()) {
+                                None => {
+                                    let names: Vec<String> =
+                                        cores.iter().map(|k| format!("`{}`", k.id())).collect();
+                                    self.error(
+                                        path,
+                                        format!("core `{}` is not a core of `{name}`", fc.core),
+                                        &format!("its cores: {}", names.join(", ")),
+                                    );
+                                    None
+                                }
+                                Some(core) => core_offset(core).map(|o| c + o),
+                            }
+                        })
+                        .collect();
+                    placed.push(Some((e, centres)));
+                }
+                (other, _) => {
+                    let kind = match other {
+                        desc::Element::Solid { .. } => "solid",
+                        desc::Element::Hole { .. } => "hole",
+                        desc::Element::Core { .. } => "core",
+                        desc::Element::Multicore { .. } => "multicore",
+                    };
+                    let hint = if want_multi {
+                        "give the fiber's element `kind: multicore`, or name it with `core:`"
+                    } else {
+                        "give the fiber's element `kind: core`, or name a multicore element with `multicore:`"
+                    };
+                    self.error(
+                        format!("{base}.{field}"),
+                        format!("element `{name}` is a {kind}, not a {field}"),
+                        hint,
+                    );
+                    placed.push(None);
+                }
+            }
+        }
+        let mut out = Vec::with_capacity(flat.len());
+        for fl in flat {
             let mut seen: HashMap<&str, usize> = HashMap::new();
-            for (g, grating) in f.gratings.iter().enumerate() {
-                let gpath = format!("{base}.gratings[{g}]");
+            for (g, grating) in fl.gratings.iter().enumerate() {
+                let gpath = format!("{}.gratings[{g}]", fl.path);
                 if !node_ids.contains_key(grating.node.as_str()) {
                     self.error(
                         format!("{gpath}.node"),
@@ -516,7 +700,7 @@ impl Validator {
                         format!("{gpath}.node"),
                         format!(
                             "fiber `{}` has two gratings at node `{}` (also gratings[{first}])",
-                            f.id, grating.node
+                            fl.id, grating.node
                         ),
                         "a core carries at most one grating per node",
                     );
@@ -534,11 +718,37 @@ impl Validator {
                     grating.length_mm,
                 );
             }
-            out.push(core.map(|(core_element, core_center)| Fiber {
-                id: f.id.clone(),
-                core_element,
-                core_center,
-            }));
+            let k_eps = match fl.optics.strain_coefficient {
+                Some(k) => self.positive(
+                    &format!("{}.optics.strain_coefficient", fl.optics_path),
+                    "the strain coefficient K_ε",
+                    k,
+                ),
+                None => optics.map(|o| o.strain_coefficient),
+            };
+            let k_t = match fl.optics.temperature_coefficient_per_k {
+                Some(k) => self.finite(
+                    &format!("{}.optics.temperature_coefficient_per_k", fl.optics_path),
+                    "the temperature coefficient K_T",
+                    k,
+                ),
+                None => optics.map(|o| o.temperature_coefficient_per_k),
+            };
+            let centre = placed
+                .get(fl.fiber)
+                .and_then(Option::as_ref)
+                .and_then(|(e, centres)| centres.get(fl.core).copied().flatten().map(|c| (*e, c)));
+            out.push(match (centre, k_eps, k_t) {
+                (Some((core_element, core_center)), Some(k_eps), Some(k_t)) => Some(Fiber {
+                    id: fl.id.clone(),
+                    core_element,
+                    core_center,
+                    strain_coefficient: k_eps,
+                    temperature_coefficient_per_k: k_t,
+                    temperature_reference: fl.temperature_reference,
+                }),
+                _ => None,
+            });
         }
         out
     }
@@ -547,6 +757,7 @@ impl Validator {
     fn nodes(
         &mut self,
         d: &desc::SensorDescription,
+        flat: &[Flat<'_>],
         fibers: &[Option<Fiber>],
         optics: Option<&Optics>,
         section: Option<&Section>,
@@ -554,8 +765,7 @@ impl Validator {
         manipulator: Option<&Manipulator>,
         reconstruction: Option<&Reconstruction>,
     ) -> Option<Vec<Node>> {
-        let fiber_ids: HashMap<&str, usize> = d
-            .fibers
+        let fiber_ids: HashMap<&str, usize> = flat
             .iter()
             .enumerate()
             .map(|(i, f)| (f.id.as_str(), i))
@@ -611,7 +821,7 @@ impl Validator {
             }
             // The rows: every fiber with a grating at this node, in fiber order.
             let mut rows: Vec<(usize, &desc::Grating)> = Vec::new();
-            for (k, f) in d.fibers.iter().enumerate() {
+            for (k, f) in flat.iter().enumerate() {
                 if let Some(g) = f.gratings.iter().find(|g| g.node == n.id) {
                     rows.push((k, g));
                 }
@@ -631,12 +841,12 @@ impl Validator {
                         && (s - half < -GEOMETRY_TOLERANCE_MM
                             || s + half > length + GEOMETRY_TOLERANCE_MM)
                     {
-                        let gi = d.fibers[k]
+                        let gi = flat[k]
                             .gratings
                             .iter()
                             .position(|other| std::ptr::eq(other, g))
                             .unwrap_or_default();
-                        self.error(format!("fibers[{k}].gratings[{gi}]"), format!("the grating of fiber `{}` at node `{}` spans {} to {} mm, outside the sensor (0 to {length} mm)", d.fibers[k].id, n.id, s - half, s + half), "");
+                        self.error(format!("{}.gratings[{gi}]", flat[k].path), format!("the grating of fiber `{}` at node `{}` spans {} to {} mm, outside the sensor (0 to {length} mm)", flat[k].id, n.id, s - half, s + half), "");
                     }
                 }
             }
@@ -664,30 +874,75 @@ impl Validator {
                 n.compensation.twist_offset_deg,
             );
             // The node matrix, when its inputs are valid.
-            let system = match (&arms, optics) {
-                (Some((arms, _)), Some(o)) if !arms.is_empty() => {
-                    let sys = analyse(node_matrix(arms, o.strain_coefficient, o.temperature));
+            let core_rows: Option<Vec<CoreRow>> = match (&arms, optics) {
+                (Some((arms, _)), Some(o)) => rows
+                    .iter()
+                    .zip(arms)
+                    .map(|(&(k, _), &arm)| {
+                        fibers[k].as_ref().map(|f| CoreRow {
+                            lever_arm: arm,
+                            strain_coefficient: f.strain_coefficient,
+                            temperature_weight: if o.temperature_coefficient_per_k == 0.0 {
+                                1.0
+                            } else {
+                                f.temperature_coefficient_per_k / o.temperature_coefficient_per_k
+                            },
+                            temperature_only: f.temperature_reference,
+                        })
+                    })
+                    .collect(),
+                _ => None,
+            };
+            if let (Some(cr), Some(o)) = (&core_rows, optics) {
+                let references = cr.iter().filter(|r| r.temperature_only).count();
+                if references > 0 && o.temperature == TemperatureModel::None {
+                    self.error(
+                        base.clone(),
+                        format!("node `{}` has {references} temperature-reference core(s) but `temperature_compensation` is `none`", n.id),
+                        "use `reference_core` (temperature from the reference cores) or `common_mode`, or drop `temperature_reference`",
+                    );
+                }
+                if references == 0 && o.temperature == TemperatureModel::ReferenceCore {
+                    self.error(
+                        base.clone(),
+                        format!("node `{}` has no temperature-reference core: `reference_core` compensation reads the temperature from one", n.id),
+                        "mark the core that sees temperature only with `temperature_reference: true` (the central core of a multicore fiber), or use `common_mode`",
+                    );
+                }
+            }
+            let system = match (&core_rows, optics) {
+                (Some(cr), Some(o)) if !cr.is_empty() => {
+                    let sys = analyse(node_matrix_rows(cr, o.temperature));
                     // Rank of the bending columns alone: with a temperature column of ones
                     // the whole matrix can have rank 2 while κ·sin φ is not observable.
-                    let bending_rank = analyse(node_matrix(
-                        arms,
-                        o.strain_coefficient,
-                        TemperatureModel::None,
-                    ))
-                    .map_or(0, |b| b.rank);
+                    // With `reference_core`, of the cores that are not references.
+                    let bending_rows: Vec<CoreRow> = cr
+                        .iter()
+                        .filter(|r| {
+                            !(o.temperature == TemperatureModel::ReferenceCore
+                                && r.temperature_only)
+                        })
+                        .copied()
+                        .collect();
+                    let bending_rank = if bending_rows.is_empty() {
+                        0
+                    } else {
+                        analyse(node_matrix_rows(&bending_rows, TemperatureModel::None))
+                            .map_or(0, |b| b.rank)
+                    };
                     let spatial = matches!(
                         manipulator.map(|m| m.kind),
                         Some(ManipulatorKind::Spatial { .. })
                     );
                     match sys {
                         Some(_) if bending_rank < 2 => {
-                            let unseen = analyse(node_matrix(
-                                arms,
-                                o.strain_coefficient,
-                                TemperatureModel::None,
-                            ))
-                            .and_then(|b| b.null_space.first().map(|v| unseen_direction(v)))
-                            .unwrap_or_default();
+                            let unseen = (!bending_rows.is_empty())
+                                .then(|| {
+                                    analyse(node_matrix_rows(&bending_rows, TemperatureModel::None))
+                                })
+                                .flatten()
+                                .and_then(|b| b.null_space.first().map(|v| unseen_direction(v)))
+                                .unwrap_or_default();
                             self.error(
                                 format!("{base}.lever_arms"),
                                 format!("the matrix of node `{}` has bending rank {bending_rank} (columns κ·sin φ, κ·cos φ): curvature and direction cannot both be measured here{unseen}", n.id),
@@ -752,13 +1007,40 @@ impl Validator {
                 }
                 _ => None,
             };
+            // `reference_core`: the temperature from the reference cores alone.
+            let system = match (system, optics, &core_rows) {
+                (Some(mut sys), Some(o), Some(cr))
+                    if o.temperature == TemperatureModel::ReferenceCore =>
+                {
+                    let only: Vec<bool> = cr.iter().map(|r| r.temperature_only).collect();
+                    match reference_core_solve(&sys.matrix, &only) {
+                        Some(map) => {
+                            sys.pseudo_inverse = map;
+                            Some(sys)
+                        }
+                        None => None, // no reference core: reported above
+                    }
+                }
+                (system, _, _) => system,
+            };
             let (Some((arms, form)), Some(friction), Some(twist), Some(system), Some(o), true) =
                 (arms, friction, twist, system, optics, s_ok)
             else {
                 out.push(None);
                 continue;
             };
-            let max_curvature = max_curvature(&arms, o.strain_limit, manipulator.map(|m| m.kind));
+            let bending_arms: Vec<Vec2> = rows
+                .iter()
+                .zip(&arms)
+                .filter(|(row, _)| {
+                    !fibers[row.0]
+                        .as_ref()
+                        .is_some_and(|f| f.temperature_reference)
+                })
+                .map(|(_, &a)| a)
+                .collect();
+            let max_curvature =
+                max_curvature(&bending_arms, o.strain_limit, manipulator.map(|m| m.kind));
             let reference: Vec<f64> = rows
                 .iter()
                 .map(|(_, g)| g.reference_wavelength_nm)
@@ -777,11 +1059,21 @@ impl Validator {
                 cores: rows
                     .iter()
                     .zip(&arms)
-                    .map(|(&(k, g), &arm)| NodeCore {
-                        fiber: k,
-                        lever_arm: arm,
-                        reference_wavelength_nm: g.reference_wavelength_nm,
-                        grating_length_mm: g.length_mm,
+                    .map(|(&(k, g), &arm)| {
+                        let f = fibers[k].as_ref();
+                        NodeCore {
+                            fiber: k,
+                            lever_arm: arm,
+                            reference_wavelength_nm: g.reference_wavelength_nm,
+                            grating_length_mm: g.length_mm,
+                            strain_coefficient: f
+                                .map_or(o.strain_coefficient, |f| f.strain_coefficient),
+                            temperature_coefficient_per_k: f
+                                .map_or(o.temperature_coefficient_per_k, |f| {
+                                    f.temperature_coefficient_per_k
+                                }),
+                            temperature_only: f.is_some_and(|f| f.temperature_reference),
+                        }
                     })
                     .collect(),
                 lever_arm_form: form,
@@ -806,7 +1098,7 @@ impl Validator {
 
     /// Within one fiber, gratings must not overlap along it, and their reference
     /// wavelengths must be far enough apart for an interrogator to tell the peaks apart.
-    fn grating_layout(&mut self, d: &desc::SensorDescription) {
+    fn grating_layout(&mut self, d: &desc::SensorDescription, flat: &[Flat<'_>]) {
         let arcs: HashMap<&str, f64> = d
             .nodes
             .iter()
@@ -822,7 +1114,7 @@ impl Validator {
                 "it is the closest two reference wavelengths of one fiber may be; the default is 1.0 nm",
             );
         }
-        for (k, f) in d.fibers.iter().enumerate() {
+        for f in flat {
             // (grating index, start, end) of the gratings with a known, valid extent.
             let mut extents: Vec<(usize, f64, f64)> = f
                 .gratings
@@ -846,7 +1138,7 @@ impl Validator {
                 if !same_place && a1 > b0 + GEOMETRY_TOLERANCE_MM {
                     let (first, second) = (ga.min(gb), ga.max(gb));
                     self.error(
-                        format!("fibers[{k}].gratings[{second}]"),
+                        format!("{}.gratings[{second}]", f.path),
                         format!(
                             "the gratings of fiber `{}` at nodes `{}` ({a0} to {a1} mm) and `{}` ({b0} to {b1} mm) overlap by {:.6} mm (also gratings[{first}])",
                             f.id,
@@ -874,7 +1166,7 @@ impl Validator {
                 if lb - la < spacing {
                     let (first, second) = (ga.min(gb), ga.max(gb));
                     self.error(
-                        format!("fibers[{k}].gratings[{second}].reference_wavelength_nm"),
+                        format!("{}.gratings[{second}].reference_wavelength_nm", f.path),
                         format!(
                             "fiber `{}` has gratings at {la} nm and {lb} nm, {:.4} nm apart (also gratings[{first}]): closer than the {spacing} nm an interrogator needs to tell two peaks apart",
                             f.id,
@@ -1348,6 +1640,89 @@ fn undetermined(v: &[f64], temperature_coefficient_per_k: f64) -> String {
     }
 }
 
+/// One optical core of the description as a row source: a single-core fiber, or one core
+/// of a multicore fiber, flattened in description order.
+struct Flat<'a> {
+    /// `f1`, or `mcf.c1` for a core of a multicore fiber.
+    id: String,
+    /// Field path of what holds its gratings: `fibers[0]` or `fibers[1].cores[2]`.
+    path: String,
+    /// Field path of its `optics` override.
+    optics_path: String,
+    /// Index of the description fiber, and of the core within it (0 for single-core).
+    fiber: usize,
+    core: usize,
+    gratings: &'a [desc::Grating],
+    temperature_reference: bool,
+    /// The fiber's override, with the core's on top.
+    optics: desc::OpticsOverride,
+}
+
+fn flatten(d: &desc::SensorDescription) -> Vec<Flat<'_>> {
+    let mut out = Vec::new();
+    for (i, f) in d.fibers.iter().enumerate() {
+        let fiber_optics = f.optics.unwrap_or_default();
+        if f.multicore.is_some() && f.core.is_none() {
+            for (k, c) in f.cores.iter().enumerate() {
+                let core_optics = c.optics.unwrap_or_default();
+                out.push(Flat {
+                    id: format!("{}.{}", f.id, c.core),
+                    path: format!("fibers[{i}].cores[{k}]"),
+                    optics_path: if core_optics.strain_coefficient.is_some()
+                        || core_optics.temperature_coefficient_per_k.is_some()
+                    {
+                        format!("fibers[{i}].cores[{k}]")
+                    } else {
+                        format!("fibers[{i}]")
+                    },
+                    fiber: i,
+                    core: k,
+                    gratings: &c.gratings,
+                    temperature_reference: c.temperature_reference,
+                    optics: desc::OpticsOverride {
+                        strain_coefficient: core_optics
+                            .strain_coefficient
+                            .or(fiber_optics.strain_coefficient),
+                        temperature_coefficient_per_k: core_optics
+                            .temperature_coefficient_per_k
+                            .or(fiber_optics.temperature_coefficient_per_k),
+                    },
+                });
+            }
+        } else {
+            out.push(Flat {
+                id: f.id.clone(),
+                path: format!("fibers[{i}]"),
+                optics_path: format!("fibers[{i}]"),
+                fiber: i,
+                core: 0,
+                gratings: &f.gratings,
+                temperature_reference: f.temperature_reference,
+                optics: fiber_optics,
+            });
+        }
+    }
+    out
+}
+
+/// A multicore core's offset from its fiber's centre; `None` for non-finite or negative
+/// values (reported by the section check).
+fn core_offset(core: &desc::MulticoreCore) -> Option<Vec2> {
+    match *core {
+        desc::MulticoreCore::Polar {
+            radius_mm,
+            angle_deg,
+            ..
+        } => (radius_mm >= 0.0 && radius_mm.is_finite() && angle_deg.is_finite()).then(|| {
+            let a = angle_deg.to_radians();
+            Vec2::new(radius_mm * a.cos(), radius_mm * a.sin())
+        }),
+        desc::MulticoreCore::Cartesian { x_mm, z_mm, .. } => {
+            (x_mm.is_finite() && z_mm.is_finite()).then(|| Vec2::new(x_mm, z_mm))
+        }
+    }
+}
+
 fn sorted_names(map: &HashMap<&str, usize>) -> String {
     let mut names: Vec<(&str, usize)> = map.iter().map(|(&k, &v)| (k, v)).collect();
     names.sort_by_key(|&(_, v)| v);
@@ -1363,6 +1738,7 @@ fn sorted_names(map: &HashMap<&str, usize>) -> String {
 mod tests {
     use super::*;
     use crate::math::DMat;
+    use crate::node_matrix::node_matrix;
 
     /// Three cores at radius r, 120° apart, one wavelength λ₀: AᵀA's bending block is
     /// (3/2)·K²r²·I and the temperature column is orthogonal to it, so each bending

@@ -510,10 +510,11 @@ fn temperatures(sensor: &Sensor, temperature: &Temperature) -> Result<Vec<f64>, 
     Ok(values)
 }
 
-/// The wavelength of `core` at strain ε and temperature change ΔT.
-fn wavelength(sensor: &Sensor, core: &bragg_model::NodeCore, strain: f64, dt: f64) -> f64 {
-    let optics = &sensor.optics;
-    let ratio = optics.strain_coefficient * strain + optics.temperature_coefficient_per_k * dt;
+/// The wavelength of `core` at strain ε and temperature change ΔT, with the core's own
+/// K_ε and K_T (eq. 3). A temperature-reference core is strain-free: it sees ΔT only.
+fn wavelength(_sensor: &Sensor, core: &bragg_model::NodeCore, strain: f64, dt: f64) -> f64 {
+    let strain = if core.temperature_only { 0.0 } else { strain };
+    let ratio = core.strain_coefficient * strain + core.temperature_coefficient_per_k * dt;
     core.reference_wavelength_nm * (1.0 + ratio)
 }
 

@@ -1,0 +1,110 @@
+//! The shipped spatial designs end to end through the binary: `bragg simulate` makes
+//! frames of a shape family, `bragg evaluate` reconstructs them and reports the errors
+//! against the simulated truth. A constant curvature in any direction is a circle that
+//! every interpolation reproduces exactly, so its errors are round-off; the other
+//! families' errors are the designs' interpolation limits, reported and bounded loosely.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bragg(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_bragg"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("designs_cli");
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir.join(name)
+}
+
+/// Simulate `shape` on `sensor` (with ΔT), evaluate, and return the per-frame tip errors.
+fn tip_errors(sensor: &str, shape: &str, temperature: &str) -> Vec<f64> {
+    let stem = format!("{}-{shape}", sensor.replace(['/', '.'], "_"));
+    let frames = scratch(&format!("{stem}.csv"));
+    let truth = scratch(&format!("{stem}.json"));
+    let sensor = format!("{}/{sensor}", env!("CARGO_MANIFEST_DIR"));
+    let (code, _, err) = bragg(&[
+        "simulate",
+        &sensor,
+        "--shape",
+        shape,
+        "--steps",
+        "4",
+        "--temperature-k",
+        temperature,
+        "-o",
+        frames.to_str().expect("path"),
+        "--truth",
+        truth.to_str().expect("path"),
+    ]);
+    assert_eq!(code, 0, "simulate: {err}");
+    let (code, out, err) = bragg(&[
+        "evaluate",
+        &sensor,
+        frames.to_str().expect("path"),
+        "--truth",
+        truth.to_str().expect("path"),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "evaluate: {err}");
+    let report: serde_json::Value = serde_json::from_str(&out).expect("JSON report");
+    let frames = report["frames"].as_array().expect("frames");
+    assert_eq!(frames.len(), 4);
+    frames
+        .iter()
+        .map(|f| f["tip_error_mm"].as_f64().expect("tip error"))
+        .collect()
+}
+
+#[test]
+fn constant_bends_in_every_direction_come_back_exactly() {
+    for sensor in [
+        "sensors/needle-three-fiber.yaml",
+        "sensors/mcf-4core-catheter.yaml",
+    ] {
+        for temperature in ["0", "12"] {
+            for e in tip_errors(sensor, "bend-direction", temperature) {
+                assert!(e < 1e-8, "{sensor} at {temperature} K: tip error {e} mm");
+            }
+        }
+    }
+}
+
+#[test]
+fn spatial_families_reconstruct_within_their_interpolation_limits() {
+    // Noise-free, 5 K, not-a-knot through the nodes. The ten-node catheter follows every
+    // spatial family to well under a millimetre over 200 mm (measured: helix ≤ 0.13 mm,
+    // 3-D S-curve ≤ 0.008 mm, turning bend ≤ 0.023 mm at the tip).
+    for shape in ["helix", "s-curve-3d", "bend-twisting"] {
+        let errors = tip_errors("sensors/mcf-4core-catheter.yaml", shape, "5");
+        assert!(
+            errors.iter().all(|e| *e < 1.0),
+            "catheter {shape}: {errors:?}"
+        );
+    }
+    // The four-node needle cannot: one node per 40 mm or so does not sample a bend that
+    // turns, so its tip misses by mm (measured: 3-D S-curve 1.8 mm, turning bend 23 mm,
+    // and on the family's tighter helices 33 and 137 mm over 165 mm). Reported, and held
+    // only to being finite and to the exact constant frame each family starts from.
+    for shape in ["helix", "s-curve-3d", "bend-twisting"] {
+        let errors = tip_errors("sensors/needle-three-fiber.yaml", shape, "5");
+        assert!(
+            errors.iter().all(|e| e.is_finite()),
+            "needle {shape}: {errors:?}"
+        );
+    }
+    let helix = tip_errors("sensors/needle-three-fiber.yaml", "helix", "5");
+    assert!(
+        helix[0] < 1e-8,
+        "the helix family's first frame is a plain circle: {helix:?}"
+    );
+}
