@@ -27,11 +27,19 @@ fn scratch(name: &str) -> PathBuf {
 
 /// Simulate `shape` on `sensor` (with ΔT), evaluate, and return the per-frame tip errors.
 fn tip_errors(sensor: &str, shape: &str, temperature: &str) -> Vec<f64> {
-    let stem = format!("{}-{shape}", sensor.replace(['/', '.'], "_"));
+    tip_errors_with(sensor, shape, temperature, &[])
+}
+
+fn tip_errors_with(sensor: &str, shape: &str, temperature: &str, extra: &[&str]) -> Vec<f64> {
+    let stem = format!(
+        "{}-{shape}-{}",
+        sensor.replace(['/', '.'], "_"),
+        extra.len()
+    );
     let frames = scratch(&format!("{stem}.csv"));
     let truth = scratch(&format!("{stem}.json"));
     let sensor = format!("{}/{sensor}", env!("CARGO_MANIFEST_DIR"));
-    let (code, _, err) = bragg(&[
+    let mut args = vec![
         "simulate",
         &sensor,
         "--shape",
@@ -44,7 +52,9 @@ fn tip_errors(sensor: &str, shape: &str, temperature: &str) -> Vec<f64> {
         frames.to_str().expect("path"),
         "--truth",
         truth.to_str().expect("path"),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let (code, _, err) = bragg(&args);
     assert_eq!(code, 0, "simulate: {err}");
     let (code, out, err) = bragg(&[
         "evaluate",
@@ -106,5 +116,24 @@ fn spatial_families_reconstruct_within_their_interpolation_limits() {
     assert!(
         helix[0] < 1e-8,
         "the helix family's first frame is a plain circle: {helix:?}"
+    );
+}
+
+/// The spun seven-core fiber: the forward model follows each outer core along its helix
+/// through the grating (Gauss–Legendre over the 5 mm window); the model's node matrix uses
+/// the closed-form mean, the lever arm shrunk by sinc(120°/2). Constant bends in every
+/// direction then come back exactly. Read at the grating centre instead, the simulated
+/// cores see the full 35 µm arm and the bend reads 1/0.827 times too tight: the averaging
+/// is what makes helical cores usable.
+#[test]
+fn helical_cores_are_averaged_over_each_grating() {
+    let sensor = "sensors/mcf-7core-helical.yaml";
+    for e in tip_errors_with(sensor, "bend-direction", "8", &["--grating-average"]) {
+        assert!(e < 1e-8, "averaged gratings: tip error {e} mm");
+    }
+    let point = tip_errors_with(sensor, "bend-direction", "8", &[]);
+    assert!(
+        point.iter().skip(1).all(|e| *e > 1.0),
+        "point strains: {point:?}"
     );
 }

@@ -186,3 +186,45 @@ fn a_heated_constant_bend_in_any_direction_is_the_circle() {
         }
     }
 }
+
+/// The grating-averaged lever arm of a helical core, sinc(ωℓ/2) times the radius vector at
+/// the grating centre, against a brute-force mean of the position over the window.
+#[test]
+fn helical_mean_lever_arm_is_the_sinc_closed_form() {
+    let s = load_with_warnings(include_str!("../sensors/mcf-7core-helical.yaml"));
+    let core = s.nodes[3].cores[2].clone(); // mcf.c2 at node aa4
+    let h = core.helix.expect("a helical core");
+    assert!((h.rate_rad_per_mm - std::f64::consts::TAU / 15.0).abs() < 1e-15);
+    let (s_j, length) = (s.nodes[3].arc_position_mm, core.grating_length_mm);
+    let n = 200_000;
+    let mut mean = bragg_model::math::Vec2::zeros();
+    for i in 0..n {
+        let u = s_j - length / 2.0 + length * (i as f64 + 0.5) / n as f64;
+        mean += h.position(u) / n as f64;
+    }
+    assert!(
+        (core.lever_arm - mean).norm() < 1e-12,
+        "{:?} vs {mean:?}",
+        core.lever_arm
+    );
+    // 120° of helix under a 5 mm grating: |mean| = 0.035·sin(60°)/(π/3).
+    let expected = 0.035 * (60.0_f64.to_radians().sin() / (std::f64::consts::PI / 3.0));
+    assert!((core.lever_arm.norm() - expected).abs() < 1e-12);
+}
+
+fn load_with_warnings(yaml: &str) -> bragg_model::Sensor {
+    match bragg_model::load(yaml.as_bytes()) {
+        Ok(v) => {
+            let paths: Vec<&str> = v.warnings.iter().map(|w| w.path.as_str()).collect();
+            assert_eq!(
+                paths,
+                ["fibers[0]"],
+                "only the twist assumption: {:#?}",
+                v.warnings
+            );
+            assert!(v.warnings[0].message.contains("assumes it does not twist"));
+            v.sensor
+        }
+        Err(d) => panic!("does not load: {d:#?}"),
+    }
+}

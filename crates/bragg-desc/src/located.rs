@@ -199,8 +199,8 @@ impl Tagged for MulticoreCore {
 
     fn fields(kind: &str) -> Option<&'static [&'static str]> {
         match kind {
-            "polar" => Some(&["id", "radius_mm", "angle_deg"]),
-            "cartesian" => Some(&["id", "x_mm", "z_mm"]),
+            "polar" => Some(&["id", "radius_mm", "angle_deg", "helix"]),
+            "cartesian" => Some(&["id", "x_mm", "z_mm", "helix"]),
             _ => None,
         }
     }

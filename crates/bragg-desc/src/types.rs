@@ -228,18 +228,49 @@ pub enum MulticoreCore {
         id: String,
         /// Distance from the fiber centre, in mm (≥ 0).
         radius_mm: f64,
-        /// Angle from the section's +x axis toward +z, in degrees.
+        /// Angle from the section's +x axis toward +z, in degrees (at the sensor's distal
+        /// tip, s = 0, for a helical core).
         angle_deg: f64,
+        /// The core is wound helically about the fiber axis (a spun multicore fiber).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        helix: Option<Helix>,
     },
     /// At offset (x, z) from the fiber centre.
     Cartesian {
         /// Core id, unique within its fiber.
         id: String,
-        /// x offset from the fiber centre, in mm.
+        /// x offset from the fiber centre, in mm (at s = 0 for a helical core).
         x_mm: f64,
-        /// z offset from the fiber centre, in mm.
+        /// z offset from the fiber centre, in mm (at s = 0 for a helical core).
         z_mm: f64,
+        /// The core is wound helically about the fiber axis (a spun multicore fiber).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        helix: Option<Helix>,
     },
+}
+
+/// A helically wound core: its angle about the fiber axis turns with arc length,
+/// θ(s) = θ₀ + phase ± 2π·s/pitch (+ for right-handed), s from the sensor's distal tip.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Helix {
+    /// Length of one full turn, in mm (> 0).
+    pub pitch_mm: f64,
+    /// Sense of the winding.
+    pub handedness: Handedness,
+    /// Extra angle added to the core's position at s = 0, in degrees. Default 0.
+    #[serde(default)]
+    pub phase_deg: f64,
+}
+
+/// Sense of a helical winding, seen along growing s (from the tip toward the base).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Handedness {
+    /// The angle grows with s (from +x toward +z).
+    Right,
+    /// The angle falls with s.
+    Left,
 }
 
 impl MulticoreCore {
@@ -247,6 +278,15 @@ impl MulticoreCore {
     pub fn id(&self) -> &str {
         match self {
             MulticoreCore::Polar { id, .. } | MulticoreCore::Cartesian { id, .. } => id,
+        }
+    }
+
+    /// The core's helix, if it is wound.
+    pub fn helix(&self) -> Option<&Helix> {
+        match self {
+            MulticoreCore::Polar { helix, .. } | MulticoreCore::Cartesian { helix, .. } => {
+                helix.as_ref()
+            }
         }
     }
 }

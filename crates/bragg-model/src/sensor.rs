@@ -87,6 +87,45 @@ pub struct Fiber {
     pub temperature_coefficient_per_k: f64,
     /// Does this core see temperature only (a strain-free reference)?
     pub temperature_reference: bool,
+    /// The helix of a helically wound core of a multicore fiber (`core_center` is then
+    /// its position at s = 0).
+    pub helix: Option<CoreHelix>,
+}
+
+/// A helically wound core: at sensor arc s (from the tip) it sits at angle
+/// θ(s) = θ₀ + ω·s about its fiber's axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoreHelix {
+    /// Centre of the fiber (the helix axis) in the section frame, mm.
+    pub axis: Vec2,
+    /// Distance of the core from the axis, mm.
+    pub radius_mm: f64,
+    /// θ₀: the angle at s = 0 from +x toward +z, rad.
+    pub angle_at_tip_rad: f64,
+    /// ω = ±2π/pitch, rad/mm (+ right-handed).
+    pub rate_rad_per_mm: f64,
+}
+
+impl CoreHelix {
+    /// The core's position at sensor arc s, section frame, mm.
+    pub fn position(&self, s: f64) -> Vec2 {
+        let a = self.angle_at_tip_rad + self.rate_rad_per_mm * s;
+        self.axis + Vec2::new(self.radius_mm * a.cos(), self.radius_mm * a.sin())
+    }
+
+    /// The mean of the position over [s − ℓ/2, s + ℓ/2]: the axis plus the radius vector at
+    /// s shrunk by sinc(ωℓ/2) = sin(ωℓ/2)/(ωℓ/2) — the lever arm a grating of length ℓ
+    /// reads under a curvature constant over it.
+    pub fn mean_position(&self, s: f64, length_mm: f64) -> Vec2 {
+        let half = 0.5 * self.rate_rad_per_mm * length_mm;
+        let shrink = if half.abs() < 1e-8 {
+            1.0 - half * half / 6.0
+        } else {
+            half.sin() / half
+        };
+        let a = self.angle_at_tip_rad + self.rate_rad_per_mm * s;
+        self.axis + shrink * Vec2::new(self.radius_mm * a.cos(), self.radius_mm * a.sin())
+    }
 }
 
 /// One row of a node's system: a core with a grating at the node.
@@ -106,6 +145,22 @@ pub struct NodeCore {
     pub temperature_coefficient_per_k: f64,
     /// Does the core see temperature only? Its row has no bending terms.
     pub temperature_only: bool,
+    /// For a helically wound core with design (`cross_section`) lever arms: the helix
+    /// about the neutral axis (axis = fiber centre − centroid), so that the forward model
+    /// can follow the core along the grating. `lever_arm` is then the grating-averaged
+    /// arm ([`CoreHelix::mean_position`]).
+    pub helix: Option<CoreHelix>,
+}
+
+impl NodeCore {
+    /// The core's lever arm at sensor arc s: the helix's position there for a helical
+    /// core, else the fixed lever arm.
+    pub fn lever_arm_at(&self, s: f64) -> Vec2 {
+        match &self.helix {
+            Some(h) => h.position(s),
+            None => self.lever_arm,
+        }
+    }
 }
 
 /// Friction gains of one node (eq. 12); both 1 when the description says `none`.

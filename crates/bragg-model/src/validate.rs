@@ -530,7 +530,34 @@ impl Validator {
                     );
                     ok = false;
                 }
-                Some(_) => {}
+                Some(o) => {
+                    if let Some(h) = core.helix() {
+                        if !positive(h.pitch_mm) {
+                            self.error(
+                                format!("{path}.helix.pitch_mm"),
+                                format!("the helix pitch must be a finite number greater than zero, got {}", h.pitch_mm),
+                                "the length of one full turn of the core about the fiber axis",
+                            );
+                            ok = false;
+                        }
+                        if !h.phase_deg.is_finite() {
+                            self.error(
+                                format!("{path}.helix.phase_deg"),
+                                "the helix phase must be a finite number",
+                                "",
+                            );
+                            ok = false;
+                        }
+                        if o.norm() == 0.0 {
+                            self.error(
+                                format!("{path}.helix"),
+                                format!("core `{}` sits on the fiber axis: it cannot be wound helically", core.id()),
+                                "only outer cores wind about the axis; remove `helix` from the central core",
+                            );
+                            ok = false;
+                        }
+                    }
+                }
             }
         }
         ok
@@ -552,8 +579,10 @@ impl Validator {
             .map(|(i, e)| (e.id(), i))
             .collect();
         let mut element_users: HashMap<usize, usize> = HashMap::new();
-        // Per description fiber: the element index and the centre of each of its cores.
-        let mut placed: Vec<Option<(usize, Vec<Option<Vec2>>)>> =
+        // Per description fiber: the element index and the centre (and helix) of each of
+        // its cores.
+        type Placed = (Vec2, Option<CoreHelix>);
+        let mut placed: Vec<Option<(usize, Vec<Option<Placed>>)>> =
             Vec::with_capacity(d.fibers.len());
         for (i, f) in d.fibers.iter().enumerate() {
             let base = format!("fibers[{i}]");
@@ -621,7 +650,10 @@ impl Validator {
             element_users.insert(e, i);
             match (&d.cross_section.elements[e], want_multi) {
                 (desc::Element::Core { center, .. }, false) => {
-                    placed.push(Some((e, vec![Some(Vec2::new(center.x_mm, center.z_mm))])));
+                    placed.push(Some((
+                        e,
+                        vec![Some((Vec2::new(center.x_mm, center.z_mm), None))],
+                    )));
                 }
                 (desc::Element::Multicore { center, cores, .. }, true) => {
                     let c = Vec2::new(center.x_mm, center.z_mm);
@@ -657,7 +689,28 @@ impl Validator {
                                     );
                                     None
                                 }
-                                Some(core) => core_offset(core).map(|o| c + o),
+                                Some(core) => core_offset(core).map(|o| {
+                                    let helix = core.helix().and_then(|h| {
+                                        let r = o.norm();
+                                        (positive(h.pitch_mm) && r > 0.0 && h.phase_deg.is_finite())
+                                            .then(|| {
+                                                let sense = match h.handedness {
+                                                    desc::Handedness::Right => 1.0,
+                                                    desc::Handedness::Left => -1.0,
+                                                };
+                                                CoreHelix {
+                                                    axis: c,
+                                                    radius_mm: r,
+                                                    angle_at_tip_rad: o.y.atan2(o.x)
+                                                        + h.phase_deg.to_radians(),
+                                                    rate_rad_per_mm: sense * std::f64::consts::TAU
+                                                        / h.pitch_mm,
+                                                }
+                                            })
+                                    });
+                                    let start = helix.map_or(c + o, |h| h.position(0.0));
+                                    (start, helix)
+                                }),
                             }
                         })
                         .collect();
@@ -682,6 +735,17 @@ impl Validator {
                     );
                     placed.push(None);
                 }
+            }
+        }
+        for (i, p) in placed.iter().enumerate() {
+            if p.as_ref()
+                .is_some_and(|(_, cores)| cores.iter().flatten().any(|c| c.1.is_some()))
+            {
+                self.warn(
+                    format!("fibers[{i}]"),
+                    format!("fiber `{}` has helically wound cores: the reconstruction assumes it does not twist (a twist rate is not estimated from its layout)", d.fibers[i].id),
+                    "a twist of the fiber turns its helix and moves every core's lever arm; keep the fiber from twisting, or calibrate the twist offsets per node",
+                );
             }
         }
         let mut out = Vec::with_capacity(flat.len());
@@ -739,14 +803,17 @@ impl Validator {
                 .and_then(Option::as_ref)
                 .and_then(|(e, centres)| centres.get(fl.core).copied().flatten().map(|c| (*e, c)));
             out.push(match (centre, k_eps, k_t) {
-                (Some((core_element, core_center)), Some(k_eps), Some(k_t)) => Some(Fiber {
-                    id: fl.id.clone(),
-                    core_element,
-                    core_center,
-                    strain_coefficient: k_eps,
-                    temperature_coefficient_per_k: k_t,
-                    temperature_reference: fl.temperature_reference,
-                }),
+                (Some((core_element, (core_center, helix))), Some(k_eps), Some(k_t)) => {
+                    Some(Fiber {
+                        id: fl.id.clone(),
+                        core_element,
+                        core_center,
+                        strain_coefficient: k_eps,
+                        temperature_coefficient_per_k: k_t,
+                        temperature_reference: fl.temperature_reference,
+                        helix,
+                    })
+                }
                 _ => None,
             });
         }
@@ -1073,6 +1140,13 @@ impl Validator {
                                     f.temperature_coefficient_per_k
                                 }),
                             temperature_only: f.is_some_and(|f| f.temperature_reference),
+                            helix: match (form, f.and_then(|f| f.helix), centroid) {
+                                (LeverArmForm::CrossSection, Some(h), Some(c)) => Some(CoreHelix {
+                                    axis: h.axis - c,
+                                    ..h
+                                }),
+                                _ => None,
+                            },
                         }
                     })
                     .collect(),
@@ -1206,9 +1280,15 @@ impl Validator {
         match &n.lever_arms {
             desc::LeverArms::CrossSection => {
                 let c = centroid?;
+                // A helical core reads its lever arm averaged over the grating's length.
                 let arms: Option<Vec<Vec2>> = rows
                     .iter()
-                    .map(|&(k, _)| fibers[k].as_ref().map(|f| f.core_center - c))
+                    .map(|&(k, g)| {
+                        fibers[k].as_ref().map(|f| match &f.helix {
+                            Some(h) => h.mean_position(n.arc_position_mm, g.length_mm) - c,
+                            None => f.core_center - c,
+                        })
+                    })
                     .collect();
                 Some((arms?, LeverArmForm::CrossSection))
             }

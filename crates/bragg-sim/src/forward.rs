@@ -454,7 +454,13 @@ impl<'a> ArcMap<'a> {
 }
 
 /// The strain ε of `core` of `node` when the sensor's signed curvature is k.
-fn core_strain(node: &bragg_model::Node, core: &bragg_model::NodeCore, phi_c: f64, k: f64) -> f64 {
+fn core_strain(
+    node: &bragg_model::Node,
+    core: &bragg_model::NodeCore,
+    s_arc: f64,
+    phi_c: f64,
+    k: f64,
+) -> f64 {
     let phi = if k >= 0.0 {
         phi_c
     } else {
@@ -463,13 +469,20 @@ fn core_strain(node: &bragg_model::Node, core: &bragg_model::NodeCore, phi_c: f6
     let raw_curvature = k.abs() / gain(node, phi);
     let raw_direction = phi + node.twist_offset_rad;
     let (s, c) = raw_direction.sin_cos();
-    raw_curvature * (core.lever_arm.x * c - core.lever_arm.y * s)
+    let arm = core.lever_arm_at(s_arc);
+    raw_curvature * (arm.x * c - arm.y * s)
 }
 
 /// The strain ε of `core` of `node` when the sensor's curvature vector is k = (k₁, k₂):
 /// its direction φ = atan2(k₂, k₁), the gain C(φ), κ' = |k|/C, φ' = φ + φ_t and
 /// ε = κ'(ℓx cos φ' − ℓz sin φ').
-fn core_strain_vector(node: &bragg_model::Node, core: &bragg_model::NodeCore, k: [f64; 2]) -> f64 {
+/// A helical core's lever arm is taken at sensor arc `s_arc`.
+fn core_strain_vector(
+    node: &bragg_model::Node,
+    core: &bragg_model::NodeCore,
+    s_arc: f64,
+    k: [f64; 2],
+) -> f64 {
     let magnitude = k[0].hypot(k[1]);
     if magnitude == 0.0 {
         return 0.0;
@@ -478,7 +491,8 @@ fn core_strain_vector(node: &bragg_model::Node, core: &bragg_model::NodeCore, k:
     let raw_curvature = magnitude / gain(node, phi);
     let raw_direction = phi + node.twist_offset_rad;
     let (s, c) = raw_direction.sin_cos();
-    raw_curvature * (core.lever_arm.x * c - core.lever_arm.y * s)
+    let arm = core.lever_arm_at(s_arc);
+    raw_curvature * (arm.x * c - arm.y * s)
 }
 
 /// ΔT per node from the options, checked.
@@ -574,14 +588,14 @@ pub fn simulate(
             let strain = match grating_window(options, core, s_j) {
                 Some((lo, hi)) => {
                     let total = quadrature::integrate(
-                        |s| core_strain(node, core, phi_c, sensor_curvature(map.cdm_arc(s))),
+                        |s| core_strain(node, core, s, phi_c, sensor_curvature(map.cdm_arc(s))),
                         lo,
                         hi,
                         &sensor_breaks,
                     );
                     total / (hi - lo)
                 }
-                None => core_strain(node, core, phi_c, k),
+                None => core_strain(node, core, s_j, phi_c, k),
             };
             wavelengths.push(wavelength(sensor, core, strain, dt));
         }
@@ -663,6 +677,7 @@ pub fn simulate_spatial(
                             core_strain_vector(
                                 node,
                                 core,
+                                s,
                                 sensor_curvature(curvature(map.cdm_arc(s))),
                             )
                         },
@@ -672,7 +687,7 @@ pub fn simulate_spatial(
                     );
                     total / (hi - lo)
                 }
-                None => core_strain_vector(node, core, k),
+                None => core_strain_vector(node, core, s_j, k),
             };
             wavelengths.push(wavelength(sensor, core, strain, dt));
         }
