@@ -977,6 +977,20 @@ impl Validator {
                     );
                 }
             }
+            if let (Some(cr), Some(o)) = (&core_rows, optics) {
+                for (r, &(k, _)) in cr.iter().zip(&rows) {
+                    // (A reference core without a temperature term is an error above.)
+                    let on_axis = r.lever_arm.norm() <= GEOMETRY_TOLERANCE_MM;
+                    if on_axis && !r.temperature_only && !o.temperature.has_column() {
+                        let id = fibers[k].as_ref().map_or("?", |f| f.id.as_str());
+                        self.warn(
+                            base.clone(),
+                            format!("core `{id}` contributes nothing at node `{}`: it sits on the neutral axis and there is no temperature term", n.id),
+                            "a core on the neutral axis sees temperature only: mark it `temperature_reference: true` and use `temperature_compensation: reference_core` (or `common_mode`), or leave its gratings out",
+                        );
+                    }
+                }
+            }
             let system = match (&core_rows, optics) {
                 (Some(cr), Some(o)) if !cr.is_empty() => {
                     let sys = analyse(node_matrix_rows(cr, o.temperature));
