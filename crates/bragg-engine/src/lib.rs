@@ -22,6 +22,7 @@ mod error;
 mod frame;
 mod planar;
 mod run;
+mod spatial;
 pub mod uncertainty;
 
 pub use bragg_compile::{Geometry, Plan};

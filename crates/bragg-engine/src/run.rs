@@ -3,12 +3,12 @@
 use bragg_compile::Mount;
 use bragg_compile::{Geometry, Plan};
 use bragg_model::math::wrap_angle;
-use bragg_numeric::rotation::cis;
 use bragg_numeric::spline::PiecewiseCubic;
 
 use crate::error::FrameError;
 use crate::frame::{Frame, FrameDiagnostics, NodeState};
 use crate::planar::{self, PlanarScratch};
+use crate::spatial::{self, SpatialScratch};
 
 /// A compiled plan with the scratch space to run it. Create one per thread.
 #[derive(Debug, Clone)]
@@ -31,14 +31,10 @@ pub struct Engine {
     values_z: Vec<f64>,
     profile: PiecewiseCubic,
     profile_z: PiecewiseCubic,
-    /// The output grid refined by midpoints: s' = i·h/2, i = 0..2(N−1), ends exact.
-    half_grid: Vec<f64>,
     /// The planar walk's columns (θ, κ_cm, κ_cm', κ_cm'' on the padded grid).
     planar: PlanarScratch,
-    /// θ on `grid` (planar) or the first curvature integral on `half_grid` (spatial).
-    theta: Vec<f64>,
-    /// The second curvature integral on `half_grid` (spatial).
-    theta_z: Vec<f64>,
+    /// The spatial walk's columns (both profiles' jets, the segments' local points).
+    spatial: SpatialScratch,
     frame: Frame,
 }
 
@@ -66,10 +62,8 @@ impl Engine {
             values_z: vec![0.0; n],
             profile: PiecewiseCubic::with_capacity(n),
             profile_z: PiecewiseCubic::with_capacity(n),
-            half_grid,
             planar: PlanarScratch::new(&grid),
-            theta: vec![0.0; points],
-            theta_z: vec![0.0; points],
+            spatial: SpatialScratch::new(&grid),
             frame: Frame {
                 nodes: vec![NodeState::default(); n],
                 centerline: vec![[0.0; 3]; plan.samples],
@@ -362,77 +356,24 @@ impl Engine {
     }
 
     /// Steps 12–13, spatial: a rotation-minimising (Bishop) frame (T, N₁, N₂) with
-    /// T' = k₁N₁ + k₂N₂, N₁' = −k₁T, N₂' = −k₂T, advanced over each half step by the
-    /// rotation whose vector is the exact integral of the curvature over the step, and
-    /// the position by Simpson's rule on T.
+    /// T' = k₁N₁ + k₂N₂, N₁' = −k₁T, N₂' = −k₂T, advanced over each step by a
+    /// fourth-order Magnus rotation from the exact moments of the profiles, and the
+    /// position by the Euler–Maclaurin corrected trapezoidal rule on T, O(h⁶); see
+    /// [`spatial`].
     fn integrate_spatial(&mut self) {
         let h = self.plan.step_mm();
-        self.profile
-            .antiderivative_many(&self.half_grid, &mut self.theta);
-        self.profile_z
-            .antiderivative_many(&self.half_grid, &mut self.theta_z);
-        let mut t = [0.0, 1.0, 0.0];
-        let mut n1 = [1.0, 0.0, 0.0];
-        let mut n2 = [0.0, 0.0, 1.0];
-        let mut p = [0.0; 3];
-        let (first, second) = (&self.theta, &self.theta_z);
-        let points = &mut self.frame.centerline;
-        points[0] = p;
-        for (i, point) in points.iter_mut().enumerate().skip(1) {
-            let t_start = t;
-            let mut t_mid = t;
-            for q in [2 * i - 1, 2 * i] {
-                let (o1, o2) = (first[q] - first[q - 1], second[q] - second[q - 1]);
-                // Rotation vector w = Ω₂·N₁ − Ω₁·N₂ in the current frame.
-                let w = [
-                    o2 * n1[0] - o1 * n2[0],
-                    o2 * n1[1] - o1 * n2[1],
-                    o2 * n1[2] - o1 * n2[2],
-                ];
-                t = rotate(t, w);
-                n1 = rotate(n1, w);
-                n2 = rotate(n2, w);
-                if q == 2 * i - 1 {
-                    t_mid = t;
-                }
-            }
-            for c in 0..3 {
-                p[c] += h / 6.0 * (t_start[c] + 4.0 * t_mid[c] + t[c]);
-            }
-            *point = p;
-        }
+        let tip = spatial::integrate(
+            &self.profile,
+            &self.profile_z,
+            &mut self.spatial,
+            h,
+            &mut self.frame.centerline,
+        );
         let frame = &mut self.frame;
-        frame.tip = p;
+        let t = tip.tangent;
+        frame.tip = frame.centerline[frame.centerline.len() - 1];
         frame.tip_tangent = t;
         let cross = (t[0] * t[0] + t[2] * t[2]).sqrt();
         frame.tip_angle_rad = cross.atan2(t[1]);
     }
-}
-
-/// Rotate `v` by the rotation vector `w` (Rodrigues), stable for small angles:
-/// v' = v + sin α (k×v) + (1 − cos α) k×(k×v), with 1 − cos α = sin²α / (1 + cos α)
-/// for α < π/2 (no cancellation).
-fn rotate(v: [f64; 3], w: [f64; 3]) -> [f64; 3] {
-    let angle = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
-    if angle == 0.0 {
-        return v;
-    }
-    let k = [w[0] / angle, w[1] / angle, w[2] / angle];
-    let (c, s) = cis(angle);
-    let one_minus_c = if c > 0.0 { s * s / (1.0 + c) } else { 1.0 - c };
-    let kxv = cross(k, v);
-    let kxkxv = cross(k, kxv);
-    [
-        v[0] + s * kxv[0] + one_minus_c * kxkxv[0],
-        v[1] + s * kxv[1] + one_minus_c * kxkxv[1],
-        v[2] + s * kxv[2] + one_minus_c * kxkxv[2],
-    ]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }

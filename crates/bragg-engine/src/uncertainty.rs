@@ -54,7 +54,7 @@
 use bragg_compile::{Geometry, Mount, Plan};
 use bragg_numeric::Extrapolation;
 use bragg_numeric::dual::Dual;
-use bragg_numeric::generic_spline::GenericCubic;
+use bragg_numeric::generic_spline::{GenericCubic, GenericJet};
 use bragg_numeric::rotation::cis;
 
 use crate::error::FrameError;
@@ -521,51 +521,74 @@ impl<const N: usize> Work<N> {
         self.tip_angle = theta;
     }
 
-    /// Steps 12–13, spatial, as `Engine::integrate_spatial`: the Bishop frame advanced by
-    /// the rotation whose vector is the exact integral of the curvature over each half
-    /// step, Simpson's rule for the position.
+    /// Steps 12–13, spatial, as `Engine::integrate_spatial` (crate::spatial), point by
+    /// point: the frame (N₁, T, N₂) advanced over each output step by the sixth-order
+    /// Magnus rotation from the profiles' jets, the position by the Euler–Maclaurin
+    /// corrected trapezoidal rule on T.
     fn integrate_spatial(&mut self, plan: &Plan) {
         let h = plan.step_mm();
         let zero = Dual::<N>::constant(0.0);
         let one = Dual::<N>::constant(1.0);
         let (mut hint, mut hint_z) = (0, 0);
-        let mut previous = (
-            self.profile.jet(self.half_grid[0], &mut hint).integral,
-            self.profile_z.jet(self.half_grid[0], &mut hint_z).integral,
-        );
+        let (c2, c4) = (h * h / 12.0, h * h * h * h / 720.0);
+        let h3 = h * h * h;
+        let h5 = h3 * h * h;
+        // −h²/12·β₁ + h⁴/720·β₃ in (N₁, T, N₂), and the jet, at grid point q.
+        let body = |q: usize, hint: &mut usize, hint_z: &mut usize| {
+            let x = self.half_grid[2 * q];
+            let (j1, j2) = (self.profile.jet(x, hint), self.profile_z.jet(x, hint_z));
+            let kk = j1.value * j1.value + j2.value * j2.value;
+            let c = [
+                c4 * (j1.curvature - j1.value * kk) - c2 * j1.value,
+                -3.0 * c4 * (j1.value * j1.slope + j2.value * j2.slope),
+                c4 * (j2.curvature - j2.value * kk) - c2 * j2.value,
+            ];
+            (j1, j2, c)
+        };
+        let (mut prev1, mut prev2, c0) = body(0, &mut hint, &mut hint_z);
         let mut t = [zero, one, zero];
         let mut n1 = [one, zero, zero];
         let mut n2 = [zero, zero, one];
-        let mut p = [zero; 3];
-        self.points[0] = p;
+        // p_i = h·(Σ_{k≤i} T_k − (T_0 + T_i)/2) + R_i·c_i − R_0·c_0.
+        let mut sum = [0.5 * t[0], 0.5 * t[1], 0.5 * t[2]];
+        self.points[0] = [zero; 3];
         for i in 1..self.points.len() {
-            let t_start = t;
-            let mut t_mid = t;
-            for q in [2 * i - 1, 2 * i] {
-                let x = self.half_grid[q];
-                let current = (
-                    self.profile.jet(x, &mut hint).integral,
-                    self.profile_z.jet(x, &mut hint_z).integral,
-                );
-                let (o1, o2) = (current.0 - previous.0, current.1 - previous.1);
-                previous = current;
-                let w = [
-                    o2 * n1[0] - o1 * n2[0],
-                    o2 * n1[1] - o1 * n2[1],
-                    o2 * n1[2] - o1 * n2[2],
-                ];
-                let (f1, f2) = rodrigues_factors(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-                t = rotate(t, w, f1, f2);
-                n1 = rotate(n1, w, f1, f2);
-                n2 = rotate(n2, w, f1, f2);
-                if q == 2 * i - 1 {
-                    t_mid = t;
-                }
+            let (j1, j2, c) = body(i, &mut hint, &mut hint_z);
+            let coefficients = |b: &GenericJet<Dual<N>>, a: &GenericJet<Dual<N>>| {
+                let a3 = (b.curvature - a.curvature) * (1.0 / (6.0 * h));
+                let a2 = 0.25 * (b.curvature + a.curvature);
+                let a1 = (b.value - a.value) * (1.0 / h) - 0.25 * h * h * a3;
+                let a0 = 0.5 * (b.value + a.value) - 0.25 * h * h * a2;
+                [a0, a1, a2, a3]
+            };
+            let (pc, rc) = (coefficients(&j1, &prev1), coefficients(&j2, &prev2));
+            let tt = |i: usize, j: usize| pc[j] * rc[i] - pc[i] * rc[j];
+            let (t01, t02, t03, t12, t23) = (tt(0, 1), tt(0, 2), tt(0, 3), tt(1, 2), tt(2, 3));
+            let (i1, i2) = (j1.integral - prev1.integral, j2.integral - prev2.integral);
+            let (u0, u1) = (h5 / 360.0 * t02, -h5 / 240.0 * t01);
+            let kk0 = pc[0] * pc[0] + rc[0] * rc[0];
+            let o = [
+                i2 + u0 * pc[0] + u1 * pc[1],
+                h3 / 12.0 * t01 + h5 / 80.0 * t03 - h5 / 240.0 * t12
+                    + h5 / 720.0 * t01 * kk0
+                    + h5 * h * h / 1344.0 * t23,
+                u0 * rc[0] + u1 * rc[1] - i1,
+            ];
+            // The rotation vector in {cm_p}: Ω₁N₁ + Ω₂T + Ω₃N₂.
+            let w: [Dual<N>; 3] =
+                std::array::from_fn(|r| o[0] * n1[r] + o[1] * t[r] + o[2] * n2[r]);
+            let (f1, f2) = rodrigues_factors(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+            t = rotate(t, w, f1, f2);
+            n1 = rotate(n1, w, f1, f2);
+            n2 = rotate(n2, w, f1, f2);
+            for r in 0..3 {
+                sum[r] += t[r];
+                let rc_i = c[0] * n1[r] + c[1] * t[r] + c[2] * n2[r];
+                // R_0 = I.
+                let rc_0 = [c0[0], c0[1], c0[2]][r];
+                self.points[i][r] = h * (sum[r] - 0.5 * t[r]) + rc_i - rc_0;
             }
-            for c in 0..3 {
-                p[c] += h / 6.0 * (t_start[c] + 4.0 * t_mid[c] + t[c]);
-            }
-            self.points[i] = p;
+            (prev1, prev2) = (j1, j2);
         }
         self.tip_tangent = t;
         // angle = atan2(|t × base|, t·base) with |t × base| = √(t_x² + t_z²).
