@@ -23,11 +23,11 @@ fn in_plane_readings_give_the_planar_centreline() {
     let w = wavelengths(&planar, &readings, 3.0);
     let fa = a.reconstruct(&w).expect("planar").clone();
     let fb = b.reconstruct(&w).expect("spatial");
-    // Two quadratures (planar: Euler–Maclaurin, O(h⁶); spatial: Simpson on the Bishop
-    // frame, O(h⁴)): they agree to Simpson's error, well below a nanometre.
+    // Two walks (planar: e^{iθ} from the exact θ; spatial: the Magnus frame, exact for a
+    // bend in one plane) with the same O(h⁶) quadrature: they agree to rounding.
     for (p, q) in fa.centerline.iter().zip(&fb.centerline) {
         for c in 0..3 {
-            assert!((p[c] - q[c]).abs() < 1e-9, "{p:?} {q:?}");
+            assert!((p[c] - q[c]).abs() < 1e-11, "{p:?} {q:?}");
         }
     }
     assert!((fa.tip_angle_rad.abs() - fb.tip_angle_rad).abs() < 1e-12);
@@ -65,11 +65,11 @@ fn constant_curvature_in_any_direction_gives_the_circle() {
             ];
             for c in 0..3 {
                 assert!(
-                    (p[c] - expected[c]).abs() < 1e-9,
+                    (p[c] - expected[c]).abs() < 1e-11,
                     "ψ {psi_deg}°: {p:?} vs {expected:?}"
                 );
             }
         }
-        assert!((frame.tip_angle_rad - kappa * 35.0).abs() < 1e-9);
+        assert!((frame.tip_angle_rad - kappa * 35.0).abs() < 1e-12);
     }
 }
