@@ -8,20 +8,25 @@
 //! N₁ = output x and k₂ along N₂ = output z); the walk takes τ as a third optional
 //! profile so that a twist rate can be added without changing it.
 //!
-//! **Rotation: fourth-order Magnus.** Over each output step [s_i, s_i + h] the frame
-//! advances by R_{i+1} = R_i·exp([Ω]ₓ) with
+//! **Rotation: Magnus, local error O(h⁷).** Over each output step [s_i, s_i + h] the
+//! frame advances by R_{i+1} = R_i·exp([Ω]ₓ). On the step ω is (up to the spline's knots)
+//! a cubic in u = s − s_mid, ω = a₀ + a₁u + a₂u² + a₃u³, whose coefficients follow from
+//! the jet (k, k'') at the step's ends; then
 //!
 //! ```text
-//! Ω = b₀ + b₀ × b₁,   b₀ = ∫ ω,   b₁ = (1/h)·∫ (s − s_mid)·ω,
+//! Ω = ∫ω + h³/12·a₀×a₁ + h⁵/80·a₀×a₃ − h⁵/240·a₁×a₂ + h⁷/1344·a₂×a₃
+//!        − h⁵/360·(a₀×a₂)×a₀ + h⁵/240·(a₀×a₁)×a₁ − h⁵/720·((a₀×a₁)×a₀)×a₀
 //! ```
 //!
-//! both moments exact for a cubic piece: b₀ is the difference of the spline's exact
-//! antiderivative, and b₁ = h·(k_b − k_a)/12 − h³·(k''_b − k''_a)/720 from the jet at the
-//! step's ends (the Euler–Maclaurin formula for the quartic antiderivative, exact). The
-//! local error is O(h⁵), the global O(h⁴); because ω is small and the first omitted terms
-//! are triple products of it (|ω|²·|ω''|·h⁵/720 and the like), the error on the shapes of
-//! interest is 1e-11 mm or less at the default grids (see the tests). exp is a unit
-//! quaternion exp(Ω/2) by its series, the frame a quaternion product.
+//! — the exact curvature integral (the spline's antiderivative), the second Magnus term
+//! of the cubic exactly, and the h⁵ parts of the third and fourth (coefficients by exact
+//! rational integration over the ordered simplices; R' = R·[ω]ₓ flips the sign of the
+//! even terms). The first omitted terms are O(h⁷) per step, so the global error is
+//! O(h⁶); a step that straddles a knot of the profile loses the cubic's exactness in the
+//! commutator terms only. Measured against an RK4 reference at 351 samples: 1.8e-11 mm
+//! (165 mm needle-like), 3e-13 (35 mm), 5e-12 (200 mm), 2.6e-11 mm (400 mm), for bends
+//! whose direction turns once or twice along the length. exp is the unit quaternion
+//! exp(Ω/2) by its series, the frame a quaternion product.
 //!
 //! **Position: Euler–Maclaurin, O(h⁶).** p = ∫ T by the corrected trapezoidal rule of the
 //! planar walk on the vector T:
@@ -45,8 +50,8 @@ use bragg_numeric::spline::{Ascending, JetColumns, PiecewiseCubic};
 
 use crate::planar::{LANES, Lanes, Portable};
 
-/// |Ω|² up to which exp(Ω/2) is taken by its series (|Ω| ≤ 1/4: the first omitted term
-/// (|Ω|/2)¹²/12! ≈ 1.2e-16·… is below one rounding). Steps of the default grids turn by
+/// |Ω|² up to which exp(Ω/2) is taken by its series (|Ω| ≤ 1/4, so x = |Ω|/2 ≤ 1/8 and
+/// the first omitted term x¹²/12! ≈ 3e-20 is below one rounding). Steps of the default grids turn by
 /// ≈ 0.02 rad; coarser grids take sin/cos.
 const SERIES_LIMIT: f64 = 1.0 / 16.0;
 
@@ -581,6 +586,41 @@ mod tests {
                 knots: 15,
             },
         ]
+    }
+
+    /// A constant curvature vector turns the frame about a fixed axis, which the Magnus
+    /// step gives exactly at any step: the tip tangent is the circle's, also on grids so
+    /// coarse that a step turns by more than the series allow (sin/cos per lane).
+    #[test]
+    fn constant_curvature_gives_the_circles_tangent_at_any_step() {
+        for (kappa, psi, length) in [
+            (0.02_f64, 0.7_f64, 150.0_f64),
+            (0.01, -2.0, 400.0),
+            (0.04, 3.0, 35.0),
+        ] {
+            let (k1, k2) = {
+                // Direction ψ: (κ cos ψ, κ sin ψ) as constants.
+                let x = [0.0, length];
+                let mut p1 = PiecewiseCubic::with_capacity(2);
+                let mut p2 = PiecewiseCubic::with_capacity(2);
+                let (c1, c2) = (kappa * psi.cos(), kappa * psi.sin());
+                p1.fit(SplineKind::NotAKnot, Extrapolation::Extend, &x, &[c1, c1])
+                    .expect("fit");
+                p2.fit(SplineKind::NotAKnot, Extrapolation::Extend, &x, &[c2, c2])
+                    .expect("fit");
+                (p1, p2)
+            };
+            let turn = kappa * length;
+            let want = [turn.sin() * psi.cos(), turn.cos(), turn.sin() * psi.sin()];
+            for samples in (2..=12).chain([351]) {
+                let g = grid(samples, length);
+                let (points, tip) = run(&k1, &k2, &g);
+                for (got, want) in tip.tangent.iter().zip(want) {
+                    assert!((got - want).abs() < 1e-13, "N {samples}: {got} vs {want}");
+                }
+                assert!(points.iter().flatten().all(|v| v.is_finite()));
+            }
+        }
     }
 
     #[test]
