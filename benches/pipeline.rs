@@ -80,6 +80,39 @@ fn per_frame(c: &mut Criterion) {
     group.finish();
 }
 
+/// Spatial manipulators: `three-fiber-120` with its manipulator made spatial (channel at
+/// 0°), against the same frames as `reconstruct` — the spatial walk's cost next to the
+/// planar one's (`reconstruct/three-fiber-120`). Shipped spatial sensors run in
+/// `reconstruct` with the others.
+fn per_frame_spatial(c: &mut Criterion) {
+    let mut group = c.benchmark_group("reconstruct-spatial");
+    let yaml = SENSORS[2].1.replace(
+        "  kind: planar\n",
+        "  kind: spatial\n  channel_direction_deg: 0.0\n",
+    );
+    for samples in [351, 101] {
+        let mut s = sensor(&yaml);
+        assert!(matches!(
+            s.manipulator.kind,
+            bragg::model::ManipulatorKind::Spatial { .. }
+        ));
+        s.reconstruction.samples = samples;
+        let mut engine = Engine::new(bragg::compile::compile(&s));
+        let frames = frames(&s, 64);
+        let mut i = 0;
+        group.bench_function(BenchmarkId::new("three-fiber-120", samples), |b| {
+            b.iter(|| {
+                i = (i + 1) % frames.len();
+                let frame = engine
+                    .reconstruct(black_box(&frames[i]))
+                    .expect("good frame");
+                black_box(frame.tip);
+            })
+        });
+    }
+    group.finish();
+}
+
 fn batch(c: &mut Criterion) {
     let mut group = c.benchmark_group("batch");
     let s = sensor(SENSORS[0].1);
@@ -137,6 +170,12 @@ fn uncertainty(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, per_frame, batch, compile_and_validate);
+criterion_group!(
+    benches,
+    per_frame,
+    per_frame_spatial,
+    batch,
+    compile_and_validate
+);
 criterion_group!(uncertainty_benches, uncertainty);
 criterion_main!(benches, uncertainty_benches);
