@@ -145,9 +145,10 @@ pub enum Command {
         sensors: Vec<PathBuf>,
         /// Cases (shape families), comma-separated; default: constant, s-curve,
         /// obstacle-proximal, -middle, -distal, contact-proximal, -middle, -distal,
-        /// random-smooth.
+        /// random-smooth, and when a layout is spatial also bend-direction, bend-twisting,
+        /// helix, s-curve-3d, random-smooth-3d (a planar layout cannot carry those).
         #[arg(long, value_delimiter = ',',
-              value_parser = clap::builder::PossibleValuesParser::new(bragg_sim::SHAPES))]
+              value_parser = clap::builder::PossibleValuesParser::new(bragg_sim::ALL_SHAPES))]
         cases: Vec<String>,
         /// Frames per case (the family's sweep, ends included).
         #[arg(long, default_value_t = 7, value_parser = parse_steps)]

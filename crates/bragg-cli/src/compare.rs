@@ -80,14 +80,15 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use bragg_engine::Engine;
-use bragg_model::Sensor;
-use bragg_sim::{ForwardOptions, FrameMetrics, Noise, Profile, Simulated, Temperature};
+use bragg_model::{ManipulatorKind, Sensor};
+use bragg_sim::{ForwardOptions, FrameMetrics, Noise, Profile, Shape, Simulated, Temperature};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::reconstruct::Fatal;
 
-/// The default case suite.
+/// The default case suite (planar families); a suite with a spatial layout adds
+/// [`bragg_sim::SPATIAL_SHAPES`] ([`default_cases`]).
 pub const DEFAULT_CASES: [&str; 9] = [
     "constant",
     "s-curve",
@@ -104,7 +105,7 @@ pub const DEFAULT_CASES: [&str; 9] = [
 pub const DEFAULT_STEPS: usize = 7;
 
 /// The ChaCha8 streams of the trials' noise: this plus the case's index in
-/// [`bragg_sim::SHAPES`]. Every noise level of a case uses the same stream, so the levels
+/// [`bragg_sim::ALL_SHAPES`] (the planar families first, as in [`bragg_sim::SHAPES`]). Every noise level of a case uses the same stream, so the levels
 /// see the same standard-normal draws, scaled.
 const NOISE_STREAM_BASE: u64 = 0x100;
 
@@ -124,7 +125,7 @@ pub enum ReportFormat {
 pub struct Request {
     /// The layouts' sensor descriptions.
     pub sensors: Vec<PathBuf>,
-    /// Case names (shape families); empty: [`DEFAULT_CASES`].
+    /// Case names (shape families, planar or spatial); empty: [`default_cases`].
     pub cases: Vec<String>,
     /// Frames per case.
     pub steps: usize,
@@ -165,6 +166,22 @@ struct TemperatureOut {
     error: Option<String>,
 }
 
+/// The layout's noise gain: the linearised spread for σ = 1 pm on every grating, at the
+/// straight frame (`Engine::noise_gain`) and per node (`bragg_model::Node::noise`).
+#[derive(Debug, Clone, Serialize)]
+struct NoiseGainOut {
+    /// RMS radial tip spread, mm per pm.
+    tip_mm_per_pm: Option<f64>,
+    /// RMS tip direction spread, degrees per pm.
+    tip_angle_deg_per_pm: Option<f64>,
+    /// The largest RMS spread of a centreline point, mm per pm.
+    max_point_mm_per_pm: Option<f64>,
+    /// The worst node's curvature spread, 1/mm per pm.
+    curvature_per_mm_per_pm: f64,
+    /// The worst node's temperature spread, K per pm (null when no node solves for ΔT).
+    temperature_k_per_pm: Option<f64>,
+}
+
 /// One noise level of the sensitivity test.
 #[derive(Debug, Clone, Serialize)]
 struct NoiseOut {
@@ -192,6 +209,10 @@ struct CaseOut {
     tip_noise_std_mm: Option<f64>,
     predicted_tip_noise_std_mm: Option<f64>,
     strain_percent_of_limit: Option<f64>,
+    /// The bias: mean tip error of the noise-free frames, mm.
+    noise_free_tip_mean_mm: Option<f64>,
+    /// The bias: largest shape error of the noise-free frames, mm.
+    noise_free_shape_max_mm: Option<f64>,
 }
 
 impl CaseOut {
@@ -210,12 +231,31 @@ struct LayoutOut {
     cores: usize,
     strain_limit_curvature_per_mm: f64,
     strain_limit_manipulator_curvature_per_mm: f64,
+    /// Is the manipulator spatial?
+    spatial: bool,
+    /// The plain 2-norm condition number of the worst node (null when infinite): in the
+    /// units of the columns, not comparable across designs.
     worst_condition_number: Option<f64>,
+    /// The largest column-scaled (unit-free) node condition number (null when infinite).
+    worst_scaled_condition_number: Option<f64>,
+    noise_gain: NoiseGainOut,
+    /// Cases the layout carries, of the suite's.
+    cases_carried: usize,
+    /// The largest noise-free mean tip error over the carried cases, mm, and its case.
+    worst_bias_tip_mean_mm: Option<f64>,
+    worst_bias_tip_case: Option<String>,
+    /// The largest noise-free shape error over the carried cases, mm, and its case.
+    worst_bias_shape_max_mm: Option<f64>,
+    worst_bias_shape_case: Option<String>,
     us_per_frame: Option<f64>,
     peak_strain_percent_of_limit: Option<f64>,
     temperature_leakage_per_mm_k: Option<f64>,
     temperature_tip_mm_per_k: Option<f64>,
     temperature: Vec<TemperatureOut>,
+    /// The same with a linear gradient ΔT(s) = ΔT·s/L (0 at the sensor tip).
+    temperature_gradient_leakage_per_mm_k: Option<f64>,
+    temperature_gradient_tip_mm_per_k: Option<f64>,
+    temperature_gradient: Vec<TemperatureOut>,
     noise_tip_std_mm_per_pm: Option<f64>,
     predicted_tip_std_mm_per_pm: Option<f64>,
     noise: Vec<NoiseOut>,
@@ -244,6 +284,10 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
     }
     if !invalid.is_empty() {
         return Err(Fatal(invalid));
+    }
+    let mut request = request;
+    if request.cases.is_empty() {
+        request.cases = default_cases(sensors.iter().any(|(_, s)| is_spatial(s)));
     }
 
     let progress = progress_bar((sensors.len() * (request.cases.len() + 1)) as u64);
@@ -287,21 +331,39 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
     Ok(crate::EXIT_OK)
 }
 
-/// The request with defaults filled in and every value checked.
+/// The default suite: [`DEFAULT_CASES`], then the spatial families
+/// ([`bragg_sim::SPATIAL_SHAPES`]) when some layout is spatial.
+pub fn default_cases(any_spatial: bool) -> Vec<String> {
+    let spatial: &[&str] = if any_spatial {
+        &bragg_sim::SPATIAL_SHAPES
+    } else {
+        &[]
+    };
+    DEFAULT_CASES
+        .iter()
+        .chain(spatial)
+        .map(|&s| s.to_owned())
+        .collect()
+}
+
+fn is_spatial(sensor: &Sensor) -> bool {
+    matches!(sensor.manipulator.kind, ManipulatorKind::Spatial { .. })
+}
+
+/// The request with defaults filled in (but the case suite, which depends on the layouts)
+/// and every value checked.
 fn normalised(request: &Request) -> Result<Request, Fatal> {
     let mut r = request.clone();
     if r.sensors.is_empty() {
         return Err(Fatal("at least one sensor description is needed".into()));
     }
-    if r.cases.is_empty() {
-        r.cases = DEFAULT_CASES.iter().map(|&s| s.to_owned()).collect();
-    }
     let mut seen = Vec::new();
     for case in &r.cases {
-        if !bragg_sim::SHAPES.contains(&case.as_str()) {
+        if !bragg_sim::ALL_SHAPES.contains(&case.as_str()) {
             return Err(Fatal(format!(
-                "unknown case `{case}`; the cases are {}",
-                bragg_sim::SHAPES.join(", ")
+                "unknown case `{case}`; the planar cases are {}; the spatial cases are {}",
+                bragg_sim::SHAPES.join(", "),
+                bragg_sim::SPATIAL_SHAPES.join(", ")
             )));
         }
         if !seen.contains(case) {
@@ -405,8 +467,20 @@ fn compare_layout(
     let temperature: Vec<TemperatureOut> = request
         .temperature_k
         .iter()
-        .map(|&dt| heated(&mut engine, sensor, dt))
+        .map(|&dt| heated(&mut engine, sensor, dt, Temperature::Uniform(dt)))
         .collect();
+    let temperature_gradient: Vec<TemperatureOut> = request
+        .temperature_k
+        .iter()
+        .map(|&dt| {
+            let gradient = Temperature::Gradient {
+                tip_k: 0.0,
+                base_k: dt,
+            };
+            heated(&mut engine, sensor, dt, gradient)
+        })
+        .collect();
+    let layout_gain = engine.noise_gain().ok();
     progress.inc(1);
 
     let noise: Vec<NoiseOut> = request
@@ -435,6 +509,28 @@ fn compare_layout(
         .iter()
         .map(|n| n.system.condition_number)
         .fold(0.0, f64::max);
+    let worst_scaled = sensor
+        .nodes
+        .iter()
+        .map(|n| scaled_condition(sensor, n))
+        .fold(0.0, f64::max);
+    let noise_gain = NoiseGainOut {
+        tip_mm_per_pm: layout_gain.map(|g| g.tip_mm_per_pm),
+        tip_angle_deg_per_pm: layout_gain.map(|g| g.tip_angle_deg_per_pm),
+        max_point_mm_per_pm: layout_gain.map(|g| g.max_point_mm_per_pm),
+        curvature_per_mm_per_pm: sensor
+            .nodes
+            .iter()
+            .map(|n| n.noise.curvature_per_mm_per_pm)
+            .fold(0.0, f64::max),
+        temperature_k_per_pm: largest(
+            &mut sensor
+                .nodes
+                .iter()
+                .filter_map(|n| n.noise.temperature_k_per_pm),
+        ),
+    };
+    let bias = worst_bias(&cases);
     LayoutOut {
         sensor: sensor.name.clone(),
         file: path.display().to_string(),
@@ -447,7 +543,15 @@ fn compare_layout(
             .map(|n| n.max_curvature_per_mm)
             .fold(f64::INFINITY, f64::min),
         strain_limit_manipulator_curvature_per_mm: bragg_sim::strain_bound(sensor),
+        spatial: is_spatial(sensor),
         worst_condition_number: worst_condition.is_finite().then_some(worst_condition),
+        worst_scaled_condition_number: worst_scaled.is_finite().then_some(worst_scaled),
+        noise_gain,
+        cases_carried: cases.iter().filter(|c| c.ok()).count(),
+        worst_bias_tip_mean_mm: bias.tip.as_ref().map(|b| b.0),
+        worst_bias_tip_case: bias.tip.map(|b| b.1),
+        worst_bias_shape_max_mm: bias.shape.as_ref().map(|b| b.0),
+        worst_bias_shape_case: bias.shape.map(|b| b.1),
         us_per_frame: median_us(&mut tally.times),
         peak_strain_percent_of_limit: largest(
             &mut cases.iter().filter_map(|c| c.strain_percent_of_limit),
@@ -457,12 +561,75 @@ fn compare_layout(
         ),
         temperature_tip_mm_per_k: largest(&mut temperature.iter().filter_map(|t| t.tip_mm_per_k)),
         temperature,
+        temperature_gradient_leakage_per_mm_k: largest(
+            &mut temperature_gradient
+                .iter()
+                .filter_map(|t| t.curvature_per_mm_k),
+        ),
+        temperature_gradient_tip_mm_per_k: largest(
+            &mut temperature_gradient.iter().filter_map(|t| t.tip_mm_per_k),
+        ),
+        temperature_gradient,
         noise_tip_std_mm_per_pm: largest(&mut noise.iter().filter_map(|n| n.tip_std_mm_per_pm)),
         predicted_tip_std_mm_per_pm: largest(
             &mut noise.iter().filter_map(|n| n.predicted_tip_std_mm_per_pm),
         ),
         noise,
         cases,
+    }
+}
+
+/// A node's unit-free condition number, over the unknowns the layout solves for.
+///
+/// Spatial: the model's column-scaled condition number
+/// (`NodeSystem::scaled_condition_number`: every column of A_j, unit-normed). Planar: the
+/// same for the matrix of the unknowns a planar reconstruction needs — the in-plane
+/// curvature, whose column is the bending columns turned by the node's twist offset
+/// φ_t (sin φ_t·A₀ + cos φ_t·A₁), and K_T·ΔT when the node solves for it. The model's
+/// figure is infinite for every planar node with fewer cores than unknowns (two cores and
+/// `common_mode`: the out-of-plane column is then parallel to the temperature column or
+/// zero); the planar engine's in-plane curvature does not depend on that direction.
+fn scaled_condition(sensor: &Sensor, node: &bragg_model::Node) -> f64 {
+    let matrix = &node.system.matrix;
+    if is_spatial(sensor) || matrix.ncols() < 2 {
+        return node.system.scaled_condition_number;
+    }
+    let (sin, cos) = node.twist_offset_rad.sin_cos();
+    let planar = bragg_model::math::DMat::from_fn(matrix.nrows(), matrix.ncols() - 1, |i, j| {
+        if j == 0 {
+            sin * matrix[(i, 0)] + cos * matrix[(i, 1)]
+        } else {
+            matrix[(i, j + 1)]
+        }
+    });
+    bragg_model::node_matrix::scaled_condition_number(&planar)
+}
+
+/// A layout's worst bias: the largest noise-free figure over the cases it carries, with
+/// the case's name.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct WorstBias {
+    /// The largest noise-free mean tip error, mm.
+    tip: Option<(f64, String)>,
+    /// The largest noise-free shape error, mm.
+    shape: Option<(f64, String)>,
+}
+
+fn worst_bias(cases: &[CaseOut]) -> WorstBias {
+    let worst = |pick: fn(&CaseOut) -> Option<f64>| {
+        cases
+            .iter()
+            .filter(|c| c.ok())
+            .filter_map(|c| pick(c).map(|v| (v, c.case.clone())))
+            // The first of equal figures; a NaN (never produced) would not win.
+            .fold(None, |best: Option<(f64, String)>, (v, case)| match best {
+                Some(b) if !(v > b.0) => Some(b),
+                _ => Some((v, case)),
+            })
+    };
+    WorstBias {
+        tip: worst(|c| c.noise_free_tip_mean_mm),
+        shape: worst(|c| c.noise_free_shape_max_mm),
     }
 }
 
@@ -481,8 +648,14 @@ fn median_us(times: &mut [Duration]) -> Option<f64> {
     Some(mid.as_secs_f64() * 1e6)
 }
 
-/// The straight sensor heated by `dt`, noise-free.
-fn heated(engine: &mut Engine, sensor: &Sensor, dt: f64) -> TemperatureOut {
+/// The straight sensor heated by `temperature` (whose size is `dt`: the uniform ΔT, or the
+/// gradient's ΔT at s = L), noise-free.
+fn heated(
+    engine: &mut Engine,
+    sensor: &Sensor,
+    dt: f64,
+    temperature: Temperature,
+) -> TemperatureOut {
     let failed = |error: String| TemperatureOut {
         temperature_k: dt,
         curvature_per_mm_k: None,
@@ -490,7 +663,7 @@ fn heated(engine: &mut Engine, sensor: &Sensor, dt: f64) -> TemperatureOut {
         error: Some(error),
     };
     let options = ForwardOptions {
-        temperature: Temperature::Uniform(dt),
+        temperature,
         ..ForwardOptions::default()
     };
     let sim = match bragg_sim::simulate(sensor, &Profile::Constant(0.0), &options) {
@@ -559,15 +732,36 @@ fn run_case(
         tip_noise_std_mm: None,
         predicted_tip_noise_std_mm: None,
         strain_percent_of_limit: None,
+        noise_free_tip_mean_mm: None,
+        noise_free_shape_max_mm: None,
     };
     let cannot = |mut out: CaseOut, reason: String| {
         out.status = format!("cannot carry: {reason}");
         out
     };
     let length = sensor.manipulator.flexible_length_mm;
-    let profiles = match bragg_sim::family(case, request.steps, length, request.seed) {
-        Ok(p) => p,
-        Err(e) => return cannot(out, format!("the case cannot be made: {e}")),
+    // Each frame's shape, and for a spatial family the label of its sweep value.
+    let profiles: Vec<(Option<String>, Shape)> = if bragg_sim::is_spatial_shape(case) {
+        if !is_spatial(sensor) {
+            return cannot(
+                out,
+                format!(
+                    "`{case}` bends out of the plane and the layout is planar (manipulator kind: planar)"
+                ),
+            );
+        }
+        match bragg_sim::spatial_family(case, request.steps, length, request.seed) {
+            Ok(frames) => frames
+                .into_iter()
+                .map(|f| (Some(f.label), Shape::Spatial(f.profile)))
+                .collect(),
+            Err(e) => return cannot(out, format!("the case cannot be made: {e}")),
+        }
+    } else {
+        match bragg_sim::family(case, request.steps, length, request.seed) {
+            Ok(p) => p.into_iter().map(|p| (None, Shape::Planar(p))).collect(),
+            Err(e) => return cannot(out, format!("the case cannot be made: {e}")),
+        }
     };
     out.frames = profiles.len();
     let plan = engine.plan().clone();
@@ -578,18 +772,25 @@ fn run_case(
     let limit = sensor.optics.strain_limit;
     let k_strain = sensor.optics.strain_coefficient;
     let mut clean: Vec<Simulated> = Vec::with_capacity(profiles.len());
+    let mut clean_metrics: Vec<FrameMetrics> = Vec::with_capacity(profiles.len());
     let mut peak_strain: f64 = 0.0;
     let mut failure = None;
-    for (i, profile) in profiles.iter().enumerate() {
-        let sim = match bragg_sim::simulate(sensor, profile, &ForwardOptions::default()) {
+    for (i, (label, shape)) in profiles.iter().enumerate() {
+        let sim = match bragg_sim::simulate_shape(sensor, shape, &ForwardOptions::default()) {
             Ok(sim) => sim,
             Err(e) => {
                 failure = Some(format!("frame {i}: {e}"));
                 break;
             }
         };
-        // Rounded here so that a tip angle of −0.3° does not print as −0°.
-        let angle = sim.truth.tip_angle_rad.to_degrees().round() + 0.0;
+        // Which frame: the spatial family's sweep value, or the tip angle, rounded here so
+        // that a tip angle of −0.3° does not print as −0°.
+        let angle = label.clone().unwrap_or_else(|| {
+            format!(
+                "tip {:+.0}°",
+                sim.truth.tip_angle_rad.to_degrees().round() + 0.0
+            )
+        });
         let (column, strain) = sim
             .wavelengths_nm
             .iter()
@@ -603,7 +804,7 @@ fn run_case(
         peak_strain = peak_strain.max(strain / limit);
         if strain > limit && failure.is_none() {
             failure = Some(format!(
-                "frame {i} (tip {angle:+.0}°) strains `{}` to {:.3} %, over the limit {:.3} %",
+                "frame {i} ({angle}) strains `{}` to {:.3} %, over the limit {:.3} %",
                 plan.columns.get(column).map_or("?", String::as_str),
                 100.0 * strain,
                 100.0 * limit
@@ -616,19 +817,25 @@ fn run_case(
             Err(e) => {
                 if failure.is_none() {
                     failure = Some(format!(
-                        "frame {i} (tip {angle:+.0}°) rejected: {}",
+                        "frame {i} ({angle}) rejected: {}",
                         crate::reconstruct::describe_frame_error(&e, &plan)
                     ));
                 }
             }
             Ok(frame) => {
                 tally.times.push(elapsed);
+                clean_metrics.push(bragg_sim::frame_metrics(
+                    &sim.truth.centerline,
+                    sim.truth.tip,
+                    &frame.centerline,
+                    frame.tip,
+                ));
                 let d = frame.diagnostics;
                 // A strain the gratings read, not an extrapolated profile running away:
                 // that is the reconstruction's failure, which the errors show.
                 if d.max_strain > d.strain_limit && failure.is_none() {
                     failure = Some(format!(
-                        "frame {i} (tip {angle:+.0}°) reads a strain of {:.3} % in `{}`, over the limit {:.3} %",
+                        "frame {i} ({angle}) reads a strain of {:.3} % in `{}`, over the limit {:.3} %",
                         100.0 * d.max_strain,
                         plan.columns
                             .get(d.max_strain_column)
@@ -646,9 +853,13 @@ fn run_case(
     if let Some(reason) = failure {
         return cannot(out, reason);
     }
+    // The bias: what the layout gets wrong without any noise.
+    let noise_free = bragg_sim::overall(&clean_metrics);
+    out.noise_free_tip_mean_mm = Some(noise_free.tip_mean_mm);
+    out.noise_free_shape_max_mm = Some(noise_free.shape_max_mm);
 
     // Noisy trials at every level; the first level gives the case's errors.
-    let shape_index = bragg_sim::SHAPES
+    let shape_index = bragg_sim::ALL_SHAPES
         .iter()
         .position(|&s| s == case)
         .unwrap_or(0) as u64;
@@ -794,10 +1005,39 @@ fn markdown(report: &Report) -> String {
         );
     }
 
-    let _ = writeln!(out, "## Layouts\n");
+    let _ = writeln!(out, "## Figures of merit\n");
     let _ = writeln!(
         out,
-        "| layout | L (mm) | nodes / cores | strain-limit κ: sensor, manipulator (1/mm) | peak strain (% of limit) | worst cond. | µs / frame | temperature leakage (1/(mm·K)) | tip drift (mm/K) | tip std / σ: Monte Carlo (mm/pm) | predicted (mm/pm) |"
+        "| layout | cases carried | worst bias: mean tip error (mm) | worst bias: max shape error (mm) | noise gain: tip (mm/pm) | noise gain: worst node κ (1/mm per pm) | worst scaled cond. |"
+    );
+    let _ = writeln!(out, "| --- | ---: | ---: | ---: | ---: | ---: | ---: |");
+    let with_case = |v: Option<f64>, case: &Option<String>| match (v, case) {
+        (Some(v), Some(case)) => format!("{} ({case})", mm(v)),
+        (Some(v), None) => mm(v),
+        _ => "–".to_owned(),
+    };
+    for (l, name) in layouts.iter().zip(&names) {
+        let _ = writeln!(
+            out,
+            "| {} | {} / {} | {} | {} | {} | {} | {} |",
+            cell_text(name),
+            l.cases_carried,
+            l.cases.len(),
+            with_case(l.worst_bias_tip_mean_mm, &l.worst_bias_tip_case),
+            with_case(l.worst_bias_shape_max_mm, &l.worst_bias_shape_case),
+            l.noise_gain
+                .tip_mm_per_pm
+                .map_or_else(|| "–".to_owned(), mm),
+            sci(Some(l.noise_gain.curvature_per_mm_per_pm)),
+            l.worst_scaled_condition_number
+                .map_or_else(|| "∞".to_owned(), |v| format!("{v:.3}")),
+        );
+    }
+
+    let _ = writeln!(out, "\n## Layouts\n");
+    let _ = writeln!(
+        out,
+        "| layout | L (mm) | nodes / cores | strain-limit κ: sensor, manipulator (1/mm) | peak strain (% of limit) | cond.: scaled, plain | µs / frame | temperature leakage: uniform, gradient (1/(mm·K)) | tip drift: uniform, gradient (mm/K) | tip std / σ: Monte Carlo (mm/pm) | predicted (mm/pm) |"
     );
     let _ = writeln!(
         out,
@@ -828,7 +1068,7 @@ fn markdown(report: &Report) -> String {
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {} / {} | {:.4}, {:.4} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} / {} | {:.4}, {:.4} | {} | {}, {} | {} | {}, {} | {}, {} | {} | {} |",
             cell_text(name),
             l.length_mm,
             l.nodes,
@@ -837,12 +1077,16 @@ fn markdown(report: &Report) -> String {
             l.strain_limit_manipulator_curvature_per_mm,
             l.peak_strain_percent_of_limit
                 .map_or_else(|| "–".to_owned(), |v| format!("{v:.1}")),
+            l.worst_scaled_condition_number
+                .map_or_else(|| "∞".to_owned(), |v| format!("{v:.3}")),
             l.worst_condition_number
                 .map_or_else(|| "∞".to_owned(), |v| format!("{v:.1}")),
             l.us_per_frame
                 .map_or_else(|| "–".to_owned(), |v| format!("{v:.2}")),
             sci(l.temperature_leakage_per_mm_k),
+            sci(l.temperature_gradient_leakage_per_mm_k),
             sci(l.temperature_tip_mm_per_k),
+            sci(l.temperature_gradient_tip_mm_per_k),
             per_level(|n| n.tip_std_mm_per_pm),
             per_level(|n| n.predicted_tip_std_mm_per_pm),
         );
@@ -910,6 +1154,22 @@ fn markdown(report: &Report) -> String {
     let _ = writeln!(out, "\nWhat the columns mean:\n");
     let _ = writeln!(
         out,
+        "- **worst bias**: per case, the reconstruction of its noise-free frames against the \
+         truth (mean tip error; largest shape error); the largest over the cases the layout \
+         carries, with that case. A layout that is precise but wrong shows it here, beside \
+         its noise gain. **Cases carried** counts the cases with figures."
+    );
+    let _ = writeln!(
+        out,
+        "- **noise gain**: the linearised spread for σ = 1 pm on every grating at the \
+         straight frame (`Engine::noise_gain`, as `bragg check`): the tip's RMS radial \
+         spread, and the worst node's curvature spread. **Scaled cond.**: the worst node's \
+         condition number with unit-norm columns — unit free, so it compares designs \
+         (1 for orthogonal columns); the plain condition number (**cond.** plain) mixes the \
+         mm-scaled bending columns with the unitless temperature column and does not."
+    );
+    let _ = writeln!(
+        out,
         "- **strain-limit κ**: the sensor curvature at which the first core of any node reaches \
          the strain limit (the model's `max_curvature_per_mm`, smallest node), and the \
          manipulator curvature that puts it there (with gains, twist and the channel offset). \
@@ -918,8 +1178,9 @@ fn markdown(report: &Report) -> String {
     );
     let _ = writeln!(
         out,
-        "- **temperature leakage**: a straight sensor heated by ΔT = {} (noise-free): the \
-         largest reconstructed node curvature per kelvin; **tip drift** the tip's \
+        "- **temperature leakage**: a straight sensor heated by ΔT = {} (noise-free), \
+         uniformly and as a gradient ΔT·s/L from 0 at the sensor tip: the largest \
+         reconstructed node curvature per kelvin of ΔT; **tip drift** the tip's \
          displacement per kelvin (largest over the ΔT values).",
         temperatures.join(", ")
     );
@@ -967,12 +1228,28 @@ fn csv_table(report: &Report) -> Result<String, Fatal> {
         "tip_noise_std_mm",
         "predicted_tip_noise_std_mm",
         "strain_percent_of_limit",
+        "noise_free_tip_mean_mm",
+        "noise_free_shape_max_mm",
         "strain_limit_curvature_per_mm",
         "strain_limit_manipulator_curvature_per_mm",
+        "spatial",
         "worst_condition_number",
+        "worst_scaled_condition_number",
+        "noise_gain_tip_mm_per_pm",
+        "noise_gain_tip_angle_deg_per_pm",
+        "noise_gain_max_point_mm_per_pm",
+        "noise_gain_curvature_per_mm_per_pm",
+        "noise_gain_temperature_k_per_pm",
+        "cases_carried",
+        "worst_bias_tip_mean_mm",
+        "worst_bias_tip_case",
+        "worst_bias_shape_max_mm",
+        "worst_bias_shape_case",
         "us_per_frame",
         "temperature_leakage_per_mm_k",
         "temperature_tip_mm_per_k",
+        "temperature_gradient_leakage_per_mm_k",
+        "temperature_gradient_tip_mm_per_k",
         "noise_tip_std_mm_per_pm",
         "predicted_tip_std_mm_per_pm",
     ])
@@ -995,12 +1272,28 @@ fn csv_table(report: &Report) -> Result<String, Fatal> {
                 num(c.tip_noise_std_mm),
                 num(c.predicted_tip_noise_std_mm),
                 num(c.strain_percent_of_limit),
+                num(c.noise_free_tip_mean_mm),
+                num(c.noise_free_shape_max_mm),
                 l.strain_limit_curvature_per_mm.to_string(),
                 l.strain_limit_manipulator_curvature_per_mm.to_string(),
+                l.spatial.to_string(),
                 num(l.worst_condition_number),
+                num(l.worst_scaled_condition_number),
+                num(l.noise_gain.tip_mm_per_pm),
+                num(l.noise_gain.tip_angle_deg_per_pm),
+                num(l.noise_gain.max_point_mm_per_pm),
+                l.noise_gain.curvature_per_mm_per_pm.to_string(),
+                num(l.noise_gain.temperature_k_per_pm),
+                l.cases_carried.to_string(),
+                num(l.worst_bias_tip_mean_mm),
+                l.worst_bias_tip_case.clone().unwrap_or_default(),
+                num(l.worst_bias_shape_max_mm),
+                l.worst_bias_shape_case.clone().unwrap_or_default(),
                 num(l.us_per_frame),
                 num(l.temperature_leakage_per_mm_k),
                 num(l.temperature_tip_mm_per_k),
+                num(l.temperature_gradient_leakage_per_mm_k),
+                num(l.temperature_gradient_tip_mm_per_k),
                 num(l.noise_tip_std_mm_per_pm),
                 num(l.predicted_tip_std_mm_per_pm),
             ])
