@@ -76,7 +76,7 @@ fn number(value: &Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("`{key}` is not a number in {value}"))
 }
 
-const LAYOUT_KEYS: [&str; 15] = [
+const LAYOUT_KEYS: [&str; 26] = [
     "sensor",
     "file",
     "length_mm",
@@ -84,7 +84,18 @@ const LAYOUT_KEYS: [&str; 15] = [
     "cores",
     "strain_limit_curvature_per_mm",
     "strain_limit_manipulator_curvature_per_mm",
+    "spatial",
     "worst_condition_number",
+    "worst_scaled_condition_number",
+    "noise_gain",
+    "cases_carried",
+    "worst_bias_tip_mean_mm",
+    "worst_bias_tip_case",
+    "worst_bias_shape_max_mm",
+    "worst_bias_shape_case",
+    "temperature_gradient_leakage_per_mm_k",
+    "temperature_gradient_tip_mm_per_k",
+    "temperature_gradient",
     "us_per_frame",
     "peak_strain_percent_of_limit",
     "temperature_leakage_per_mm_k",
@@ -94,7 +105,7 @@ const LAYOUT_KEYS: [&str; 15] = [
     "cases",
 ];
 
-const CASE_KEYS: [&str; 11] = [
+const CASE_KEYS: [&str; 13] = [
     "case",
     "status",
     "frames",
@@ -106,6 +117,8 @@ const CASE_KEYS: [&str; 11] = [
     "tip_noise_std_mm",
     "predicted_tip_noise_std_mm",
     "strain_percent_of_limit",
+    "noise_free_tip_mean_mm",
+    "noise_free_shape_max_mm",
 ];
 
 #[test]
@@ -159,6 +172,7 @@ fn json_contract_for_every_layout_and_case() {
             assert!(number(layout, key) >= 0.0, "{key}");
         }
         assert!(number(layout, "worst_condition_number") >= 1.0);
+        assert!(number(layout, "worst_scaled_condition_number") >= 1.0);
         let cases = layout["cases"].as_array().expect("cases");
         let case_names: Vec<&str> = cases
             .iter()
@@ -483,4 +497,335 @@ fn usage_and_invalid_inputs() {
         missing.stderr
     );
     assert!(missing.stdout.is_empty());
+}
+
+/// `bragg check --format json` of a description.
+fn check_json(sensor: &str) -> Value {
+    let check = bragg(&["check", sensor, "--format", "json"]);
+    assert_eq!(check.code, 0, "{}", check.stderr);
+    serde_json::from_str(&check.stdout).expect("check JSON")
+}
+
+/// The largest of a per-node figure in `bragg check --format json`.
+fn node_max(checked: &Value, pick: impl Fn(&Value) -> f64) -> f64 {
+    checked["nodes"]
+        .as_array()
+        .expect("nodes")
+        .iter()
+        .map(pick)
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn noise_gain_and_bias_in_every_format() {
+    let design = repo("sensors/reference-cdm-design.yaml");
+    let three = repo("sensors/three-fiber-120.yaml");
+    let common = [
+        "--cases",
+        "constant,s-curve",
+        "--steps",
+        "3",
+        "--trials",
+        "2",
+    ];
+    let mut args = vec![design.as_str(), three.as_str()];
+    args.extend_from_slice(&common);
+    let report = compare_json(&args);
+    let layouts = report["layouts"].as_array().expect("layouts");
+    for (layout, file) in layouts.iter().zip([&design, &three]) {
+        // The layout's noise gain is `bragg check`'s (the engine's straight-frame figure),
+        // the node figure its worst node's.
+        let checked = check_json(file);
+        let gain = &layout["noise_gain"];
+        for key in [
+            "tip_mm_per_pm",
+            "tip_angle_deg_per_pm",
+            "max_point_mm_per_pm",
+        ] {
+            assert_eq!(
+                number(gain, key),
+                number(&checked["noise_gain"], key),
+                "{key}"
+            );
+        }
+        assert_eq!(
+            number(gain, "curvature_per_mm_per_pm"),
+            node_max(&checked, |n| number(
+                &n["noise_gain"],
+                "curvature_per_mm_per_pm"
+            ))
+        );
+        assert_eq!(
+            number(gain, "temperature_k_per_pm"),
+            node_max(&checked, |n| number(
+                &n["noise_gain"],
+                "temperature_k_per_pm"
+            ))
+        );
+        // The plain condition number stays `bragg check`'s worst node's.
+        assert_eq!(
+            number(layout, "worst_condition_number"),
+            node_max(&checked, |n| number(n, "condition_number"))
+        );
+        // A constant curvature on three nodes is reconstructed exactly without noise
+        // (the not-a-knot cubic through three equal values is that constant): the bias is
+        // round-off, while the s-curve's cosine is not a cubic and shows a real bias.
+        let cases = layout["cases"].as_array().expect("cases");
+        assert_eq!(cases[0]["case"], "constant");
+        assert!(
+            number(&cases[0], "noise_free_tip_mean_mm") < 1e-9,
+            "{layout}"
+        );
+        assert!(
+            number(&cases[0], "noise_free_shape_max_mm") < 1e-9,
+            "{layout}"
+        );
+        let s_curve = number(&cases[1], "noise_free_tip_mean_mm");
+        assert!(s_curve > 0.1, "{s_curve}");
+        assert_eq!(layout["cases_carried"], 2);
+        assert_eq!(number(layout, "worst_bias_tip_mean_mm"), s_curve);
+        assert_eq!(layout["worst_bias_tip_case"], "s-curve");
+        assert_eq!(
+            number(layout, "worst_bias_shape_max_mm"),
+            number(&cases[1], "noise_free_shape_max_mm")
+        );
+        assert_eq!(layout["worst_bias_shape_case"], "s-curve");
+    }
+    // Three cores 120° apart: orthogonal unit-scaled columns, the scaled condition number
+    // is 1 whatever the plain one (18.1: mm-scaled bending columns against the unitless
+    // temperature column) says.
+    let scaled = number(&layouts[1], "worst_scaled_condition_number");
+    assert!((scaled - 1.0).abs() < 1e-9, "{scaled}");
+    assert!(number(&layouts[1], "worst_condition_number") > 10.0);
+
+    // σ = 0: the case errors are themselves noise-free, computed in the trial loop: they
+    // must equal the bias figures.
+    let mut clean_args = args.clone();
+    clean_args.extend_from_slice(&["--noise-pm", "0"]);
+    let clean = compare_json(&clean_args);
+    for layout in clean["layouts"].as_array().expect("layouts") {
+        for case in layout["cases"].as_array().expect("cases") {
+            assert_eq!(
+                number(case, "noise_free_tip_mean_mm"),
+                number(case, "tip_mean_mm")
+            );
+            assert_eq!(
+                number(case, "noise_free_shape_max_mm"),
+                number(case, "shape_max_mm")
+            );
+        }
+    }
+
+    // Markdown: the figures of merit, bias beside noise gain.
+    let mut md_args = vec!["compare"];
+    md_args.extend_from_slice(&args);
+    let md = bragg(&md_args);
+    assert_eq!(md.code, 0, "{}", md.stderr);
+    let rows = md_table(&md.stdout, "Figures of merit");
+    assert_eq!(rows.len(), 2);
+    for (row, layout) in rows.iter().zip(layouts) {
+        assert_eq!(row[0], layout["sensor"].as_str().expect("name"));
+        assert_eq!(row[1], "2 / 2");
+        assert!(row[2].ends_with("(s-curve)"), "{row:?}");
+        let tip = format!("{:.4}", number(&layout["noise_gain"], "tip_mm_per_pm"));
+        assert_eq!(row[4], tip, "{row:?}");
+    }
+    assert!(md.stdout.contains("worst bias"), "{}", md.stdout);
+    let layout_rows = md_table(&md.stdout, "Layouts");
+    assert!(
+        layout_rows[1][5].starts_with("1.000, 18.1"),
+        "{:?}",
+        layout_rows[1]
+    );
+
+    // CSV: the same figures on every row of the layout.
+    let mut csv_args = vec!["compare"];
+    csv_args.extend_from_slice(&args);
+    csv_args.extend_from_slice(&["--format", "csv"]);
+    let csv = bragg(&csv_args);
+    assert_eq!(csv.code, 0, "{}", csv.stderr);
+    let lines: Vec<&str> = csv.stdout.lines().collect();
+    let header = csv_fields(lines[0]);
+    let column = |key: &str| {
+        header
+            .iter()
+            .position(|h| h == key)
+            .unwrap_or_else(|| panic!("no `{key}` in {header:?}"))
+    };
+    for (k, line) in lines[1..].iter().enumerate() {
+        let row = csv_fields(line);
+        let layout = &layouts[k / 2];
+        let case = &layout["cases"][k % 2];
+        let parsed = |key: &str| -> f64 { row[column(key)].parse().expect("a number") };
+        assert_eq!(
+            parsed("noise_gain_tip_mm_per_pm"),
+            number(&layout["noise_gain"], "tip_mm_per_pm")
+        );
+        assert_eq!(
+            parsed("noise_gain_curvature_per_mm_per_pm"),
+            number(&layout["noise_gain"], "curvature_per_mm_per_pm")
+        );
+        assert_eq!(
+            parsed("worst_scaled_condition_number"),
+            number(layout, "worst_scaled_condition_number")
+        );
+        assert_eq!(
+            parsed("worst_bias_tip_mean_mm"),
+            number(layout, "worst_bias_tip_mean_mm")
+        );
+        assert_eq!(row[column("worst_bias_tip_case")], "s-curve");
+        assert_eq!(
+            parsed("noise_free_tip_mean_mm"),
+            number(case, "noise_free_tip_mean_mm")
+        );
+    }
+}
+
+#[test]
+fn spatial_layouts_run_the_spatial_cases() {
+    let planar = repo("sensors/three-fiber-120.yaml");
+    let spatial = variant(
+        "sensors/three-fiber-120.yaml",
+        "three-fiber-spatial.yaml",
+        &[
+            ("name: three-fiber-120", "name: three-fiber-spatial"),
+            (
+                "kind: planar",
+                "kind: spatial\n  channel_direction_deg: 0.0",
+            ),
+        ],
+    );
+    let needle = repo("sensors/needle-three-fiber.yaml");
+    // The default suite: a spatial layout brings the spatial families in.
+    let report = compare_json(&[&planar, &spatial, &needle, "--steps", "1", "--trials", "2"]);
+    let cases: Vec<&str> = report["settings"]["cases"]
+        .as_array()
+        .expect("cases")
+        .iter()
+        .map(|c| c.as_str().expect("case name"))
+        .collect();
+    let spatial_families = [
+        "bend-direction",
+        "bend-twisting",
+        "helix",
+        "s-curve-3d",
+        "random-smooth-3d",
+    ];
+    assert_eq!(cases.len(), 9 + 5, "{cases:?}");
+    assert_eq!(cases[..2], ["constant", "s-curve"]);
+    assert_eq!(cases[9..], spatial_families);
+    let layouts = report["layouts"].as_array().expect("layouts");
+    assert_eq!(layouts[0]["spatial"], false);
+    assert_eq!(layouts[1]["spatial"], true);
+    for case in layouts[0]["cases"].as_array().expect("cases") {
+        let status = case["status"].as_str().expect("status");
+        if spatial_families.contains(&case["case"].as_str().expect("name")) {
+            // The documented status: a planar layout cannot carry a spatial case.
+            assert!(status.starts_with("cannot carry: "), "{status}");
+            assert!(status.contains("planar"), "{status}");
+            assert!(case["tip_mean_mm"].is_null() && case["noise_free_tip_mean_mm"].is_null());
+        }
+    }
+    for layout in &layouts[1..] {
+        let by_name = |name: &str| {
+            layout["cases"]
+                .as_array()
+                .expect("cases")
+                .iter()
+                .find(|c| c["case"] == name)
+                .unwrap_or_else(|| panic!("no case {name}"))
+                .clone()
+        };
+        for name in ["bend-direction", "helix", "s-curve-3d"] {
+            let case = by_name(name);
+            assert_eq!(case["status"], "ok", "{}: {case}", layout["sensor"]);
+            assert_eq!(case["frames"], 1);
+            assert!(number(&case, "tip_mean_mm").is_finite());
+        }
+    }
+    // The planar layout carries 9 of 14 at most; its bias is over those only.
+    assert!(layouts[0]["cases_carried"].as_u64().expect("count") <= 9);
+
+    // A constant curvature toward ψ = 0°, 90°, 180°, 270° on three nodes: the spatial
+    // engine reconstructs it exactly (constant components through the not-a-knot spline,
+    // an exact rotation per step), so the bias is round-off — in every direction.
+    let exact = compare_json(&[
+        &spatial,
+        "--cases",
+        "bend-direction",
+        "--steps",
+        "4",
+        "--trials",
+        "2",
+    ]);
+    let layout = &exact["layouts"][0];
+    let case = &layout["cases"][0];
+    assert_eq!(case["status"], "ok", "{case}");
+    assert_eq!(case["frames"], 4);
+    assert!(number(case, "noise_free_tip_mean_mm") < 1e-6, "{case}");
+    assert!(number(case, "noise_free_shape_max_mm") < 1e-6, "{case}");
+    // The spatial variant's noise gain is `bragg check`'s.
+    let checked = check_json(&spatial);
+    assert_eq!(
+        number(&layout["noise_gain"], "tip_mm_per_pm"),
+        number(&checked["noise_gain"], "tip_mm_per_pm")
+    );
+    assert_eq!(
+        number(layout, "worst_scaled_condition_number"),
+        node_max(&checked, |n| number(n, "scaled_condition_number"))
+    );
+
+    // A planar-only comparison keeps the planar suite.
+    let planar_only = compare_json(&[&planar, "--steps", "1", "--trials", "2"]);
+    assert_eq!(
+        planar_only["settings"]["cases"]
+            .as_array()
+            .expect("cases")
+            .len(),
+        9
+    );
+    // Asked for explicitly, a spatial case on a planar layout is a per-cell status, not
+    // a usage error.
+    let run = bragg(&["compare", &planar, "--cases", "helix", "--steps", "1"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(
+        run.stdout.contains("| helix | cannot carry: "),
+        "{}",
+        run.stdout
+    );
+}
+
+#[test]
+fn a_temperature_gradient_is_separated_by_three_cores() {
+    let report = compare_json(&[
+        &repo("sensors/reference-cdm.yaml"),
+        &repo("sensors/three-fiber-120.yaml"),
+        "--cases",
+        "constant",
+        "--steps",
+        "1",
+        "--trials",
+        "2",
+        "--temperature-k",
+        "10,-5",
+    ]);
+    let reference = &report["layouts"][0];
+    let three = &report["layouts"][1];
+    // Each node solves for its own K_T·ΔT: a gradient is a different ΔT per node, which a
+    // square 3×3 node matrix still inverts exactly.
+    assert!(number(three, "temperature_gradient_leakage_per_mm_k") < 1e-9);
+    assert!(number(three, "temperature_gradient_tip_mm_per_k") < 1e-9);
+    // Two cores leak in proportion to each node's ΔT; the gradient ΔT·s/L is below ΔT at
+    // every node, so it leaks less than the uniform ΔT, but not nothing.
+    let uniform = number(reference, "temperature_leakage_per_mm_k");
+    let gradient = number(reference, "temperature_gradient_leakage_per_mm_k");
+    assert!(
+        0.0 < gradient && gradient < uniform,
+        "{gradient} vs {uniform}"
+    );
+    let per_dt = reference["temperature_gradient"]
+        .as_array()
+        .expect("per ΔT");
+    assert_eq!(per_dt.len(), 2);
+    assert_eq!(per_dt[1]["temperature_k"], -5.0);
 }

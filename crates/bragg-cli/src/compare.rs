@@ -1416,3 +1416,123 @@ fn plot(path: &Path, report: &Report) -> Result<(), Fatal> {
     root.present().map_err(|e| fail(&e))?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(text: &str) -> Sensor {
+        bragg_model::load(text.as_bytes())
+            .expect("a shipped sensor is valid")
+            .sensor
+    }
+
+    fn case(name: &str, status: &str, tip: Option<f64>, shape: Option<f64>) -> CaseOut {
+        CaseOut {
+            case: name.to_owned(),
+            status: status.to_owned(),
+            frames: 1,
+            trials: 1,
+            shape_mean_mm: None,
+            shape_max_mm: None,
+            tip_mean_mm: None,
+            tip_max_mm: None,
+            tip_noise_std_mm: None,
+            predicted_tip_noise_std_mm: None,
+            strain_percent_of_limit: None,
+            noise_free_tip_mean_mm: tip,
+            noise_free_shape_max_mm: shape,
+        }
+    }
+
+    #[test]
+    fn worst_bias_is_the_largest_over_the_carried_cases() {
+        let cases = [
+            case("constant", "ok", Some(1e-12), Some(3.0)),
+            case("s-curve", "ok", Some(2.0), Some(1.0)),
+            // Not carried: its figures (none here, but never counted) do not compete.
+            case("helix", "cannot carry: planar", Some(50.0), Some(50.0)),
+            case("obstacle-middle", "ok", Some(0.5), Some(2.5)),
+        ];
+        let bias = worst_bias(&cases);
+        assert_eq!(bias.tip, Some((2.0, "s-curve".to_owned())));
+        assert_eq!(bias.shape, Some((3.0, "constant".to_owned())));
+        // Ties keep the first case.
+        let tied = [
+            case("a", "ok", Some(1.0), Some(1.0)),
+            case("b", "ok", Some(1.0), Some(1.0)),
+        ];
+        assert_eq!(worst_bias(&tied).tip, Some((1.0, "a".to_owned())));
+        let none = [case("helix", "cannot carry: planar", None, None)];
+        assert_eq!(worst_bias(&none), WorstBias::default());
+    }
+
+    #[test]
+    fn spatial_layouts_add_the_spatial_families() {
+        assert_eq!(default_cases(false), DEFAULT_CASES);
+        let all = default_cases(true);
+        assert_eq!(all[..DEFAULT_CASES.len()], DEFAULT_CASES);
+        assert_eq!(all[DEFAULT_CASES.len()..], bragg_sim::SPATIAL_SHAPES);
+        // Every default case is a family the simulator knows.
+        assert!(
+            all.iter()
+                .all(|c| bragg_sim::ALL_SHAPES.contains(&c.as_str()))
+        );
+    }
+
+    /// cond of a two-column matrix with unit-normed columns u, v: the singular values are
+    /// √(1 ± |cos θ|), cos θ = u·v, so cond = √((1 + |c|)/(1 − |c|)).
+    fn two_column_condition(a: &[f64], b: &[f64]) -> f64 {
+        let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+        let na = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let nb = b.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let c = (dot / (na * nb)).abs();
+        ((1.0 + c) / (1.0 - c)).sqrt()
+    }
+
+    #[test]
+    fn planar_scaled_condition_is_over_the_in_plane_and_temperature_columns() {
+        for text in [
+            include_str!("../../../sensors/reference-cdm.yaml"),
+            include_str!("../../../sensors/reference-cdm-design.yaml"),
+        ] {
+            let sensor = load(text);
+            for node in &sensor.nodes {
+                let a = &node.system.matrix;
+                assert_eq!((a.nrows(), a.ncols()), (2, 3), "two cores, common mode");
+                // The model's figure over all three columns is infinite (two cores, three
+                // unknowns): not a figure to compare.
+                assert!(node.system.scaled_condition_number.is_infinite());
+                let (sin, cos) = node.twist_offset_rad.sin_cos();
+                let in_plane: Vec<f64> =
+                    (0..2).map(|i| sin * a[(i, 0)] + cos * a[(i, 1)]).collect();
+                let temperature: Vec<f64> = (0..2).map(|i| a[(i, 2)]).collect();
+                let expected = two_column_condition(&in_plane, &temperature);
+                let got = scaled_condition(&sensor, node);
+                assert!(
+                    (got / expected - 1.0).abs() < 1e-9,
+                    "{}: {got} vs closed form {expected}",
+                    node.id
+                );
+                assert!(got >= 1.0);
+            }
+        }
+        // Three cores 120° apart about the neutral axis: orthogonal columns, exactly 1.
+        let three = load(include_str!("../../../sensors/three-fiber-120.yaml"));
+        for node in &three.nodes {
+            assert!((scaled_condition(&three, node) - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn spatial_scaled_condition_is_the_models() {
+        let needle = load(include_str!("../../../sensors/needle-three-fiber.yaml"));
+        assert!(is_spatial(&needle));
+        for node in &needle.nodes {
+            assert_eq!(
+                scaled_condition(&needle, node),
+                node.system.scaled_condition_number
+            );
+        }
+    }
+}
