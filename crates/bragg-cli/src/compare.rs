@@ -6,11 +6,23 @@
 //! the layout itself) and its own engine, so that what differs between the rows is the
 //! layout alone: how many nodes and cores, where, and with which node matrices.
 //!
+//! The default suite is [`DEFAULT_CASES`] (planar families, [`bragg_sim::family`]); when
+//! any layout is spatial it also has the spatial families [`bragg_sim::SPATIAL_SHAPES`]
+//! (`bend-direction`, `bend-twisting`, `helix`, `s-curve-3d`, `random-smooth-3d`,
+//! [`bragg_sim::spatial_family`], simulated by [`bragg_sim::simulate_shape`]). A spatial
+//! layout runs the planar families too (bent in its channel plane); a planar layout
+//! cannot carry a spatial case and says so in that cell (`cannot carry: `…` bends out of
+//! the plane and the layout is planar`), as for any other case it cannot carry. `--cases`
+//! takes any of [`bragg_sim::ALL_SHAPES`].
+//!
 //! Per layout × case (over the case's frames and the noisy trials of each, at the
 //! *first* `--noise-pm` value, the working noise level):
 //!
 //! - shape error mean and max (distance of each true centreline point to the
 //!   reconstructed centreline) and tip error mean and max, mm, as `bragg evaluate`;
+//! - the bias: the same errors of the noise-free frames, `noise_free_tip_mean_mm` (mean
+//!   tip error) and `noise_free_shape_max_mm` (largest shape error), mm — what the layout
+//!   gets wrong with a perfect interrogator;
 //! - the tip's Monte-Carlo spread: per frame the standard deviation of the reconstructed
 //!   tip over the trials (√ of the trace of its population covariance), RMS over the
 //!   frames, mm;
@@ -28,13 +40,39 @@
 //!   `max_curvature_per_mm` (the sensor's curvature at which a core reaches the strain
 //!   limit), and `strain_limit_manipulator_curvature_per_mm`, [`bragg_sim::strain_bound`]
 //!   (the manipulator curvature that does so, with gains, twist and channel offset);
-//! - `worst_condition_number`: the largest node condition number (null when infinite);
+//! - `worst_condition_number`: the largest plain (2-norm) node condition number (null when
+//!   infinite). It is in the units of the columns — mm-scaled bending columns against the
+//!   unitless temperature column — and does not compare designs (the same cores read
+//!   differently with `common_mode` and with `none`);
+//! - `worst_scaled_condition_number`: the largest node condition number of the matrix
+//!   with unit-norm columns (unit free, 1 for orthogonal columns; null when infinite):
+//!   spatial layouts the model's `NodeSystem::scaled_condition_number`; planar layouts
+//!   over the unknowns a planar reconstruction needs, the in-plane curvature (the bending
+//!   columns turned by the node's twist offset, sin φ_t·A₀ + cos φ_t·A₁) and K_T·ΔT — the
+//!   model's figure over all three columns is infinite for every two-core `common_mode`
+//!   node;
+//! - `noise_gain`: the layout's linearised spread for σ = 1 pm on every grating at the
+//!   straight frame (`Engine::noise_gain`, the figure `bragg check` prints):
+//!   `tip_mm_per_pm`, `tip_angle_deg_per_pm`, `max_point_mm_per_pm`; and the worst node's
+//!   (`bragg_model::Node::noise`) `curvature_per_mm_per_pm` (in-plane curvature for planar
+//!   layouts, the curvature vector for spatial ones) and `temperature_k_per_pm` (null when
+//!   no node solves for ΔT). Unit free in the sense that matters: it compares layouts
+//!   whatever their lever arms or temperature model;
+//! - the worst-case bias beside it, so that a layout that is precise but wrong cannot look
+//!   best: `worst_bias_tip_mean_mm` and `worst_bias_shape_max_mm`, the largest
+//!   `noise_free_tip_mean_mm` and `noise_free_shape_max_mm` over the cases the layout
+//!   carries, with their cases (`worst_bias_tip_case`, `worst_bias_shape_case`), and
+//!   `cases_carried` (null figures when it carries none);
 //! - `us_per_frame`: the median wall time of one `Engine::reconstruct` call over every
 //!   frame the suite reconstructed (noise-free and noisy, carried cases or not), µs;
 //! - `temperature_leakage_per_mm_k`: a straight sensor heated by each `--temperature-k`
 //!   ΔT, noise-free; the largest reconstructed node curvature |κ| divided by |ΔT|, the
 //!   largest over the ΔT values, 1/(mm·K); `temperature_tip_mm_per_k` the tip's
 //!   displacement from the straight tip divided by |ΔT|, likewise;
+//!   `temperature_gradient_leakage_per_mm_k` and `temperature_gradient_tip_mm_per_k` the
+//!   same for a linear gradient, `Temperature::Gradient` from 0 K at the sensor tip to ΔT
+//!   at s = L (each node at ΔT·s_j/L), per |ΔT| (every layout: one that does not model
+//!   temperature shows what a gradient costs it);
 //! - `noise_tip_std_mm_per_pm`: at each `--noise-pm` σ > 0 the tip spread above, RMS over
 //!   every frame of every case the layout carries, divided by σ; the largest over the σ
 //!   values (each is also listed under `noise`);
@@ -54,9 +92,18 @@
 //!     { "sensor": "reference-cdm", "file": "sensors/reference-cdm.yaml", "length_mm": 35.0,
 //!       "nodes": 3, "cores": 6,
 //!       "strain_limit_curvature_per_mm": 0.066, "strain_limit_manipulator_curvature_per_mm": 0.058,
-//!       "worst_condition_number": 12.3, "us_per_frame": 4.1, "peak_strain_percent_of_limit": 61.0,
+//!       "spatial": false,
+//!       "worst_condition_number": 12.3, "worst_scaled_condition_number": 1.03,
+//!       "noise_gain": { "tip_mm_per_pm": 0.0027, "tip_angle_deg_per_pm": 0.0059,
+//!                       "max_point_mm_per_pm": 0.0027, "curvature_per_mm_per_pm": 4.3e-6,
+//!                       "temperature_k_per_pm": 0.07 },
+//!       "cases_carried": 9, "worst_bias_tip_mean_mm": 12.1, "worst_bias_tip_case": "obstacle-proximal",
+//!       "worst_bias_shape_max_mm": 26.8, "worst_bias_shape_case": "obstacle-proximal",
+//!       "us_per_frame": 4.1, "peak_strain_percent_of_limit": 61.0,
 //!       "temperature_leakage_per_mm_k": 8.5e-7, "temperature_tip_mm_per_k": 1e-9,
 //!       "temperature": [{ "temperature_k": 10.0, "curvature_per_mm_k": 8.5e-7, "tip_mm_per_k": 1e-9 }],
+//!       "temperature_gradient_leakage_per_mm_k": 4e-7, "temperature_gradient_tip_mm_per_k": 1e-9,
+//!       "temperature_gradient": [{ "temperature_k": 10.0, "curvature_per_mm_k": 4e-7, "tip_mm_per_k": 1e-9 }],
 //!       "noise_tip_std_mm_per_pm": 0.01, "predicted_tip_std_mm_per_pm": 0.01,
 //!       "noise": [{ "noise_pm": 1.0, "frames": 63, "tip_std_mm": 0.01, "tip_std_mm_per_pm": 0.01,
 //!                   "predicted_tip_std_mm": 0.01, "predicted_tip_std_mm_per_pm": 0.01 }],
@@ -64,7 +111,7 @@
 //!         { "case": "constant", "status": "ok", "frames": 7, "trials": 20,
 //!           "shape_mean_mm": …, "shape_max_mm": …, "tip_mean_mm": …, "tip_max_mm": …,
 //!           "tip_noise_std_mm": …, "predicted_tip_noise_std_mm": …,
-//!           "strain_percent_of_limit": … },
+//!           "strain_percent_of_limit": …, "noise_free_tip_mean_mm": …, "noise_free_shape_max_mm": … },
 //!         { "case": "contact-distal", "status": "cannot carry: …", "shape_mean_mm": null, … }
 //!       ] }
 //!   ]
@@ -72,7 +119,14 @@
 //! ```
 //!
 //! Figures that could not be computed are `null`. `--format csv` writes one row per
-//! layout × case with the layout's figures repeated on each of its rows.
+//! layout × case with the layout's figures repeated on each of its rows (the noise gain
+//! as `noise_gain_tip_mm_per_pm`, `noise_gain_tip_angle_deg_per_pm`,
+//! `noise_gain_max_point_mm_per_pm`, `noise_gain_curvature_per_mm_per_pm`,
+//! `noise_gain_temperature_k_per_pm`). The markdown report opens with a **Figures of
+//! merit** table: per layout the cases carried, the worst bias (tip, shape, with the case)
+//! next to the noise gain (tip, worst node curvature) and the worst scaled condition
+//! number; the **Layouts** table shows both condition numbers (`scaled, plain`) and the
+//! uniform and gradient temperature figures.
 
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write as _};
