@@ -141,16 +141,15 @@ const TIP_ANGLE_ABS: f64 = 1e-11;
 const KINKED_POINT_ABS: f64 = 1e-7;
 /// Absolute tolerance of centreline points and the tip of spatial manipulators, mm.
 /// The NumPy side integrates the Bishop frame by Gauss–Legendre collocation to ~1e-12 mm
-/// (checked against the closed-form circle and DOP853, benches/numpy/README.md). This is
-/// what the engine's spatial walk meets today: largest difference 5.9e-5 mm on the needle
-/// fixture (random bends whose direction turns between nodes; constant bends and the
-/// single-direction cantilever agree to 8e-12 mm), second order in the step (2.3e-4 /
-/// 5.9e-5 / 1.5e-5 / 3.7e-6 mm at 166 / 331 / 661 / 1321 samples). The walk is being
-/// made more accurate (target 1e-9 mm): tighten this when that lands.
-const SPATIAL_POINT_ABS: f64 = 1e-4;
+/// (checked against the closed-form circle and DOP853, benches/numpy/README.md); the
+/// engine's sixth-order Magnus walk agrees to 7.7e-12 mm on the needle fixture (random
+/// bends whose direction turns between nodes). The earlier second-order walk differed by
+/// 5.9e-5 mm there (2.3e-4 / 5.9e-5 / 1.5e-5 / 3.7e-6 mm at 166 / 331 / 661 / 1321
+/// samples).
+const SPATIAL_POINT_ABS: f64 = 1e-10;
 /// Absolute tolerance of the tip tangent and tip angle of spatial manipulators, rad;
-/// measured now 3.9e-7 (tangent) and 6.1e-8 (angle), same cause as SPATIAL_POINT_ABS.
-const SPATIAL_TANGENT_ABS: f64 = 1e-6;
+/// measured 2.4e-13 (tangent) and 2.2e-13 (angle).
+const SPATIAL_TANGENT_ABS: f64 = 1e-11;
 
 /// Tolerances of the centreline, the tip and its tangent for one fixture.
 #[derive(Clone, Copy)]

@@ -216,13 +216,12 @@ fn round_trip(sensor: &Sensor, name: &'static str, frames: &[SpatialFrame]) -> F
                 "{name} {}: interpolation error {interpolation:e} above the bound {bound:e}",
                 frame.label
             );
-            // The engine rotates its frame per half-step by the exponential of the integrated
-            // curvature, without the commutator (second Magnus) term: exact for a fixed bend
-            // direction, second order in the step when the direction turns. Measured: up to
-            // ≈ 2.4e-5 mm at the 0.1 mm grid for bend-twisting (Δψ = ±180°); 1e-4 mm is the
-            // honest ceiling for these families at the reference grid.
+            // The engine's sixth-order Magnus walk against this crate's own collocation of
+            // the same parabola: issue 9 asks for 1e-9 mm at the default grid on shapes
+            // whose bend direction turns (the earlier walk, without the commutator terms,
+            // was second order: ≈ 2.4e-5 mm here).
             assert!(
-                quadrature < 1e-4,
+                quadrature < 1e-9,
                 "{name} {}: quadrature {quadrature:e}",
                 frame.label
             );
@@ -237,8 +236,10 @@ fn round_trip(sensor: &Sensor, name: &'static str, frames: &[SpatialFrame]) -> F
 #[test]
 fn engine_quadrature_error_on_a_turning_bend_shrinks_with_the_grid() {
     // A curvature vector that is itself a parabola per component (so the engine's spline
-    // is exact) and turns: what remains is the engine's Bishop-frame quadrature. Record its
-    // size at two grids; assert only that it is small and shrinks.
+    // is exact) and turns: what remains is the engine's Bishop-frame quadrature, against
+    // this crate's order-6 collocation (1e-14 mm). The sixth-order walk is at round-off at
+    // both grids (measured 3.7e-13 mm); the earlier second-order one gave 6.3e-6 and
+    // 1.6e-6 mm.
     let mut errors = Vec::new();
     for samples in [351, 701] {
         let mut sensor = load_spatial(30.0, true);
@@ -263,7 +264,7 @@ fn engine_quadrature_error_on_a_turning_bend_shrinks_with_the_grid() {
         errors[1],
         errors[0] / errors[1]
     );
-    assert!(errors[0] < 1e-4 && errors[1] < errors[0], "{errors:?}");
+    assert!(errors[0] < 1e-9 && errors[1] < 1e-9, "{errors:?}");
 }
 
 #[test]
