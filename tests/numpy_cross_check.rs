@@ -28,6 +28,13 @@ const FRAMES_FIVE: &str = include_str!("fixtures/numpy/frames-five-node.csv");
 const EXPECTED_FIVE: &str = include_str!("fixtures/numpy/expected-five-node.json");
 const FRAMES_NEEDLE: &str = include_str!("fixtures/numpy/frames-needle.csv");
 const EXPECTED_NEEDLE: &str = include_str!("fixtures/numpy/expected-needle.json");
+const MCF4: &str = include_str!("../sensors/mcf-4core-catheter.yaml");
+const MCF7: &str = include_str!("../sensors/mcf-7core-helical.yaml");
+const FRAMES_MCF4: &str = include_str!("fixtures/numpy/frames-mcf4.csv");
+const EXPECTED_MCF4: &str = include_str!("fixtures/numpy/expected-mcf4.json");
+const FRAMES_MCF4_OPTICS: &str = include_str!("fixtures/numpy/frames-mcf4-core-optics.csv");
+const FRAMES_MCF7: &str = include_str!("fixtures/numpy/frames-mcf7-helical.csv");
+const EXPECTED_MCF7: &str = include_str!("fixtures/numpy/expected-mcf7-helical.json");
 
 /// The planar variants: (fixture, base sensor, its frames, text replacements, expected).
 /// The replacements are the ones `VARIANTS` in benches/numpy/pipeline.py applies (the
@@ -98,23 +105,66 @@ const VARIANTS: &[Variant] = &[
     ),
 ];
 
-/// The sensor text with `key: <reference choice>` replaced by `key: value` for each
-/// change, as benches/numpy/pipeline.py's `variant_yaml` does: the reference files'
+/// The spatial multicore variants of sensors/mcf-4core-catheter.yaml: (fixture, its
+/// frames, text replacements, expected), as `MCF_VARIANTS` in benches/numpy/pipeline.py.
+/// `mcf4-core-optics` gives the centre (reference) core its own optics; its K_T changes
+/// what that core reads, so its frames are synthesised with it (their own CSV).
+type SpatialVariant = (
+    &'static str,
+    &'static str,
+    &'static [(&'static str, &'static str)],
+    &'static str,
+);
+const MCF_VARIANTS: &[SpatialVariant] = &[
+    (
+        "mcf4-common-mode",
+        FRAMES_MCF4,
+        &[("reference_temperature", "common_mode")],
+        include_str!("fixtures/numpy/expected-mcf4-common-mode.json"),
+    ),
+    (
+        "mcf4-core-optics",
+        FRAMES_MCF4_OPTICS,
+        &[(
+            "c0_optics",
+            "{ strain_coefficient: 0.8, temperature_coefficient_per_k: 8.1e-6 }",
+        )],
+        include_str!("fixtures/numpy/expected-mcf4-core-optics.json"),
+    ),
+];
+
+/// The sensor text with one text replaced for each change, as benches/numpy/pipeline.py's
+/// `variant_yaml` does; each replaced text must occur exactly once: the reference files'
 /// `interpolation: not_a_knot`, `extrapolation: extend`, `mount: tip_fixed_sliding` and
-/// `temperature_compensation: common_mode`, each of which must occur exactly once.
+/// `temperature_compensation: common_mode` (→ `key: value`), the multicore files'
+/// `temperature_compensation: reference_core` (→ `temperature_compensation: value`), and
+/// `- core: c0` with its newline (→ the same line and `        optics: value`).
 fn variant_yaml(text: &str, changes: &[(&str, &str)]) -> String {
     let mut text = text.to_owned();
     for &(key, value) in changes {
-        let old = match key {
-            "interpolation" => "interpolation: not_a_knot",
-            "extrapolation" => "extrapolation: extend",
-            "mount" => "mount: tip_fixed_sliding",
-            "temperature" => "temperature_compensation: common_mode",
+        let (old, new) = match key {
+            "interpolation" => (
+                "interpolation: not_a_knot",
+                format!("interpolation: {value}"),
+            ),
+            "extrapolation" => ("extrapolation: extend", format!("extrapolation: {value}")),
+            "mount" => ("mount: tip_fixed_sliding", format!("mount: {value}")),
+            "temperature" => (
+                "temperature_compensation: common_mode",
+                format!("temperature_compensation: {value}"),
+            ),
+            "reference_temperature" => (
+                "temperature_compensation: reference_core",
+                format!("temperature_compensation: {value}"),
+            ),
+            "c0_optics" => (
+                "- core: c0\n",
+                format!("- core: c0\n        optics: {value}\n"),
+            ),
             other => panic!("no variant key {other}"),
         };
         assert_eq!(text.matches(old).count(), 1, "{old} occurs once");
-        let field = old.split(':').next().expect("field");
-        text = text.replace(old, &format!("{field}: {value}"));
+        text = text.replace(old, &new);
     }
     text
 }
@@ -432,6 +482,16 @@ fn cross_check(name: &str, yaml: &str, csv: &str, json: &str, tol: ShapeToleranc
                 c2,
                 c1.hypot(c2),
             );
+            // B3 = K_T·ΔT (0 without the temperature column); fixtures written before
+            // the key existed do not carry it
+            if let Some(b3) = want.get("temperature_term").and_then(Value::as_f64) {
+                t.curvature(
+                    "temperature term B3 = K_T·ΔT",
+                    &ctx,
+                    got.temperature_term,
+                    b3,
+                );
+            }
         }
 
         let ctx = format!("{name} / {fname}");
@@ -547,6 +607,36 @@ fn spatial_bonded_needle_agrees_with_numpy() {
 }
 
 #[test]
+fn multicore_catheter_agrees_with_numpy() {
+    assert_agrees(
+        "mcf-4core-catheter",
+        MCF4,
+        FRAMES_MCF4,
+        EXPECTED_MCF4,
+        SPATIAL,
+    );
+}
+
+#[test]
+fn helical_multicore_agrees_with_numpy() {
+    assert_agrees(
+        "mcf-7core-helical",
+        MCF7,
+        FRAMES_MCF7,
+        EXPECTED_MCF7,
+        SPATIAL,
+    );
+}
+
+#[test]
+fn multicore_variants_agree_with_numpy() {
+    for &(name, csv, changes, json) in MCF_VARIANTS {
+        let yaml = variant_yaml(MCF4, changes);
+        assert_agrees(name, &yaml, csv, json, SPATIAL);
+    }
+}
+
+#[test]
 fn planar_variants_agree_with_numpy() {
     let mut failed = Vec::new();
     for &(name, base, csv, changes, json) in VARIANTS {
@@ -596,6 +686,31 @@ fn variants_are_the_ones_numpy_reconstructed() {
         assert_ne!(yaml, base);
         assert!(bragg_model::load(yaml.as_bytes()).is_ok(), "{name}");
     }
+    for &(name, csv, changes, json) in MCF_VARIANTS {
+        let v: Value = serde_json::from_str(json).expect("JSON");
+        let recorded = v["variant"]["changes"]
+            .as_object()
+            .expect("variant changes");
+        assert_eq!(recorded.len(), changes.len(), "{name}");
+        for &(key, value) in changes {
+            assert_eq!(recorded[key].as_str(), Some(value), "{name}: {key}");
+        }
+        assert_eq!(
+            v["sensor"].as_str(),
+            Some("sensors/mcf-4core-catheter.yaml"),
+            "{name}"
+        );
+        let cols: Vec<&str> = v["columns"]
+            .as_array()
+            .expect("columns")
+            .iter()
+            .map(|c| c.as_str().expect("column"))
+            .collect();
+        assert_eq!(parse_csv(csv).columns, cols, "{name}");
+        let yaml = variant_yaml(MCF4, changes);
+        assert_ne!(yaml, MCF4);
+        assert!(bragg_model::load(yaml.as_bytes()).is_ok(), "{name}");
+    }
 }
 
 #[test]
@@ -612,6 +727,12 @@ fn fixtures_name_their_sensor_and_columns() {
             "sensors/needle-three-fiber.yaml",
             FRAMES_NEEDLE,
         ),
+        (
+            EXPECTED_MCF4,
+            "sensors/mcf-4core-catheter.yaml",
+            FRAMES_MCF4,
+        ),
+        (EXPECTED_MCF7, "sensors/mcf-7core-helical.yaml", FRAMES_MCF7),
     ] {
         let v: Value = serde_json::from_str(json).expect("JSON");
         assert_eq!(v["sensor"].as_str(), Some(sensor));

@@ -1,11 +1,14 @@
 """Build the NumPy cross-check fixtures in tests/fixtures/numpy/.
 
 For each sensor, a fixed set of frames is synthesised from the strain law
-(d(lambda)/lambda0 = K_eps * kappa' * (lx cos phi' - lz sin phi') + K_T * dT per core) and
-reconstructed by the independent NumPy pipeline (pipeline.py):
+(d(lambda)/lambda0 = K_eps,k * kappa' * (lx cos phi' - lz sin phi') + K_T,k * dT per core,
+each core with its own optics; temperature-reference cores carry no strain; helical cores
+at their lever arm averaged over the grating, i.e. constant curvature over each grating)
+and reconstructed by the independent NumPy pipeline (pipeline.py):
 
-- frames*.csv: `frame,<fiber>.<node>,...` (grouped by node, fibers within a node), the
-  wavelengths in nm printed with repr (round-trip exact);
+- frames*.csv: `frame,<fiber>.<node>,...` or `<fiber>.<core>.<node>` for multicore fibers
+  (grouped by node, fibers within a node, cores within a fiber), the wavelengths in nm
+  printed with repr (round-trip exact);
 - expected*.json: per frame the per-node quantities, the tip, the tip angle and the
   centreline at every sample.
 
@@ -28,7 +31,7 @@ ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE))
 
 import yaml  # noqa: E402
-from pipeline import VARIANTS, Pipeline, cdm_bend, forward_wavelengths, in_plane_raw, spatial_bend, variant_yaml  # noqa: E402
+from pipeline import MCF_VARIANTS, VARIANTS, Pipeline, cdm_bend, forward_wavelengths, in_plane_raw, spatial_bend, variant_yaml  # noqa: E402
 
 OUT = ROOT / "tests" / "fixtures" / "numpy"
 
@@ -123,6 +126,50 @@ def needle_frames(pipe):
     return frames
 
 
+def mcf_frames(pipe):
+    """Frames for the spatial, bonded multicore catheters (10 nodes over 200 mm, 20 over
+    400 mm): curvatures scaled by 200 mm / L so that the bend angles are alike."""
+    nn = len(pipe.nodes)
+    j = np.arange(nn)
+    sc = 200.0 / pipe.length
+    frames = [
+        ("straight", pipe.lam0.copy()),
+        ("heated +10 K", forward_wavelengths(pipe, 0.0, 0.0, 10.0)),
+    ]
+    # constant curvature vectors (circles) in several directions, with temperature
+    for kap, psi, dt in ((0.004, 0.0, 0.0), (0.003, 37.0, 12.0), (0.006, 90.0, -20.0), (0.0025, 180.0, 5.0), (0.0045, -120.0, 30.0)):
+        kap *= sc
+        v = (kap * math.cos(math.radians(psi)), kap * math.sin(math.radians(psi)))
+        frames.append((f"bend {kap:g}/mm at {psi:+.0f} deg, {dt:+.0f} K", spatial_bend(pipe, v, dt)))
+    # random bends: curvature, direction and temperature different at every node
+    # (deterministic formulas, not a random generator)
+    frames.append(
+        (
+            "random bend A",
+            forward_wavelengths(
+                pipe,
+                sc * (0.0035 + 0.0025 * np.sin(2.3 * j + 0.4)),
+                np.radians(-150.0 + 47.0 * j),
+                6.0 * np.cos(1.7 * j),
+            ),
+        )
+    )
+    frames.append(
+        (
+            "random bend B",
+            forward_wavelengths(
+                pipe,
+                sc * (0.004 + 0.003 * np.cos(3.1 * j + 1.0)),
+                np.radians(170.0 * np.sin(0.9 * j + 0.3)),
+                -4.0 + 9.0 * np.sin(0.7 * j),
+            ),
+        )
+    )
+    # an S shape in space: direction turning by 180 deg from tip to base
+    frames.append(("S shape in space", forward_wavelengths(pipe, sc * 0.004, np.radians(10.0 + 180.0 * j / (nn - 1)), 4.0)))
+    return frames
+
+
 def expected_frame(pipe, index, name, lam):
     r = pipe.reconstruct(lam)
     nodes = []
@@ -147,6 +194,7 @@ def expected_frame(pipe, index, name, lam):
                 "s_prime_mm": float(r["s_prime"][j]),
                 "kappa_cm_per_mm": float(r["kappa_cm"][j]),
                 "cdm_curvature_vector_per_mm": [float(v) for v in r["kappa_cm_vec"][j]],
+                "temperature_term": st["temperature_term"],
             }
         )
     # every node stays on the flexible segment (the engine's slide-off rule is not modelled)
@@ -167,15 +215,17 @@ def expected_frame(pipe, index, name, lam):
     return out
 
 
-def write(sensor_rel, frames_fn, csv_name, json_name, variant=None):
+def write(sensor_rel, frames_fn, csv_name, json_name, variant=None, own_frames=False):
     """Reconstruct frames_fn's frames; write the CSV (unless a variant, which reuses its
-    base sensor's frames) and the expected JSON."""
+    base sensor's frames, or a variant with `own_frames`, whose physics differs: its
+    frames are synthesised with its own optics) and the expected JSON."""
     text = (ROOT / sensor_rel).read_text(encoding="utf-8")
+    all_variants = {**VARIANTS, **MCF_VARIANTS}
     if variant is not None:
-        text = variant_yaml(text, **VARIANTS[variant])
+        text = variant_yaml(text, **all_variants[variant])
     pipe = Pipeline(yaml.safe_load(text))
     frames = frames_fn(pipe)
-    if variant is None:
+    if variant is None or own_frames:
         with open(OUT / csv_name, "w", newline="", encoding="utf-8") as f:
             w = csv.writer(f, lineterminator="\n")
             w.writerow(["frame", *pipe.columns])
@@ -195,7 +245,7 @@ def write(sensor_rel, frames_fn, csv_name, json_name, variant=None):
     doc = {
         "generator": "benches/numpy/make_expected.py (independent NumPy/SciPy pipeline)",
         "sensor": sensor_rel,
-        "variant": None if variant is None else {"name": variant, "changes": VARIANTS[variant]},
+        "variant": None if variant is None else {"name": variant, "changes": all_variants[variant]},
         "spatial": pipe.spatial,
         "frames_csv": csv_name,
         "numpy": np.__version__,
@@ -237,6 +287,19 @@ def main():
         write("sensors/reference-cdm.yaml", reference_frames, "frames.csv", f"expected-{v}.json", variant=v)
     for v in ("natural", "linear-constant"):
         write("sensors/two-fiber-five-node.yaml", five_node_frames, "frames-five-node.csv", f"expected-five-node-{v}.json", variant=v)
+    # multicore fibers: the 4-core catheter (reference core), its variants, the helical 7-core
+    write("sensors/mcf-4core-catheter.yaml", mcf_frames, "frames-mcf4.csv", "expected-mcf4.json")
+    write("sensors/mcf-4core-catheter.yaml", mcf_frames, "frames-mcf4.csv", "expected-mcf4-common-mode.json", variant="mcf4-common-mode")
+    # the centre core's own K_T changes what it reads: frames synthesised with it
+    write(
+        "sensors/mcf-4core-catheter.yaml",
+        mcf_frames,
+        "frames-mcf4-core-optics.csv",
+        "expected-mcf4-core-optics.json",
+        variant="mcf4-core-optics",
+        own_frames=True,
+    )
+    write("sensors/mcf-7core-helical.yaml", mcf_frames, "frames-mcf7-helical.csv", "expected-mcf7-helical.json")
 
 
 if __name__ == "__main__":

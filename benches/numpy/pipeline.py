@@ -88,7 +88,8 @@ def modulus_weighted_centroid(elements):
     by_id = {e["id"]: e for e in elements}
 
     def modulus(e):
-        if e["kind"] in ("solid", "core"):
+        # a multicore fiber counts as one solid circle of its cladding (like a core)
+        if e["kind"] in ("solid", "core", "multicore"):
             return float(e["youngs_modulus_gpa"])
         if e["kind"] == "hole":
             return -modulus(by_id[e["host"]])
@@ -122,6 +123,142 @@ def _parabola_integral_weights(nodes, upper):
     return w
 
 
+def _merge_optics(k_eps, k_t, override):
+    """(K_eps, K_T) with a fiber's or core's `optics` override applied."""
+    if override:
+        k_eps = float(override.get("strain_coefficient", k_eps))
+        k_t = float(override.get("temperature_coefficient_per_k", k_t))
+    return k_eps, k_t
+
+
+def _fiber_channels(fib, nid, by_id, k_eps, k_t):
+    """The channels (one per grating) that fiber `fib` has at node `nid`.
+
+    Single-core fiber: its `core` element; multicore fiber: each entry of `cores` of its
+    `multicore` element that has a grating at the node. Optics: global, overridden by the
+    fiber's `optics`, overridden by the core's. Geometry (for design lever arms): the
+    single core's centre, or the multicore fiber's centre plus the core's offset, with
+    its helix if wound.
+    """
+    fe, ft = _merge_optics(k_eps, k_t, fib.get("optics"))
+    out = []
+    if fib.get("multicore") is not None:
+        elem = by_id[fib["multicore"]]
+        cores = {c["id"]: c for c in elem["cores"]}
+        centre = (float(elem["center"]["x_mm"]), float(elem["center"]["z_mm"]))
+        for fc in fib["cores"]:
+            ce, ct = _merge_optics(fe, ft, fc.get("optics"))
+            core = cores[fc["core"]]
+            if core["kind"] == "polar":
+                r = float(core["radius_mm"])
+                theta0 = math.radians(float(core["angle_deg"]))
+            elif core["kind"] == "cartesian":
+                x, z = float(core["x_mm"]), float(core["z_mm"])
+                r, theta0 = math.hypot(x, z), math.atan2(z, x)
+            else:
+                raise NotImplementedError(f"multicore core kind {core['kind']!r}")
+            helix = core.get("helix")
+            for g in fc["gratings"]:
+                if g["node"] != nid:
+                    continue
+                out.append(
+                    {
+                        "column_prefix": f"{fib['id']}.{fc['core']}",
+                        "arm_key": f"{fib['id']}.{fc['core']}",
+                        "lam0": float(g["reference_wavelength_nm"]),
+                        "length": float(g["length_mm"]),
+                        "k_eps": ce,
+                        "k_t": ct,
+                        "reference": bool(fc.get("temperature_reference", False)),
+                        "centre": centre,
+                        "radius": r,
+                        "theta0": theta0,
+                        "helix": helix,
+                        "polar": core["kind"] == "polar",
+                        "offset": (float(core["x_mm"]), float(core["z_mm"])) if core["kind"] == "cartesian" else None,
+                    }
+                )
+    else:
+        elem = by_id[fib["core"]]
+        for g in fib["gratings"]:
+            if g["node"] != nid:
+                continue
+            out.append(
+                {
+                    "column_prefix": fib["id"],
+                    "arm_key": fib["id"],
+                    "lam0": float(g["reference_wavelength_nm"]),
+                    "length": float(g["length_mm"]),
+                    "k_eps": fe,
+                    "k_t": ft,
+                    "reference": bool(fib.get("temperature_reference", False)),
+                    "centre": (float(elem["center"]["x_mm"]), float(elem["center"]["z_mm"])),
+                    "radius": 0.0,
+                    "theta0": 0.0,
+                    "helix": None,
+                    "polar": True,
+                    "offset": None,
+                }
+            )
+    return out
+
+
+def helix_rate(helix):
+    """d(theta)/ds of a helical core, rad/mm: +2 pi/pitch right-handed, -2 pi/pitch left."""
+    w = 2.0 * math.pi / float(helix["pitch_mm"])
+    return w if helix["handedness"] == "right" else -w
+
+
+def helix_angle(ch, s):
+    """theta(s) = theta0 + phase + rate * s of a helical core (s from the sensor tip)."""
+    h = ch["helix"]
+    return ch["theta0"] + math.radians(float(h.get("phase_deg", 0.0))) + helix_rate(h) * s
+
+
+def _design_lever_arm(ch, s_j, xc, zc):
+    """Design lever arm: core position minus the modulus-weighted centroid.
+
+    A helical core's position is averaged over its grating [s_j - l/2, s_j + l/2]: the
+    mean of r (cos theta(s), sin theta(s)) is sinc(omega l / 2) r (cos theta(s_j),
+    sin theta(s_j)), sinc(u) = sin(u)/u, omega = |d theta/ds|.
+    """
+    cx, cz = ch["centre"]
+    if ch["helix"] is not None:
+        u = 0.5 * abs(helix_rate(ch["helix"])) * ch["length"]
+        sinc = math.sin(u) / u
+        th = helix_angle(ch, s_j)
+        ox, oz = sinc * ch["radius"] * math.cos(th), sinc * ch["radius"] * math.sin(th)
+    elif ch["offset"] is not None:
+        ox, oz = ch["offset"]
+    else:
+        ox, oz = ch["radius"] * math.cos(ch["theta0"]), ch["radius"] * math.sin(ch["theta0"])
+    return (cx + ox - xc, cz + oz - zc)
+
+
+def _node_map(a_mat, reference, compensation):
+    """The linear map M_j with B_j = M_j Lambda_j (step 3).
+
+    common_mode / none: the Moore-Penrose pseudo-inverse of A_j. reference_core: the
+    temperature term from the reference cores R alone, B3 = sum_R w_r L_r / sum_R w_r^2
+    (w their temperature-column entries), and the bending from the other cores O,
+    (B1, B2) = pinv(A_O[:, :2]) (L_O - w_O B3). Written as one 3 x n matrix.
+    """
+    if compensation != "reference_core":
+        return np.linalg.pinv(a_mat)
+    ref = np.flatnonzero(reference)
+    oth = np.flatnonzero(~reference)
+    w_r = a_mat[ref, 2]
+    w_o = a_mat[oth, 2]
+    t_row = w_r / np.dot(w_r, w_r)
+    p = np.linalg.pinv(a_mat[oth, :2])  # (2, |O|)
+    m = np.zeros((3, a_mat.shape[0]))
+    m[2, ref] = t_row
+    m[:2, oth] = p
+    m[:2, ref] = -np.outer(p @ w_o, t_row)
+    return m
+
+
+
 class Pipeline:
     """A compiled sensor: everything that does not depend on the frame."""
 
@@ -142,9 +279,11 @@ class Pipeline:
             raise NotImplementedError(f"strain response {response['kind']!r}")
         self.k_t = float(optics["temperature_coefficient_per_k"])
         comp = optics.get("temperature_compensation", "none")
-        if comp not in ("common_mode", "none"):
+        if comp not in ("common_mode", "none", "reference_core"):
             raise NotImplementedError(f"temperature compensation {comp!r}")
-        self.common_mode = comp == "common_mode"
+        self.compensation = comp
+        # the temperature column is in A_j for common_mode and reference_core
+        self.common_mode = comp != "none"
 
         elements = sensor["cross_section"]["elements"]
         self.centroid = modulus_weighted_centroid(elements)
@@ -178,38 +317,41 @@ class Pipeline:
         lam0 = []
         for node in sensor["nodes"]:
             nid = node["id"]
-            # the cores read at this node: fibers in declaration order
-            channels = []
-            for fib in fibers:
-                for g in fib["gratings"]:
-                    if g["node"] == nid:
-                        channels.append((fib["id"], fib["core"], float(g["reference_wavelength_nm"])))
+            s_j = float(node["arc_position_mm"])
+            # the cores read at this node: fibers in declaration order, a multicore
+            # fiber's cores in its declaration order
+            channels = [ch for fib in fibers for ch in _fiber_channels(fib, nid, by_id, self.k_eps, self.k_t)]
             arms = node["lever_arms"]
             lever = []
             if arms["kind"] == "cross_section":
                 xc, zc = self.centroid
-                for _, core, _ in channels:
-                    c = by_id[core]["center"]
-                    lever.append((float(c["x_mm"]) - xc, float(c["z_mm"]) - zc))
+                for ch in channels:
+                    lever.append(_design_lever_arm(ch, s_j, xc, zc))
             elif arms["kind"] == "cartesian":
                 cart = {c["fiber"]: c for c in arms["cores"]}
-                for fid, _, _ in channels:
-                    lever.append((float(cart[fid]["lever_x_mm"]), float(cart[fid]["lever_z_mm"])))
+                for ch in channels:
+                    c = cart[ch["arm_key"]]
+                    lever.append((float(c["lever_x_mm"]), float(c["lever_z_mm"])))
             elif arms["kind"] == "polar":
                 zc = self.centroid[1]
                 polar = {c["fiber"]: c for c in arms["cores"]}
-                for fid, _, _ in channels:
-                    c = polar[fid]
+                for ch in channels:
+                    c = polar[ch["arm_key"]]
                     r = float(c["radius_mm"])
                     a = math.radians(float(c["angle_deg"]))
                     lever.append((r * math.sin(a), zc + r * math.cos(a)))
             else:
                 raise NotImplementedError(f"lever arms {arms['kind']!r}")
             rows = []
-            for lx, lz in lever:
-                row = [-self.k_eps * lz, self.k_eps * lx]
+            for ch, (lx, lz) in zip(channels, lever):
+                # row k: [-K_eps,k lz, K_eps,k lx, K_T,k / K_T]; a temperature-reference
+                # core sees temperature only: [0, 0, K_T,k / K_T]
+                if ch["reference"]:
+                    row = [0.0, 0.0]
+                else:
+                    row = [-ch["k_eps"] * lz, ch["k_eps"] * lx]
                 if self.common_mode:
-                    row.append(1.0)
+                    row.append(ch["k_t"] / self.k_t)
                 rows.append(row)
             a_mat = np.array(rows, dtype=float)
             fr = node["compensation"]["friction"]
@@ -219,22 +361,26 @@ class Pipeline:
                 c_p = c_n = 1.0
             else:
                 raise NotImplementedError(f"friction {fr['kind']!r}")
+            reference = np.array([ch["reference"] for ch in channels], dtype=bool)
             self.nodes.append(
                 {
                     "id": nid,
-                    "s": float(node["arc_position_mm"]),
+                    "s": s_j,
                     "lever": lever,
+                    "lever_kind": arms["kind"],
+                    "channels": channels,
+                    "reference": reference,
                     "A": a_mat,
-                    "pinv": np.linalg.pinv(a_mat),
+                    "pinv": _node_map(a_mat, reference, comp),
                     "c_p": c_p,
                     "c_n": c_n,
                     "twist": math.radians(float(node["compensation"].get("twist_offset_deg", 0.0))),
                     "cols": list(range(len(self.columns), len(self.columns) + len(channels))),
                 }
             )
-            for fid, _, l0 in channels:
-                self.columns.append(f"{fid}.{nid}")
-                lam0.append(l0)
+            for ch in channels:
+                self.columns.append(f"{ch['column_prefix']}.{nid}")
+                lam0.append(ch["lam0"])
         self.lam0 = np.array(lam0)
         self.s = np.array([n["s"] for n in self.nodes])
         self.grid = self.length * np.arange(self.samples) / (self.samples - 1)
@@ -279,6 +425,8 @@ class Pipeline:
                     "kappa": kappa,
                     "k": k,
                     "out_of_plane": k2,
+                    # B3 = K_T dT (global K_T); 0 without the temperature column
+                    "temperature_term": float(b[2]) if len(b) > 2 else 0.0,
                 }
             )
         return out
@@ -602,7 +750,12 @@ class Pipeline:
 def forward_wavelengths(pipe, kappa_raw, phi_raw, delta_t=0.0):
     """Wavelengths (nm) from the strain law, per node raw curvature and direction.
 
-    d(lambda)/lambda0 = K_eps * kappa' * (lx cos phi' - lz sin phi') + K_T * dT per core.
+    d(lambda)/lambda0 = K_eps,k * kappa' * (lx cos phi' - lz sin phi') + K_T,k * dT per
+    core, each core with its own optics; a temperature-reference core carries no strain.
+    A helical core with design lever arms reads the mean strain over its grating at
+    constant curvature, i.e. at its lever arm averaged over the grating: computed here
+    by 48-point Gauss-Legendre quadrature of the wound position (not the sinc formula the
+    reconstruction uses; `self_check_multicore` compares the two).
     kappa_raw, phi_raw, delta_t: scalars or one value per node.
     """
     nn = len(pipe.nodes)
@@ -611,10 +764,32 @@ def forward_wavelengths(pipe, kappa_raw, phi_raw, delta_t=0.0):
     delta_t = np.broadcast_to(np.asarray(delta_t, dtype=float), (nn,))
     lam = np.empty(len(pipe.columns))
     for j, n in enumerate(pipe.nodes):
-        for col, (lx, lz) in zip(n["cols"], n["lever"]):
-            strain = pipe.k_eps * kappa_raw[j] * (lx * math.cos(phi_raw[j]) - lz * math.sin(phi_raw[j]))
-            lam[col] = pipe.lam0[col] * (1.0 + strain + pipe.k_t * delta_t[j])
+        for col, ch, arm in zip(n["cols"], n["channels"], n["lever"]):
+            if n["lever_kind"] == "cross_section" and ch["helix"] is not None:
+                lx, lz = helix_mean_lever_arm(pipe, ch, n["s"])
+            else:
+                lx, lz = arm
+            if ch["reference"]:
+                strain = 0.0
+            else:
+                strain = ch["k_eps"] * kappa_raw[j] * (lx * math.cos(phi_raw[j]) - lz * math.sin(phi_raw[j]))
+            lam[col] = pipe.lam0[col] * (1.0 + strain + ch["k_t"] * delta_t[j])
     return lam
+
+
+_GL48_X, _GL48_W = np.polynomial.legendre.leggauss(48)
+
+
+def helix_mean_lever_arm(pipe, ch, s_j):
+    """Mean over [s_j - l/2, s_j + l/2] of a helical core's position minus the centroid,
+    by Gauss-Legendre quadrature of the wound position r (cos theta(s), sin theta(s))."""
+    half = 0.5 * ch["length"]
+    s = s_j + half * _GL48_X
+    th = np.array([helix_angle(ch, v) for v in s])
+    mx = 0.5 * float(_GL48_W @ np.cos(th)) * ch["radius"]
+    mz = 0.5 * float(_GL48_W @ np.sin(th)) * ch["radius"]
+    cx, cz = ch["centre"]
+    return (cx + mx - pipe.centroid[0], cz + mz - pipe.centroid[1])
 
 
 def in_plane_raw(pipe, k):
@@ -664,23 +839,38 @@ def spatial_bend(pipe, kcm_vec, delta_t=0.0):
 def variant_yaml(text, **changes):
     """A sensor description changed by text replacement (the fixture variants).
 
-    changes: interpolation=..., extrapolation=..., mount=..., temperature=...; each
-    replaces the reference files' `interpolation: not_a_knot`, `extrapolation: extend`,
-    `mount: tip_fixed_sliding` or `temperature_compensation: common_mode` (which must
-    occur exactly once).
+    changes: interpolation=..., extrapolation=..., mount=..., temperature=...,
+    reference_temperature=..., c0_optics=...; each replaces a text of the base file that
+    must occur exactly once: `interpolation: not_a_knot`, `extrapolation: extend`,
+    `mount: tip_fixed_sliding` or `temperature_compensation: common_mode` (-> `key: value`),
+    `temperature_compensation: reference_core` (-> `temperature_compensation: value`), or
+    `- core: c0` followed by a newline (-> the same line and `        optics: value`, the
+    centre core of the multicore sensors gaining a per-core optics override).
     """
     keys = {
-        "interpolation": "interpolation: not_a_knot",
-        "extrapolation": "extrapolation: extend",
-        "mount": "mount: tip_fixed_sliding",
-        "temperature": "temperature_compensation: common_mode",
+        "interpolation": ("interpolation: not_a_knot", "interpolation: {}"),
+        "extrapolation": ("extrapolation: extend", "extrapolation: {}"),
+        "mount": ("mount: tip_fixed_sliding", "mount: {}"),
+        "temperature": ("temperature_compensation: common_mode", "temperature_compensation: {}"),
+        "reference_temperature": ("temperature_compensation: reference_core", "temperature_compensation: {}"),
+        "c0_optics": ("- core: c0\n", "- core: c0\n        optics: {}\n"),
     }
     for key, value in changes.items():
-        old = keys[key]
+        old, new = keys[key]
         if text.count(old) != 1:
             raise ValueError(f"{old!r} occurs {text.count(old)} times")
-        text = text.replace(old, old.split(":")[0] + ": " + value)
+        text = text.replace(old, new.format(value))
     return text
+
+
+# The variants of the multicore fixtures (sensors/mcf-4core-catheter.yaml): the same
+# frames with common-mode temperature compensation instead of the reference core, and
+# with the centre (reference) core's own optics. Its K_T matters (B3 = K_T dT is read
+# from it); its K_eps enters no row (a reference core's row is [0, 0, K_T,k/K_T]).
+MCF_VARIANTS = {
+    "mcf4-common-mode": {"reference_temperature": "common_mode"},
+    "mcf4-core-optics": {"c0_optics": "{ strain_coefficient: 0.8, temperature_coefficient_per_k: 8.1e-6 }"},
+}
 
 
 # ------------------------------------------------------------------------ self-checks
@@ -917,6 +1107,105 @@ def self_check_extensions(root, verbose=True):
     return worst
 
 
+def self_check_multicore(root, verbose=True):
+    """Self-checks of multicore fibers, reference-core temperature, per-core optics and
+    helical cores, against closed forms and independent evaluations."""
+    import warnings
+
+    from scipy.integrate import IntegrationWarning, quad
+
+    warnings.simplefilter("ignore", IntegrationWarning)  # quad at 1e-17 is the checked side
+    worst = {}
+
+    def note(key, val):
+        worst[key] = max(worst.get(key, 0.0), float(val))
+
+    texts = {
+        "mcf-4core-catheter": (root / "sensors" / "mcf-4core-catheter.yaml").read_text(encoding="utf-8"),
+        "mcf-7core-helical": (root / "sensors" / "mcf-7core-helical.yaml").read_text(encoding="utf-8"),
+        "multicore-reference-core": (root / "tests" / "fixtures" / "valid" / "multicore-reference-core.yaml").read_text(encoding="utf-8"),
+    }
+    sensors = {name: yaml.safe_load(text) for name, text in texts.items()}
+    for vname, changes in MCF_VARIANTS.items():
+        sensors[vname] = yaml.safe_load(variant_yaml(texts["mcf-4core-catheter"], **changes))
+    # a left-handed, phased copy of the helical sensor (by text: every helix)
+    lh = texts["mcf-7core-helical"].replace("handedness: right }", "handedness: left, phase_deg: 25.0 }")
+    assert lh.count("handedness: left, phase_deg: 25.0") == 6
+    sensors["mcf-7core-helical, left-handed, phase 25 deg"] = yaml.safe_load(lh)
+
+    for name, sensor in sensors.items():
+        pipe = Pipeline(sensor)
+        comp = pipe.compensation
+        for n in pipe.nodes:
+            m, a = n["pinv"], n["A"]
+            # the node map is a left inverse of A_j (3 unknowns, >= 3 independent rows)
+            note(f"{comp}: |M A - I|", np.max(np.abs(m @ a - np.eye(3))))
+            if comp == "reference_core":
+                # B3 from the reference cores alone: M has no weight of the others in row 3
+                note("reference_core: row 3 of M on non-reference cores", np.max(np.abs(m[2, ~n["reference"]])))
+        # heated constant bends in several directions: circle and temperature out
+        s = pipe.grid
+        scale = 200.0 / pipe.length
+        for kap, psi_deg, dt in ((0.004, 0.0, 10.0), (0.003, 37.0, 12.0), (0.005, 90.0, -20.0), (0.0025, 180.0, 5.0), (0.0045, -120.0, 30.0)):
+            kap *= scale
+            psi = math.radians(psi_deg)
+            r = pipe.reconstruct(spatial_bend(pipe, (kap * math.cos(psi), kap * math.sin(psi)), dt))
+            u = np.array([math.cos(psi), 0.0, math.sin(psi)])
+            circle = np.outer((1.0 - np.cos(kap * s)) / kap, u) + np.outer(np.sin(kap * s) / kap, [0.0, 1.0, 0.0])
+            p = np.column_stack([r["x"], r["y"], r["z"]])
+            note("multicore: heated constant bend in, circle out (mm)", np.max(np.linalg.norm(p - circle, axis=1)))
+            note("multicore: temperature B3/K_T vs dT (K)", max(abs(st["temperature_term"] / pipe.k_t - dt) for st in r["nodes"]))
+            note("multicore: tip angle vs kappa L (rad)", abs(r["tip_angle"] - kap * pipe.length))
+
+    # sinc mean of a helical core vs numerical means of the wound position
+    rng = np.random.default_rng(97531)
+    for _ in range(40):
+        pitch = rng.uniform(2.0, 40.0)
+        length = rng.uniform(0.5, 12.0)
+        ch = {
+            "helix": {"pitch_mm": pitch, "handedness": str(rng.choice(["right", "left"])), "phase_deg": rng.uniform(-180, 180)},
+            "radius": rng.uniform(0.01, 0.05),
+            "theta0": rng.uniform(-math.pi, math.pi),
+            "centre": (rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)),
+            "length": length,
+            "offset": None,
+        }
+        xc, zc = rng.uniform(-0.05, 0.05, 2)
+        s_j = rng.uniform(5.0, 300.0)
+        sinc = _design_lever_arm(ch, s_j, xc, zc)
+
+        class _P:  # the two attributes helix_mean_lever_arm reads
+            centroid = (xc, zc)
+
+        gl = helix_mean_lever_arm(_P, ch, s_j)
+        qx = quad(lambda v: ch["radius"] * math.cos(helix_angle(ch, v)), s_j - length / 2, s_j + length / 2, epsabs=1e-17, epsrel=1e-14)[0] / length
+        qz = quad(lambda v: ch["radius"] * math.sin(helix_angle(ch, v)), s_j - length / 2, s_j + length / 2, epsabs=1e-17, epsrel=1e-14)[0] / length
+        q = (ch["centre"][0] + qx - xc, ch["centre"][1] + qz - zc)
+        note("helix: sinc mean vs 48-point Gauss-Legendre mean (mm)", math.hypot(sinc[0] - gl[0], sinc[1] - gl[1]))
+        note("helix: sinc mean vs scipy quad mean (mm)", math.hypot(sinc[0] - q[0], sinc[1] - q[1]))
+    # the shipped helical sensor: 5 mm gratings on a 15 mm pitch shrink every outer arm by
+    # sinc(pi/3) = (3 sqrt 3)/(2 pi)
+    hel = Pipeline(sensors["mcf-7core-helical"])
+    want = 0.035 * 3.0 * math.sqrt(3.0) / (2.0 * math.pi)
+    for n in hel.nodes:
+        for ch, (lx, lz) in zip(n["channels"], n["lever"]):
+            if ch["helix"] is not None:
+                note("helix: |lever arm| vs 0.035 sinc(pi/3) (mm)", abs(math.hypot(lx, lz) - want))
+                # the arm points along theta(s_j) = theta0 + 2 pi s_j / 15
+                th = ch["theta0"] + 2.0 * math.pi * n["s"] / 15.0
+                note("helix: lever arm direction vs theta(s_j) (rad)", abs(wrap_pi(math.atan2(lz, lx) - th)))
+
+    # per-core optics: the centre core's K_T sets the temperature column entry
+    opt = Pipeline(sensors["mcf4-core-optics"])
+    for n in opt.nodes:
+        note("core optics: reference row vs [0, 0, 8.1e-6/6.45e-6]", np.max(np.abs(n["A"][0] - [0.0, 0.0, 8.1e-6 / 6.45e-6])))
+
+    if verbose:
+        for key, val in worst.items():
+            print(f"  {key:60s} {val:.3e}")
+    return worst
+
+
 if __name__ == "__main__":
     root = Path(__file__).resolve().parents[2]
     paths = [root / "sensors" / n for n in ("reference-cdm.yaml", "reference-cdm-design.yaml", "two-fiber-five-node.yaml")]
@@ -924,6 +1213,8 @@ if __name__ == "__main__":
     worst = self_check(paths)
     print("self-checks, variants and spatial:")
     worst.update(self_check_extensions(root))
+    print("self-checks, multicore fibers:")
+    worst.update(self_check_multicore(root))
     limits = {
         "GL vs scipy quad: centreline (mm)": 1e-11,
         "GL vs closed-form arc (mm)": 1e-11,
@@ -947,6 +1238,20 @@ if __name__ == "__main__":
         "Bishop walk (Gauss) vs DOP853 5e-14 (mm)": 1e-11,
         "Bishop walk on a planar profile vs planar quadrature (mm)": 1e-12,
         "Bishop walk on a planar profile: |z| (mm)": 0.0,
+        "reference_core: |M A - I|": 1e-13,
+        "common_mode: |M A - I|": 1e-13,
+        "reference_core: row 3 of M on non-reference cores": 0.0,
+        # wavelength round-off again: lever arms of 0.02-0.035 mm give strains ~1e-4, so an
+        # ulp of the wavelength is ~1e-12 of kappa, times kappa L^2/2 = 80-240 mm
+        "multicore: heated constant bend in, circle out (mm)": 2e-9,
+        "multicore: temperature B3/K_T vs dT (K)": 1e-9,
+        "multicore: tip angle vs kappa L (rad)": 1e-11,
+        # arms of 0.01-0.05 mm at angles theta(s) of up to ~1000 rad: round-off of theta
+        "helix: sinc mean vs 48-point Gauss-Legendre mean (mm)": 1e-15,
+        "helix: sinc mean vs scipy quad mean (mm)": 1e-15,
+        "helix: |lever arm| vs 0.035 sinc(pi/3) (mm)": 1e-17,
+        "helix: lever arm direction vs theta(s_j) (rad)": 1e-12,
+        "core optics: reference row vs [0, 0, 8.1e-6/6.45e-6]": 0.0,
     }
     limits.update({k: 1e-13 for k in worst if k.startswith("profile integral vs quad")})
     bad = [k for k, lim in limits.items() if worst.get(k, 0.0) > lim]
