@@ -195,8 +195,11 @@ const KINKED_POINT_ABS: f64 = 1e-7;
 /// what the engine's spatial walk meets today: largest difference 5.9e-5 mm on the needle
 /// fixture (random bends whose direction turns between nodes; constant bends and the
 /// single-direction cantilever agree to 8e-12 mm), second order in the step (2.3e-4 /
-/// 5.9e-5 / 1.5e-5 / 3.7e-6 mm at 166 / 331 / 661 / 1321 samples). The walk is being
-/// made more accurate (target 1e-9 mm): tighten this when that lands.
+/// 5.9e-5 / 1.5e-5 / 3.7e-6 mm at 166 / 331 / 661 / 1321 samples). The multicore
+/// catheters (reference-core temperature, helical cores) meet it too: 5.5e-6 mm (4-core
+/// and its variants) and 3.7e-6 mm (helical 7-core), again only on frames whose direction
+/// turns between nodes and again h². The walk is being made more accurate (target
+/// 1e-9 mm): tighten this when that lands.
 const SPATIAL_POINT_ABS: f64 = 1e-4;
 /// Absolute tolerance of the tip tangent and tip angle of spatial manipulators, rad;
 /// measured now 3.9e-7 (tangent) and 6.1e-8 (angle), same cause as SPATIAL_POINT_ABS.

@@ -8,13 +8,20 @@ Supported description features (what reference-cdm.yaml, reference-cdm-design.ya
 two-fiber-five-node.yaml use):
 
 - optics: photo_elastic strain response, temperature_compensation common_mode | none;
-- cross_section: circles (solid | hole | core); the neutral axis is the modulus-weighted
-  centroid, a hole subtracting its host's modulus;
-- lever arms: polar (calibrated form: lx = r sin a, lz = z_c + r cos a) and
-  cross_section (core centre minus the modulus-weighted centroid);
+- cross_section: circles (solid | hole | core | multicore, the last counted as one solid
+  circle of its cladding); the neutral axis is the modulus-weighted centroid, a hole
+  subtracting its host's modulus;
+- fibers: single-core, or multicore (`multicore:` element, `cores:` with gratings;
+  columns `<fiber>.<core>.<node>`), optics overridden per fiber and per core,
+  `temperature_reference` cores (rows [0, 0, K_T,k/K_T]);
+- optics: temperature_compensation common_mode | none | reference_core;
+- lever arms: polar (calibrated form: lx = r sin a, lz = z_c + r cos a), cartesian and
+  cross_section (core centre minus the modulus-weighted centroid; a helical core's
+  position averaged over its grating, sinc(omega l/2) r (cos theta(s_j), sin theta(s_j)));
 - friction: per_sign | none; twist offsets;
-- manipulator: planar, mount tip_fixed_sliding;
-- reconstruction: not_a_knot interpolation, extend extrapolation, any sample count.
+- manipulator: planar | spatial, mount tip_fixed_sliding | bonded;
+- reconstruction: not_a_knot | natural | linear interpolation, extend | constant
+  extrapolation, any sample count.
 
 Entry points:
 
