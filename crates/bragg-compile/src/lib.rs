@@ -51,6 +51,10 @@ pub struct NodePlan {
     pub unknowns: usize,
     /// A_j⁺, `unknowns` rows × `columns.len()` columns, row-major.
     pub pseudo_inverse: Vec<f64>,
+    /// With `reference_grating` compensation: the solve map's part on the plan's
+    /// reference columns, `unknowns` rows × `Plan::reference_columns.len()`, row-major
+    /// (empty otherwise): B = A⁺·Λ_node + R·Λ_ref.
+    pub reference_map: Vec<f64>,
     /// Friction gain for cos φ ≥ 0 (eq. 12).
     pub gain_positive: f64,
     /// Friction gain for cos φ < 0.
@@ -126,6 +130,9 @@ pub struct Plan {
     pub column_temperature_weight: Vec<f64>,
     /// Per column: a temperature-reference core (strain-free, no bending terms).
     pub column_temperature_only: Vec<bool>,
+    /// The columns of the strain-free reference gratings (after every node's), empty
+    /// unless the compensation is `reference_grating`.
+    pub reference_columns: Range<usize>,
     /// Strain limit (fraction).
     pub strain_limit: f64,
     /// The sensor curvature at which the first core of any node reaches the strain limit,
@@ -261,7 +268,17 @@ pub fn compile(sensor: &Sensor) -> Plan {
                 pseudo_inverse.push(pinv[(r, c)]);
             }
         }
+        let reference_map = node.reference_map.as_ref().map_or_else(Vec::new, |r| {
+            let mut flat = Vec::with_capacity(r.nrows() * r.ncols());
+            for row in 0..r.nrows() {
+                for c in 0..r.ncols() {
+                    flat.push(r[(row, c)]);
+                }
+            }
+            flat
+        });
         nodes.push(NodePlan {
+            reference_map,
             id: node.id.clone(),
             arc_position_mm: node.arc_position_mm,
             columns: start..columns.len(),
@@ -274,6 +291,15 @@ pub fn compile(sensor: &Sensor) -> Plan {
             twist_sin: node.twist_offset_rad.sin(),
         });
     }
+    let reference_start = columns.len();
+    for r in &sensor.reference_gratings {
+        columns.push(format!("{}.{}", sensor.fibers[r.fiber].id, r.id));
+        reference_nm.push(r.reference_wavelength_nm);
+        column_strain_coefficient.push(sensor.optics.strain_coefficient);
+        column_temperature_weight.push(r.temperature_weight);
+        column_temperature_only.push(true);
+    }
+    let reference_columns = reference_start..columns.len();
     let interpolation = match sensor.reconstruction.interpolation {
         Interpolation::NotAKnot => SplineKind::NotAKnot,
         Interpolation::Natural => SplineKind::Natural,
@@ -319,6 +345,7 @@ pub fn compile(sensor: &Sensor) -> Plan {
         column_strain_coefficient,
         column_temperature_weight,
         column_temperature_only,
+        reference_columns,
         strain_limit: sensor.optics.strain_limit,
         curvature_limit_per_mm: sensor
             .nodes

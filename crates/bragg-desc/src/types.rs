@@ -113,6 +113,27 @@ pub enum TemperatureCompensation {
     /// multicore fiber, or a fiber loose in its lumen), and subtracted from the others
     /// before their bending terms are solved for.
     ReferenceCore,
+    /// The temperature term of every active area is read from the fibers'
+    /// `reference_gratings` (strain-free gratings anywhere along a fiber, such as in the
+    /// handle, outside the flexible length), assumed to see the same ΔT.
+    ReferenceGrating,
+}
+
+/// A strain-free grating used as a temperature reference (`reference_grating`
+/// compensation): packaged loose or placed where the fiber does not bend.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceGrating {
+    /// Id, unique within its fiber; its column is `<fiber id>.<id>` (or
+    /// `<fiber id>.<core id>.<id>`).
+    pub id: String,
+    /// Where it sits along the fiber from the sensor's distal tip, in mm; it may lie
+    /// beyond the sensor and the flexible length (in the handle).
+    pub arc_position_mm: f64,
+    /// Nominal Bragg wavelength at the reference temperature, in nm.
+    pub reference_wavelength_nm: f64,
+    /// Grating length, in mm.
+    pub length_mm: f64,
 }
 
 /// The cross-section: a list of circular elements, the truth from which the neutral axis,
@@ -319,6 +340,9 @@ pub struct FiberCore {
     pub optics: Option<OpticsOverride>,
     /// The gratings written in this core, one per node it covers.
     pub gratings: Vec<Grating>,
+    /// Strain-free temperature-reference gratings in this core.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reference_gratings: Vec<ReferenceGrating>,
 }
 
 /// An optical fiber: a single-core fiber (`core` and `gratings`) or a multicore fiber
@@ -348,6 +372,9 @@ pub struct Fiber {
     /// Multicore fiber: its cores with their gratings.
     #[serde(default)]
     pub cores: Vec<FiberCore>,
+    /// Single-core fiber: strain-free temperature-reference gratings in it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reference_gratings: Vec<ReferenceGrating>,
 }
 
 /// One grating (FBG) of a fiber.

@@ -181,8 +181,29 @@ impl Engine {
                     .map(|(p, l)| p * l)
                     .sum()
             };
-            let (b1, b2) = (row(0), row(1));
-            let b3 = if node.unknowns == 3 { row(2) } else { 0.0 };
+            // `reference_grating`: the reference gratings' part of the solve map.
+            let refs = &self.ratio[plan.reference_columns.clone()];
+            let reference = |r: usize| -> f64 {
+                if refs.is_empty() {
+                    return 0.0;
+                }
+                let n = refs.len();
+                node.reference_map[r * n..(r + 1) * n]
+                    .iter()
+                    .zip(refs)
+                    .map(|(p, l)| p * l)
+                    .sum()
+            };
+            let (b1, b2) = if refs.is_empty() {
+                (row(0), row(1))
+            } else {
+                (row(0) + reference(0), row(1) + reference(1))
+            };
+            let b3 = match (node.unknowns, refs.is_empty()) {
+                (3, true) => row(2),
+                (3, false) => row(2) + reference(2),
+                _ => 0.0,
+            };
             // √(B1² + B2²): hypot without its overflow guard, which curvatures never need.
             let raw_curvature = (b1 * b1 + b2 * b2).sqrt();
             let raw_direction = b1.atan2(b2);

@@ -338,10 +338,21 @@ impl<const N: usize> Work<N> {
         for (j, node) in plan.nodes.iter().enumerate() {
             let ratio = &self.ratio[node.columns.clone()];
             let m = ratio.len();
+            let refs = &self.ratio[plan.reference_columns.clone()];
+            let n_ref = refs.len();
             let row = |r: usize| -> Dual<N> {
                 let mut sum = Dual::<N>::constant(0.0);
                 for (p, l) in node.pseudo_inverse[r * m..(r + 1) * m].iter().zip(ratio) {
                     sum += *p * *l;
+                }
+                // `reference_grating`: the reference columns' part of the solve map.
+                if n_ref > 0 {
+                    for (p, l) in node.reference_map[r * n_ref..(r + 1) * n_ref]
+                        .iter()
+                        .zip(refs)
+                    {
+                        sum += *p * *l;
+                    }
                 }
                 sum
             };
@@ -363,6 +374,13 @@ impl<const N: usize> Work<N> {
                         let d = (node.pseudo_inverse[m + i] * node.twist_cos
                             + node.pseudo_inverse[i] * node.twist_sin)
                             / reference_nm[c0 + i];
+                        var += d * d;
+                    }
+                    let r0 = plan.reference_columns.start;
+                    for i in 0..n_ref {
+                        let d = (node.reference_map[n_ref + i] * node.twist_cos
+                            + node.reference_map[i] * node.twist_sin)
+                            / reference_nm[r0 + i];
                         var += d * d;
                     }
                     let s = sigma_nm * var.sqrt();

@@ -114,6 +114,47 @@ pub fn reference_core_solve(matrix: &DMat, temperature_only: &[bool]) -> Option<
     Some(map)
 }
 
+/// The solve map of `reference_grating` compensation: the node's own part M (3 × m) and
+/// the part R (3 × refs) on the reference gratings' columns, with B = M·Λ + R·Λ_ref:
+/// B3 = Σ_r w_r Λ_r / Σ_r w_r² over the reference gratings (weights `reference_weights`),
+/// then (B1, B2) = P·(Λ_o − w_o·B3) from the node's rows that bend (P the pseudo-inverse
+/// of their bending columns; temperature-only rows take no part). `None` without
+/// references or bending rows.
+pub fn reference_grating_solve(
+    matrix: &DMat,
+    temperature_only: &[bool],
+    reference_weights: &[f64],
+) -> Option<(DMat, DMat)> {
+    let m = matrix.nrows();
+    let others: Vec<usize> = (0..m).filter(|&i| !temperature_only[i]).collect();
+    let norm: f64 = reference_weights.iter().map(|w| w * w).sum();
+    if others.is_empty() || reference_weights.is_empty() || !(norm > 0.0) || matrix.ncols() != 3 {
+        return None;
+    }
+    let bending = DMat::from_fn(others.len(), 2, |i, j| matrix[(others[i], j)]);
+    let p = analyse(bending)?.pseudo_inverse;
+    let mut map = DMat::zeros(3, m);
+    for (i, &o) in others.iter().enumerate() {
+        for row in 0..2 {
+            map[(row, o)] = p[(row, i)];
+        }
+    }
+    let mut reference = DMat::zeros(3, reference_weights.len());
+    for (r, &w) in reference_weights.iter().enumerate() {
+        let t = w / norm;
+        reference[(2, r)] = t;
+        for row in 0..2 {
+            let pw: f64 = others
+                .iter()
+                .enumerate()
+                .map(|(i, &o)| p[(row, i)] * matrix[(o, 2)])
+                .sum();
+            reference[(row, r)] = -pw * t;
+        }
+    }
+    Some((map, reference))
+}
+
 /// Singular values, rank, condition number and pseudo-inverse of `matrix`.
 ///
 /// Returns `None` only if the SVD does not converge (non-finite entries).

@@ -28,6 +28,28 @@ pub struct Sensor {
     pub manipulator: Manipulator,
     /// Reconstruction choices.
     pub reconstruction: Reconstruction,
+    /// Strain-free temperature-reference gratings (`reference_grating` compensation), in
+    /// fiber order; their columns follow the nodes' in a frame.
+    pub reference_gratings: Vec<ReferenceGrating>,
+}
+
+/// A strain-free grating that reads temperature only.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceGrating {
+    /// Its id within its fiber.
+    pub id: String,
+    /// Index into [`Sensor::fibers`] (the core it is written in).
+    pub fiber: usize,
+    /// Position along the fiber from the sensor tip, mm (may lie beyond the sensor).
+    pub arc_position_mm: f64,
+    /// λ₀, nm.
+    pub reference_wavelength_nm: f64,
+    /// Grating length, mm.
+    pub length_mm: f64,
+    /// K_T of its core, 1/K.
+    pub temperature_coefficient_per_k: f64,
+    /// Its entry in the temperature column, K_T,core / K_T.
+    pub temperature_weight: f64,
 }
 
 /// Temperature handling (eq. 8).
@@ -40,6 +62,8 @@ pub enum TemperatureModel {
     /// The same column, but the term is read from the node's temperature-reference cores
     /// alone and subtracted from the others before their bending terms are solved for.
     ReferenceCore,
+    /// The same column, read from the sensor's strain-free reference gratings.
+    ReferenceGrating,
 }
 
 impl TemperatureModel {
@@ -200,6 +224,9 @@ pub struct Node {
     pub twist_offset_rad: f64,
     /// The node matrix A_j and its analysis.
     pub system: NodeSystem,
+    /// With `reference_grating` compensation, the solve map's part on the reference
+    /// gratings' columns (unknowns × reference gratings): B = M·Λ_node + R·Λ_ref.
+    pub reference_map: Option<DMat>,
     /// Largest curvature (1/mm) before any core here reaches the strain limit: in the
     /// bending plane for planar manipulators, in the worst direction for spatial ones.
     pub max_curvature_per_mm: f64,

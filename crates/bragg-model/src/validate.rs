@@ -12,7 +12,9 @@ use bragg_desc::Diagnostic;
 use crate::math::{
     GEOMETRY_TOLERANCE_MM, ILL_CONDITIONED, ILL_CONDITIONED_SCALED, N_PER_MM2_PER_GPA, Vec2,
 };
-use crate::node_matrix::{CoreRow, analyse, node_matrix_rows, reference_core_solve};
+use crate::node_matrix::{
+    CoreRow, analyse, node_matrix_rows, reference_core_solve, reference_grating_solve,
+};
 use crate::section::{self, ElementRole, SectionElement};
 use crate::sensor::*;
 
@@ -132,10 +134,12 @@ impl Validator {
         let flat = flatten(d);
         let fibers = self.fibers(d, &flat, &node_ids, optics.as_ref());
         self.grating_layout(d, &flat);
+        let reference_gratings = self.reference_gratings(d, &flat, &fibers, optics.as_ref());
         let nodes = self.nodes(
             d,
             &flat,
             &fibers,
+            reference_gratings.as_deref(),
             optics.as_ref(),
             section.as_ref(),
             sensor_length,
@@ -163,6 +167,7 @@ impl Validator {
             nodes: nodes?,
             manipulator: manipulator?,
             reconstruction: reconstruction?,
+            reference_gratings: reference_gratings?,
         })
     }
 
@@ -208,6 +213,7 @@ impl Validator {
             desc::TemperatureCompensation::None => TemperatureModel::None,
             desc::TemperatureCompensation::CommonMode => TemperatureModel::CommonMode,
             desc::TemperatureCompensation::ReferenceCore => TemperatureModel::ReferenceCore,
+            desc::TemperatureCompensation::ReferenceGrating => TemperatureModel::ReferenceGrating,
         };
         Some(Optics {
             strain_coefficient: k?,
@@ -826,6 +832,7 @@ impl Validator {
         d: &desc::SensorDescription,
         flat: &[Flat<'_>],
         fibers: &[Option<Fiber>],
+        reference_gratings: Option<&[ReferenceGrating]>,
         optics: Option<&Optics>,
         section: Option<&Section>,
         sensor_length: Option<f64>,
@@ -1000,8 +1007,11 @@ impl Validator {
                     let bending_rows: Vec<CoreRow> = cr
                         .iter()
                         .filter(|r| {
-                            !(o.temperature == TemperatureModel::ReferenceCore
-                                && r.temperature_only)
+                            !(matches!(
+                                o.temperature,
+                                TemperatureModel::ReferenceCore
+                                    | TemperatureModel::ReferenceGrating
+                            ) && r.temperature_only)
                         })
                         .copied()
                         .collect();
@@ -1031,7 +1041,11 @@ impl Validator {
                             );
                             None
                         }
-                        Some(sys) if spatial && sys.rank < sys.matrix.ncols() => {
+                        Some(sys)
+                            if spatial
+                                && sys.rank < sys.matrix.ncols()
+                                && o.temperature != TemperatureModel::ReferenceGrating =>
+                        {
                             // A spatial node solves for every unknown: the whole curvature
                             // vector and, where modelled, the temperature term.
                             let combos: Vec<String> = sys
@@ -1104,6 +1118,23 @@ impl Validator {
                 }
                 (system, _, _) => system,
             };
+            // `reference_grating`: the temperature from the sensor's reference gratings.
+            let (system, reference_map) = match (system, optics, &core_rows, reference_gratings) {
+                (Some(mut sys), Some(o), Some(cr), Some(refs))
+                    if o.temperature == TemperatureModel::ReferenceGrating =>
+                {
+                    let only: Vec<bool> = cr.iter().map(|r| r.temperature_only).collect();
+                    let weights: Vec<f64> = refs.iter().map(|r| r.temperature_weight).collect();
+                    match reference_grating_solve(&sys.matrix, &only, &weights) {
+                        Some((map, reference)) => {
+                            sys.pseudo_inverse = map;
+                            (Some(sys), Some(reference))
+                        }
+                        None => (None, None),
+                    }
+                }
+                (system, _, _, _) => (system, None),
+            };
             let (Some((arms, form)), Some(friction), Some(twist), Some(system), Some(o), true) =
                 (arms, friction, twist, system, optics, s_ok)
             else {
@@ -1168,6 +1199,7 @@ impl Validator {
                 friction,
                 twist_offset_rad: twist.to_radians(),
                 system,
+                reference_map,
                 max_curvature_per_mm: max_curvature,
                 noise,
             }));
@@ -1182,6 +1214,138 @@ impl Validator {
             self.extrapolation_warnings(&nodes, m, r.extrapolation);
         }
         Some(nodes)
+    }
+
+    /// The strain-free reference gratings: valid values, unique ids per fiber, apart from
+    /// the fiber's other gratings (place and wavelength), and used exactly when the
+    /// compensation is `reference_grating`.
+    fn reference_gratings(
+        &mut self,
+        d: &desc::SensorDescription,
+        flat: &[Flat<'_>],
+        fibers: &[Option<Fiber>],
+        optics: Option<&Optics>,
+    ) -> Option<Vec<ReferenceGrating>> {
+        let arcs: HashMap<&str, f64> = d
+            .nodes
+            .iter()
+            .map(|n| (n.id.as_str(), n.arc_position_mm))
+            .collect();
+        let spacing = d.optics.min_peak_spacing_nm;
+        let mut out = Vec::new();
+        let mut ok = true;
+        let mut first_path = None;
+        for (k, f) in flat.iter().enumerate() {
+            let mut ids: HashMap<&str, usize> = HashMap::new();
+            for (i, r) in f.reference_gratings.iter().enumerate() {
+                let path = format!("{}.reference_gratings[{i}]", f.path);
+                first_path.get_or_insert_with(|| path.clone());
+                if r.id.trim().is_empty() {
+                    self.error(format!("{path}.id"), "id must not be empty", "");
+                    ok = false;
+                } else if let Some(&j) = ids.get(r.id.as_str()) {
+                    self.error(
+                        format!("{path}.id"),
+                        format!("duplicate id `{}` (also reference_gratings[{j}])", r.id),
+                        "",
+                    );
+                    ok = false;
+                } else if f.gratings.iter().any(|g| g.node == r.id) {
+                    self.error(
+                        format!("{path}.id"),
+                        format!(
+                            "reference grating `{}` has a node's id: their columns would clash",
+                            r.id
+                        ),
+                        "give reference gratings ids of their own (`t1`, `handle`)",
+                    );
+                    ok = false;
+                } else {
+                    ids.insert(&r.id, i);
+                }
+                let s = r.arc_position_mm;
+                if !(s.is_finite() && s >= 0.0) {
+                    self.error(
+                        format!("{path}.arc_position_mm"),
+                        format!("the arc position must be a finite number ≥ 0, got {s}"),
+                        "measured along the fiber from the sensor's distal tip; it may lie beyond the flexible length",
+                    );
+                    ok = false;
+                }
+                ok &= self
+                    .positive(
+                        &format!("{path}.reference_wavelength_nm"),
+                        "the reference wavelength",
+                        r.reference_wavelength_nm,
+                    )
+                    .is_some();
+                ok &= self
+                    .positive(
+                        &format!("{path}.length_mm"),
+                        "the grating length",
+                        r.length_mm,
+                    )
+                    .is_some();
+                // Apart from the fiber's node gratings, in place and in wavelength.
+                for g in f.gratings {
+                    let Some(&gs) = arcs.get(g.node.as_str()) else {
+                        continue;
+                    };
+                    let gap = (gs - s).abs() - 0.5 * (g.length_mm + r.length_mm);
+                    if gap < -GEOMETRY_TOLERANCE_MM {
+                        self.error(
+                            path.clone(),
+                            format!("reference grating `{}` at {s} mm overlaps the grating at node `{}` ({gs} mm) of fiber `{}`", r.id, g.node, f.id),
+                            "a fiber cannot hold two gratings at the same place",
+                        );
+                        ok = false;
+                    }
+                    if (g.reference_wavelength_nm - r.reference_wavelength_nm).abs() < spacing {
+                        self.error(
+                            format!("{path}.reference_wavelength_nm"),
+                            format!("reference grating `{}` at {} nm is closer than {spacing} nm to the grating at node `{}` ({} nm) of fiber `{}`", r.id, r.reference_wavelength_nm, g.node, g.reference_wavelength_nm, f.id),
+                            "give every grating of one fiber its own wavelength band",
+                        );
+                        ok = false;
+                    }
+                }
+                if let (Some(fiber), Some(o)) = (fibers[k].as_ref(), optics) {
+                    out.push(ReferenceGrating {
+                        id: r.id.clone(),
+                        fiber: k,
+                        arc_position_mm: s,
+                        reference_wavelength_nm: r.reference_wavelength_nm,
+                        length_mm: r.length_mm,
+                        temperature_coefficient_per_k: fiber.temperature_coefficient_per_k,
+                        temperature_weight: if o.temperature_coefficient_per_k == 0.0 {
+                            1.0
+                        } else {
+                            fiber.temperature_coefficient_per_k / o.temperature_coefficient_per_k
+                        },
+                    });
+                }
+            }
+        }
+        match (optics.map(|o| o.temperature), first_path) {
+            (Some(TemperatureModel::ReferenceGrating), None) => {
+                self.error(
+                    "optics.temperature_compensation",
+                    "`reference_grating` compensation, but no fiber has `reference_gratings`",
+                    "add a strain-free grating to a fiber: `reference_gratings: [{ id: t1, arc_position_mm: …, reference_wavelength_nm: …, length_mm: … }]`",
+                );
+                ok = false;
+            }
+            (Some(t), Some(path)) if t != TemperatureModel::ReferenceGrating => {
+                self.error(
+                    path,
+                    "reference gratings are described but `temperature_compensation` is not `reference_grating`",
+                    "set `optics.temperature_compensation: reference_grating`, or remove the reference gratings",
+                );
+                ok = false;
+            }
+            _ => {}
+        }
+        ok.then_some(out)
     }
 
     /// Within one fiber, gratings must not overlap along it, and their reference
@@ -1747,6 +1911,7 @@ struct Flat<'a> {
     fiber: usize,
     core: usize,
     gratings: &'a [desc::Grating],
+    reference_gratings: &'a [desc::ReferenceGrating],
     temperature_reference: bool,
     /// The fiber's override, with the core's on top.
     optics: desc::OpticsOverride,
@@ -1772,6 +1937,7 @@ fn flatten(d: &desc::SensorDescription) -> Vec<Flat<'_>> {
                     fiber: i,
                     core: k,
                     gratings: &c.gratings,
+                    reference_gratings: &c.reference_gratings,
                     temperature_reference: c.temperature_reference,
                     optics: desc::OpticsOverride {
                         strain_coefficient: core_optics
@@ -1791,6 +1957,7 @@ fn flatten(d: &desc::SensorDescription) -> Vec<Flat<'_>> {
                 fiber: i,
                 core: 0,
                 gratings: &f.gratings,
+                reference_gratings: &f.reference_gratings,
                 temperature_reference: f.temperature_reference,
                 optics: fiber_optics,
             });

@@ -220,6 +220,12 @@ pub fn columns(sensor: &Sensor) -> Vec<String> {
                 .iter()
                 .map(move |core| format!("{}.{}", sensor.fibers[core.fiber].id, node.id))
         })
+        .chain(
+            sensor
+                .reference_gratings
+                .iter()
+                .map(|r| format!("{}.{}", sensor.fibers[r.fiber].id, r.id)),
+        )
         .collect()
 }
 
@@ -230,7 +236,30 @@ pub fn straight_reference(sensor: &Sensor) -> Vec<f64> {
         .nodes
         .iter()
         .flat_map(|n| n.cores.iter().map(|c| c.reference_wavelength_nm))
+        .chain(
+            sensor
+                .reference_gratings
+                .iter()
+                .map(|r| r.reference_wavelength_nm),
+        )
         .collect()
+}
+
+/// The wavelengths of the strain-free reference gratings (after the nodes' columns):
+/// λ₀·(1 + K_T·ΔT) with ΔT where each sits — the uniform value, the gradient at its arc
+/// position (continued past the flexible length), or, for per-node values, that of the
+/// most proximal node.
+fn reference_wavelengths(sensor: &Sensor, temperature: &Temperature, out: &mut Vec<f64>) {
+    for r in &sensor.reference_gratings {
+        let dt = match temperature {
+            Temperature::Uniform(t) => *t,
+            Temperature::PerNode(values) => values.last().copied().unwrap_or(0.0),
+            &Temperature::Gradient { tip_k, base_k } => {
+                tip_k + (base_k - tip_k) * r.arc_position_mm / sensor.manipulator.flexible_length_mm
+            }
+        };
+        out.push(r.reference_wavelength_nm * (1.0 + r.temperature_coefficient_per_k * dt));
+    }
 }
 
 /// The direction φ_c of the bending plane in the sensor frame.
@@ -610,6 +639,7 @@ pub fn simulate(
             temperature_k: dt,
         });
     }
+    reference_wavelengths(sensor, &options.temperature, &mut wavelengths);
     let curve = profile.centerline(
         sensor.manipulator.flexible_length_mm,
         sensor.reconstruction.samples,
@@ -702,6 +732,7 @@ pub fn simulate_spatial(
             temperature_k: dt,
         });
     }
+    reference_wavelengths(sensor, &options.temperature, &mut wavelengths);
     let curve = profile.centerline(
         sensor.manipulator.flexible_length_mm,
         sensor.reconstruction.samples,
