@@ -204,6 +204,35 @@ pub(crate) fn integrate_with(
     walk(Portable::<BASELINE_FUSED>, profile, scratch, h, points)
 }
 
+/// A computation written over [`Lanes`] (another walk), run by [`Simd::run`] in the
+/// build's lanes and compiled for its instruction set: `run` must be `#[inline(always)]`
+/// so that it is compiled inside the build's `#[target_feature]` function.
+pub(crate) trait Kernel {
+    type Output;
+    fn run<L: Lanes>(self, simd: L) -> Self::Output;
+}
+
+impl Simd {
+    /// `kernel` in this build's lanes (the baseline's if this processor lacks it).
+    pub(crate) fn run<K: Kernel>(self, kernel: K) -> K::Output {
+        #[cfg(target_arch = "x86_64")]
+        match self {
+            Simd::Avx512 => {
+                if let Some(simd) = avx512::Avx512::detect() {
+                    return simd.kernel(kernel);
+                }
+            }
+            Simd::Avx2 => {
+                if let Some(simd) = avx2::Avx2::detect() {
+                    return simd.kernel(kernel);
+                }
+            }
+            Simd::Baseline => {}
+        }
+        kernel.run(Portable::<BASELINE_FUSED>)
+    }
+}
+
 /// Eight `f64` lanes and the operations the walk needs. Each is one IEEE operation per
 /// lane (or a fixed sequence of them), the same in every implementation.
 pub(crate) trait Lanes: Copy {
@@ -214,16 +243,21 @@ pub(crate) trait Lanes: Copy {
     fn splat(self, x: f64) -> Self::V;
     fn load(self, a: &[f64; LANES]) -> Self::V;
     fn store(self, v: Self::V) -> [f64; LANES];
+    fn add(self, a: Self::V, b: Self::V) -> Self::V;
     fn sub(self, a: Self::V, b: Self::V) -> Self::V;
     fn mul(self, a: Self::V, b: Self::V) -> Self::V;
     /// a·b + c with one rounding.
     fn fma(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
     /// a·b − c with one rounding.
     fn fms(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
+    /// c − a·b with one rounding.
+    fn fnma(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
     /// carry + (v_0, v_0 + v_1, …) by the three shift-and-add steps of [`prefix`].
     fn prefix(self, v: Self::V, carry: Self::V) -> Self::V;
     /// Lane 7 in every lane.
     fn last(self, v: Self::V) -> Self::V;
+    /// The 8 × 8 transpose: lane l of vector j is `rows[l][j]` (a move, no arithmetic).
+    fn transpose(self, rows: [&[f64; LANES]; LANES]) -> [Self::V; LANES];
     /// Whether every lane is ≤ `limit` (false for NaN).
     fn all_le(self, v: Self::V, limit: f64) -> bool;
     /// The points [x_l, y_l, 0].
@@ -239,7 +273,8 @@ pub(crate) struct Portable<const FUSED: bool>;
 /// `mul_add` would be a software routine (≈ 10× slower than the whole walk). There the
 /// baseline rounds a·b + c twice and its results differ from the other builds' in the
 /// last bits.
-const BASELINE_FUSED: bool = !cfg!(target_arch = "x86_64") || cfg!(target_feature = "fma");
+pub(crate) const BASELINE_FUSED: bool =
+    !cfg!(target_arch = "x86_64") || cfg!(target_feature = "fma");
 
 impl<const FUSED: bool> Lanes for Portable<FUSED> {
     type V = V;
@@ -255,6 +290,10 @@ impl<const FUSED: bool> Lanes for Portable<FUSED> {
     #[inline(always)]
     fn store(self, v: V) -> [f64; LANES] {
         v
+    }
+    #[inline(always)]
+    fn add(self, a: V, b: V) -> V {
+        lanes(|l| a[l] + b[l])
     }
     #[inline(always)]
     fn sub(self, a: V, b: V) -> V {
@@ -281,6 +320,14 @@ impl<const FUSED: bool> Lanes for Portable<FUSED> {
         }
     }
     #[inline(always)]
+    fn fnma(self, a: V, b: V, c: V) -> V {
+        if FUSED {
+            lanes(|l| (-a[l]).mul_add(b[l], c[l]))
+        } else {
+            lanes(|l| c[l] - a[l] * b[l])
+        }
+    }
+    #[inline(always)]
     fn prefix(self, v: V, carry: V) -> V {
         let s4 = prefix(v);
         lanes(|l| carry[l] + s4[l])
@@ -288,6 +335,10 @@ impl<const FUSED: bool> Lanes for Portable<FUSED> {
     #[inline(always)]
     fn last(self, v: V) -> V {
         [v[LANES - 1]; LANES]
+    }
+    #[inline(always)]
+    fn transpose(self, rows: [&[f64; LANES]; LANES]) -> [V; LANES] {
+        std::array::from_fn(|j| lanes(|l| rows[l][j]))
     }
     #[inline(always)]
     fn all_le(self, v: V, limit: f64) -> bool {
@@ -463,7 +514,7 @@ mod avx512 {
 
     use std::arch::x86_64::*;
 
-    use super::{LANES, Lanes, PiecewiseCubic, PlanarScratch, PlanarTip, walk};
+    use super::{Kernel, LANES, Lanes, PiecewiseCubic, PlanarScratch, PlanarTip, walk};
 
     /// Proof that the processor has AVX-512F: made only by [`detect`](Self::detect),
     /// which is what makes the intrinsics below sound to call.
@@ -496,6 +547,16 @@ mod avx512 {
             // SAFETY: `self` exists, so the processor has AVX-512F.
             unsafe { run(self, profile, scratch, h, points) }
         }
+
+        /// `kernel` over these lanes, compiled for AVX-512.
+        pub(crate) fn kernel<K: Kernel>(self, kernel: K) -> K::Output {
+            #[target_feature(enable = "avx512f")]
+            fn run<K: Kernel>(simd: Avx512, kernel: K) -> K::Output {
+                kernel.run(simd)
+            }
+            // SAFETY: `self` exists, so the processor has AVX-512F.
+            unsafe { run(self, kernel) }
+        }
     }
 
     /// Lane indices as a vector.
@@ -527,6 +588,10 @@ mod avx512 {
             a
         }
         #[inline(always)]
+        fn add(self, a: __m512d, b: __m512d) -> __m512d {
+            unsafe { _mm512_add_pd(a, b) }
+        }
+        #[inline(always)]
         fn sub(self, a: __m512d, b: __m512d) -> __m512d {
             unsafe { _mm512_sub_pd(a, b) }
         }
@@ -541,6 +606,10 @@ mod avx512 {
         #[inline(always)]
         fn fms(self, a: __m512d, b: __m512d, c: __m512d) -> __m512d {
             unsafe { _mm512_fmsub_pd(a, b, c) }
+        }
+        #[inline(always)]
+        fn fnma(self, a: __m512d, b: __m512d, c: __m512d) -> __m512d {
+            unsafe { _mm512_fnmadd_pd(a, b, c) }
         }
         #[inline(always)]
         fn prefix(self, v: __m512d, carry: __m512d) -> __m512d {
@@ -558,6 +627,36 @@ mod avx512 {
         #[inline(always)]
         fn last(self, v: __m512d) -> __m512d {
             unsafe { _mm512_permutexvar_pd(_mm512_set1_epi64(7), v) }
+        }
+        #[inline(always)]
+        fn transpose(self, rows: [&[f64; LANES]; LANES]) -> [__m512d; LANES] {
+            // No closures here: they would not be compiled for AVX-512.
+            unsafe {
+                let mut r = [_mm512_setzero_pd(); LANES];
+                for i in 0..LANES {
+                    r[i] = _mm512_loadu_pd(rows[i].as_ptr());
+                }
+                // t_{2k} = [r_{2k,0} r_{2k+1,0} | r_{2k,2} r_{2k+1,2} | …] and t_{2k+1} the odd
+                // columns: 128-bit block b of t_{2k+p} holds column 2b + p of rows 2k, 2k + 1.
+                let mut t = [_mm512_setzero_pd(); LANES];
+                for k in 0..4 {
+                    t[2 * k] = _mm512_unpacklo_pd(r[2 * k], r[2 * k + 1]);
+                    t[2 * k + 1] = _mm512_unpackhi_pd(r[2 * k], r[2 * k + 1]);
+                }
+                let mut out = [_mm512_setzero_pd(); LANES];
+                for p in 0..2 {
+                    // Blocks (0, 2 | 0, 2) and (1, 3 | 1, 3) of two vectors.
+                    let u0 = _mm512_shuffle_f64x2::<0x88>(t[p], t[2 + p]);
+                    let u1 = _mm512_shuffle_f64x2::<0xdd>(t[p], t[2 + p]);
+                    let v0 = _mm512_shuffle_f64x2::<0x88>(t[4 + p], t[6 + p]);
+                    let v1 = _mm512_shuffle_f64x2::<0xdd>(t[4 + p], t[6 + p]);
+                    out[p] = _mm512_shuffle_f64x2::<0x88>(u0, v0);
+                    out[4 + p] = _mm512_shuffle_f64x2::<0xdd>(u0, v0);
+                    out[2 + p] = _mm512_shuffle_f64x2::<0x88>(u1, v1);
+                    out[6 + p] = _mm512_shuffle_f64x2::<0xdd>(u1, v1);
+                }
+                out
+            }
         }
         #[inline(always)]
         fn all_le(self, v: __m512d, limit: f64) -> bool {
@@ -606,7 +705,7 @@ mod avx2 {
 
     use std::arch::x86_64::*;
 
-    use super::{LANES, Lanes, PiecewiseCubic, PlanarScratch, PlanarTip, walk};
+    use super::{Kernel, LANES, Lanes, PiecewiseCubic, PlanarScratch, PlanarTip, walk};
 
     /// Proof that the processor has AVX2 and FMA: made only by [`detect`](Self::detect),
     /// which is what makes the intrinsics below sound to call.
@@ -644,6 +743,16 @@ mod avx2 {
             }
             // SAFETY: `self` exists, so the processor has AVX2 and FMA.
             unsafe { run(self, profile, scratch, h, points) }
+        }
+
+        /// `kernel` over these lanes, compiled for AVX2 and FMA.
+        pub(crate) fn kernel<K: Kernel>(self, kernel: K) -> K::Output {
+            #[target_feature(enable = "avx2,fma")]
+            fn run<K: Kernel>(simd: Avx2, kernel: K) -> K::Output {
+                kernel.run(simd)
+            }
+            // SAFETY: `self` exists, so the processor has AVX2 and FMA.
+            unsafe { run(self, kernel) }
         }
     }
 
@@ -700,6 +809,10 @@ mod avx2 {
             a
         }
         #[inline(always)]
+        fn add(self, a: Pair, b: Pair) -> Pair {
+            each(a, b, |a, b| unsafe { _mm256_add_pd(a, b) })
+        }
+        #[inline(always)]
         fn sub(self, a: Pair, b: Pair) -> Pair {
             each(a, b, |a, b| unsafe { _mm256_sub_pd(a, b) })
         }
@@ -722,6 +835,15 @@ mod avx2 {
                 Pair(
                     _mm256_fmsub_pd(a.0, b.0, c.0),
                     _mm256_fmsub_pd(a.1, b.1, c.1),
+                )
+            }
+        }
+        #[inline(always)]
+        fn fnma(self, a: Pair, b: Pair, c: Pair) -> Pair {
+            unsafe {
+                Pair(
+                    _mm256_fnmadd_pd(a.0, b.0, c.0),
+                    _mm256_fnmadd_pd(a.1, b.1, c.1),
                 )
             }
         }
@@ -749,6 +871,39 @@ mod avx2 {
         fn last(self, v: Pair) -> Pair {
             let l = unsafe { _mm256_permute4x64_pd::<0xff>(v.1) };
             Pair(l, l)
+        }
+        #[inline(always)]
+        fn transpose(self, rows: [&[f64; LANES]; LANES]) -> [Pair; LANES] {
+            let mut out = [self.splat(0.0); LANES];
+            // Four 4 × 4 transposes: rows 0–3 or 4–7 (the output's half) of columns 0–3 or
+            // 4–7 (the output vectors).
+            for (half, col) in [(0, 0), (1, 0), (0, 4), (1, 4)] {
+                unsafe {
+                    // No closures here: they would not be compiled for AVX2.
+                    let mut r = [_mm256_setzero_pd(); 4];
+                    for i in 0..4 {
+                        r[i] = _mm256_loadu_pd(rows[4 * half + i][col..].as_ptr());
+                    }
+                    let t0 = _mm256_unpacklo_pd(r[0], r[1]); // r00 r10 r02 r12
+                    let t1 = _mm256_unpackhi_pd(r[0], r[1]); // r01 r11 r03 r13
+                    let t2 = _mm256_unpacklo_pd(r[2], r[3]); // r20 r30 r22 r32
+                    let t3 = _mm256_unpackhi_pd(r[2], r[3]); // r21 r31 r23 r33
+                    let c = [
+                        _mm256_permute2f128_pd::<0x20>(t0, t2),
+                        _mm256_permute2f128_pd::<0x20>(t1, t3),
+                        _mm256_permute2f128_pd::<0x31>(t0, t2),
+                        _mm256_permute2f128_pd::<0x31>(t1, t3),
+                    ];
+                    for (j, c) in c.into_iter().enumerate() {
+                        if half == 0 {
+                            out[col + j].0 = c;
+                        } else {
+                            out[col + j].1 = c;
+                        }
+                    }
+                }
+            }
+            out
         }
         #[inline(always)]
         fn all_le(self, v: Pair, limit: f64) -> bool {

@@ -44,15 +44,16 @@
 //! scalar pass chains the segments' end frames, and a last pass moves each segment's
 //! local points into place. The lanes are plain `[f64; 8]` arrays ([`Portable`] without
 //! fused multiply-adds): every operation is one IEEE operation, the same in every build,
-//! so the results are the same bits on every machine.
+use bragg_numeric::spline::{Ascending, PiecewiseCubic};
 
-use bragg_numeric::spline::{Ascending, JetColumns, PiecewiseCubic};
+use crate::planar::{Kernel, LANES, Lanes, Simd};
 
-use crate::planar::{LANES, Lanes, Portable};
-
-/// |Ω|² up to which exp(Ω/2) is taken by its series (|Ω| ≤ 1/4, so x = |Ω|/2 ≤ 1/8 and
-/// the first omitted term x¹²/12! ≈ 3e-20 is below one rounding). Steps of the default grids turn by
-/// ≈ 0.02 rad; coarser grids take sin/cos.
+/// |Ω|² up to which exp(Ω/2) is taken by the short series (|Ω| ≤ 1/16, so x = |Ω|/2 ≤
+/// 1/32: the first omitted terms x¹⁰/10! ≈ 2.4e-22 and x⁸/9! ≈ 2.5e-18 are below a
+/// fortieth of a rounding). Steps of the default grids turn by ≈ 0.02 rad.
+const SHORT_LIMIT: f64 = 1.0 / 256.0;
+/// |Ω|² up to which the long series is used (|Ω| ≤ 1/4, x ≤ 1/8: x¹²/12! ≈ 3e-20);
+/// coarser grids take sin/cos.
 const SERIES_LIMIT: f64 = 1.0 / 16.0;
 
 // cos x = Σ (−1)^k x^{2k}/(2k)!, sin x / x = Σ (−1)^k x^{2k}/(2k+1)!.
@@ -67,16 +68,19 @@ const S7: f64 = -1.0 / 5_040.0;
 const S9: f64 = 1.0 / 362_880.0;
 const S11: f64 = -1.0 / 39_916_800.0;
 
-/// The spatial walk's scratch: the padded grid, the two profiles' jets on it, and each
-/// segment's local points.
+/// The spatial walk's scratch: the padded grid, the two profiles' jets on it (in grid
+/// order and lane-interleaved), and each segment's local points.
 #[derive(Debug, Clone)]
 pub(crate) struct SpatialScratch {
-    /// Steps per segment.
+    /// Steps per segment, M.
     segment: usize,
     /// The output grid padded with copies of its last point to 1 + 8M points.
     grid: Ascending,
-    /// Per component: A = ∫k, k, k', k'' on `grid`.
+    /// Per profile: A = ∫k, k, k'', k·k' on `grid`.
     jet: [[Vec<f64>; 4]; 2],
+    /// The eight columns of `jet` lane-interleaved: slot 8g + l is grid point l·M + g
+    /// (g = 0…M), step g of segment l.
+    lanes: [Vec<f64>; 8],
     /// Local points of the segments, lane-interleaved: slot 8(g − 1) + l is step g of
     /// segment l, in segment l's starting frame.
     local: [Vec<f64>; 3],
@@ -90,16 +94,16 @@ impl SpatialScratch {
         let last = grid[grid.len() - 1];
         let mut g = grid.to_vec();
         g.resize(padded, last);
-        let column = || vec![0.0; padded];
-        let local = || vec![0.0; segment * LANES];
+        // Room for the 8 × 8 blocks of the transpose: steps 0…M in whole blocks of eight,
+        // read from grid point l·M + g up to 7M + 8·⌈(M + 1)/8⌉ − 1.
+        let blocks = (segment + 1).div_ceil(LANES);
+        let column = || vec![0.0; (LANES - 1) * segment + blocks * LANES];
         SpatialScratch {
             segment,
             grid: Ascending::new(g).expect("the output grid ascends"),
-            jet: [
-                [column(), column(), column(), column()],
-                [column(), column(), column(), column()],
-            ],
-            local: [local(), local(), local()],
+            jet: std::array::from_fn(|_| std::array::from_fn(|_| column())),
+            lanes: std::array::from_fn(|_| vec![0.0; blocks * LANES * LANES]),
+            local: std::array::from_fn(|_| vec![0.0; segment * LANES]),
         }
     }
 }
@@ -119,7 +123,42 @@ pub(crate) fn integrate(
     h: f64,
     points: &mut [[f64; 3]],
 ) -> SpatialTip {
-    walk(Portable::<false>, k1, k2, scratch, h, points)
+    integrate_with(Simd::in_use(), k1, k2, scratch, h, points)
+}
+
+/// [`integrate`] with the given build (the baseline if this processor lacks it).
+pub(crate) fn integrate_with(
+    simd: Simd,
+    k1: &PiecewiseCubic,
+    k2: &PiecewiseCubic,
+    scratch: &mut SpatialScratch,
+    h: f64,
+    points: &mut [[f64; 3]],
+) -> SpatialTip {
+    simd.run(Walk {
+        k1,
+        k2,
+        scratch,
+        h,
+        points,
+    })
+}
+
+/// The walk's arguments, as a [`Kernel`].
+struct Walk<'a> {
+    k1: &'a PiecewiseCubic,
+    k2: &'a PiecewiseCubic,
+    scratch: &'a mut SpatialScratch,
+    h: f64,
+    points: &'a mut [[f64; 3]],
+}
+
+impl Kernel for Walk<'_> {
+    type Output = SpatialTip;
+    #[inline(always)]
+    fn run<L: Lanes>(self, simd: L) -> SpatialTip {
+        walk(simd, self.k1, self.k2, self.scratch, self.h, self.points)
+    }
 }
 
 /// A unit quaternion [w, x, y, z] (rotation v ↦ q·v·q̄).
@@ -152,7 +191,7 @@ fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     std::array::from_fn(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2])
 }
 
-/// (cos x, sin x / x) for x = |Ω|/2 with z = |Ω|² > [`SERIES_LIMIT`]: coarse grids.
+/// (cos x, ½·sin x / x) for x = |Ω|/2 with z = |Ω|² > [`SERIES_LIMIT`]: coarse grids.
 #[cold]
 #[inline(never)]
 fn half_angle_each(z: &[f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
@@ -162,12 +201,46 @@ fn half_angle_each(z: &[f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
         let x = 0.5 * z[l].sqrt();
         if x > 0.0 {
             let (sin, cos) = x.sin_cos();
-            (c[l], s[l]) = (cos, sin / x);
+            (c[l], s[l]) = (cos, 0.5 * (sin / x));
         } else {
-            (c[l], s[l]) = (1.0, 1.0);
+            (c[l], s[l]) = (1.0, 0.5);
         }
     }
     (c, s)
+}
+
+/// v = −h²/12·β₁ + h⁴/720·β₃ − (h/2)·e_T at a grid point in body coordinates, from each
+/// profile's (k, k'', k·k'); `c` = [−h²/12, h⁴/720, −3h⁴/720, −h/2].
+#[inline(always)]
+fn body_vector<L: Lanes>(simd: L, c: [L::V; 4], p1: [L::V; 3], p2: [L::V; 3]) -> [L::V; 3] {
+    let [cc2, cc4, c3c4, half_h] = c;
+    let [k1, e1, q1] = p1;
+    let [k2, e2, q2] = p2;
+    let kk = simd.fma(k1, k1, simd.mul(k2, k2));
+    let vx = simd.fma(cc4, simd.fnma(k1, kk, e1), simd.mul(cc2, k1));
+    let vy = simd.fma(c3c4, simd.add(q1, q2), half_h);
+    let vz = simd.fma(cc4, simd.fnma(k2, kk, e2), simd.mul(cc2, k2));
+    [vx, vy, vz]
+}
+
+/// The step's cubic ω = a₀ + a₁u + a₂u² + a₃u³ (u = s − s_mid) of one component, from the
+/// value k and k'' at the step's ends a and b (exact for a cubic piece), scaled:
+/// [2a₀, h·a₁, 4a₂, 6h·a₃] = [S − h²/8·E, D − h²/24·F, E, F] with S = k_b + k_a,
+/// D = k_b − k_a, E = k''_b + k''_a, F = k''_b − k''_a; `c_a0` = h²/8, `c_a1` = h²/24.
+#[inline(always)]
+fn scaled_coefficients<L: Lanes>(
+    simd: L,
+    c_a0: L::V,
+    c_a1: L::V,
+    kb: L::V,
+    ka: L::V,
+    eb: L::V,
+    ea: L::V,
+) -> [L::V; 4] {
+    let (e, f) = (simd.add(eb, ea), simd.sub(eb, ea));
+    let a0 = simd.fnma(c_a0, e, simd.add(kb, ka));
+    let a1 = simd.fnma(c_a1, f, simd.sub(kb, ka));
+    [a0, a1, e, f]
 }
 
 /// The walk; see the module documentation.
@@ -183,198 +256,248 @@ fn walk<L: Lanes>(
     let n = points.len();
     let m = scratch.segment;
     let SpatialScratch {
-        grid, jet, local, ..
+        grid,
+        jet,
+        lanes,
+        local,
+        ..
     } = scratch;
-    for (profile, [a, k, d, e]) in [k1, k2].into_iter().zip(jet.iter_mut()) {
-        profile.jet_columns(
-            grid,
-            JetColumns {
-                integral: a,
-                value: k,
-                slope: d,
-                curvature: e,
-            },
-        );
+    for (profile, [a, k, e, q]) in [k1, k2].into_iter().zip(jet.iter_mut()) {
+        profile.jet_derived(L::FUSED, grid, a, [k, e, q], |v, s, c| [v, c, v * s]);
     }
-    let [[a1, v1, d1, e1], [a2, v2, d2, e2]] = &*jet;
-    let (sub, mul, c) = (
-        |a, b| simd.sub(a, b),
-        |a, b| simd.mul(a, b),
-        |x| simd.splat(x),
-    );
-    let one = c(1.0);
-    let fma = |a, b, d| simd.fma(a, b, d);
-    let fms = |a, b, d| simd.fms(a, b, d);
-    let add = |a, b| simd.fma(a, one, b);
-    // Lane l at step g reads grid point l·M + g.
-    let gather =
-        |col: &[f64], g: usize| -> L::V { simd.load(&std::array::from_fn(|l| col[l * m + g])) };
-    let (c2, c4) = (h * h / 12.0, h * h * h * h / 720.0);
-    let (cc2, cc4, c3c4, half_h) = (c(-c2), c(c4), c(-3.0 * c4), c(-0.5 * h));
+    // Into lanes: lane l of step g is grid point l·M + g.
+    for (col, out) in jet.iter().flatten().zip(lanes.iter_mut()) {
+        let (out, _) = out.as_chunks_mut::<LANES>();
+        for (b, out) in out.chunks_exact_mut(LANES).enumerate() {
+            let row = |l: usize| -> &[f64; LANES] {
+                let start = l * m + b * LANES;
+                (&col[start..start + LANES])
+                    .try_into()
+                    .expect("columns hold whole blocks")
+            };
+            let t = simd.transpose([
+                row(0),
+                row(1),
+                row(2),
+                row(3),
+                row(4),
+                row(5),
+                row(6),
+                row(7),
+            ]);
+            for (o, t) in out.iter_mut().zip(t) {
+                *o = simd.store(t);
+            }
+        }
+    }
+    let [a1, v1, e1, q1, a2, v2, e2, q2] = lanes.each_ref().map(|c| c.as_chunks::<LANES>().0);
+    let h2 = h * h;
+    let h4 = h2 * h2;
     // v = −h²/12·β₁ + h⁴/720·β₃ − (h/2)·e_T at a grid point, body coordinates.
-    let body = |k1: L::V, d1: L::V, e1: L::V, k2: L::V, d2: L::V, e2: L::V| {
-        let kk = fma(k1, k1, mul(k2, k2));
-        let vx = fma(cc2, k1, mul(cc4, sub(e1, mul(k1, kk))));
-        let vy = fma(c3c4, fma(k1, d1, mul(k2, d2)), half_h);
-        let vz = fma(cc2, k2, mul(cc4, sub(e2, mul(k2, kk))));
-        [vx, vy, vz]
-    };
+    let (cc2, cc4, c3c4, half_h) = (
+        simd.splat(-h2 / 12.0),
+        simd.splat(h4 / 720.0),
+        simd.splat(-h4 / 240.0),
+        simd.splat(-0.5 * h),
+    );
+    let body_c = [cc2, cc4, c3c4, half_h];
 
     // Step 0 of every segment: its starting point.
-    let mut prev_a = [gather(a1, 0), gather(a2, 0)];
-    let mut prev_k = [gather(v1, 0), gather(v2, 0)];
-    let mut prev_e = [gather(e1, 0), gather(e2, 0)];
-    let start_v = body(
-        prev_k[0],
-        gather(d1, 0),
-        prev_e[0],
-        prev_k[1],
-        gather(d2, 0),
-        prev_e[1],
+    let mut prev_a = [simd.load(&a1[0]), simd.load(&a2[0])];
+    let mut prev_k = [simd.load(&v1[0]), simd.load(&v2[0])];
+    let mut prev_e = [simd.load(&e1[0]), simd.load(&e2[0])];
+    let start_v = body_vector(
+        simd,
+        body_c,
+        [prev_k[0], prev_e[0], simd.load(&q1[0])],
+        [prev_k[1], prev_e[1], simd.load(&q2[0])],
     );
-    let (zero, two) = (c(0.0), c(2.0));
+    let (zero, one) = (simd.splat(0.0), simd.splat(1.0));
     // The segment's frame relative to its start, a quaternion per lane.
     let mut q = [one, zero, zero, zero];
-    // Σ_{k=a+1}^{i} T_k.
-    let mut sum = [zero; 3];
-    let (c_a3, c_quarter) = (c(1.0 / (6.0 * h)), c(0.25));
-    let (c_mq, c_inv_h) = (c(-0.25 * h * h), c(1.0 / h));
-    let h3 = h * h * h;
-    let h5 = h3 * h * h;
-    let (c_h3_12, c_h5_80, c_h5_720) = (c(h3 / 12.0), c(h5 / 80.0), c(h5 / 720.0));
-    let (c_h5_360, c_mh5_240) = (c(h5 / 360.0), c(-h5 / 240.0));
-    let c_h7_1344 = c(h5 * h * h / 1344.0);
-    let (ch, c_half) = (c(h), c(0.5));
+    // Σ_{k=a+1}^{i} T_k − v_a/h, so that p_i = h·sum + R_i·v_i.
+    let inv = simd.splat(-1.0 / h);
+    let mut sum = [
+        simd.mul(start_v[0], inv),
+        simd.mul(start_v[1], inv),
+        simd.mul(start_v[2], inv),
+    ];
+    let (c_a0, c_a1) = (simd.splat(h2 / 8.0), simd.splat(h2 / 24.0));
+    let (c_y1, c_y2, c_g, c_h) = (
+        simd.splat(h2 / 24.0),
+        simd.splat(h4 / 5760.0),
+        simd.splat(h4 / 960.0),
+        simd.splat(h4 * h2 / 32256.0),
+    );
+    let (c_u0, c_u1) = (simd.splat(h4 * h / 5760.0), simd.splat(-h2 * h / 480.0));
+    let ch = simd.splat(h);
+    // The step to the tip: segment l_tip, step g_tip.
+    let l_tip = (n - 2) / m;
+    let g_tip = n - 1 - l_tip * m;
+    let mut q_tip = q;
     let [lx, ly, lz] = local;
+    let (lx, _) = lx.as_chunks_mut::<LANES>();
+    let (ly, _) = ly.as_chunks_mut::<LANES>();
+    let (lz, _) = lz.as_chunks_mut::<LANES>();
     for g in 1..=m {
-        let a = [gather(a1, g), gather(a2, g)];
-        let k = [gather(v1, g), gather(v2, g)];
-        let e = [gather(e1, g), gather(e2, g)];
-        // ω on the step as a cubic in u = s − s_mid: ω = a₀ + a₁u + a₂u² + a₃u³, per
-        // component from the jet at both ends (exact for a cubic piece).
-        let coefficients = |kb: L::V, ka: L::V, eb: L::V, ea: L::V| {
-            let a3 = mul(c_a3, sub(eb, ea));
-            let a2 = mul(c_quarter, add(eb, ea));
-            let a1 = fma(c_mq, a3, mul(c_inv_h, sub(kb, ka)));
-            let a0 = fma(c_mq, a2, mul(c_half, add(kb, ka)));
-            [a0, a1, a2, a3]
-        };
-        let p = coefficients(k[0], prev_k[0], e[0], prev_e[0]);
-        let r = coefficients(k[1], prev_k[1], e[1], prev_e[1]);
-        // ω = (k₂, 0, −k₁): a_i × a_j = t_ij·e_T with t_ij = p_j·r_i − p_i·r_j.
-        let t = |i: usize, j: usize| sub(mul(p[j], r[i]), mul(p[i], r[j]));
-        let (t01, t02, t03, t12, t23) = (t(0, 1), t(0, 2), t(0, 3), t(1, 2), t(2, 3));
-        // Sixth-order Magnus: Ω = ∫ω (exact) + h³/12·a₀×a₁ + h⁵/80·a₀×a₃ − h⁵/240·a₁×a₂
-        // + h⁷/1344·a₂×a₃ − h⁵/360·(a₀×a₂)×a₀ + h⁵/240·(a₀×a₁)×a₁
-        // − h⁵/720·((a₀×a₁)×a₀)×a₀.
-        let i1 = sub(a[0], prev_a[0]);
-        let i2 = sub(a[1], prev_a[1]);
-        let (u0, u1) = (mul(c_h5_360, t02), mul(c_mh5_240, t01));
-        let ox = fma(u0, p[0], fma(u1, p[1], i2));
-        let oz = fma(u0, r[0], fms(u1, r[1], i1));
-        let kk0 = fma(p[0], p[0], mul(r[0], r[0]));
-        let oy = fma(
-            c_h3_12,
-            t01,
-            fma(
-                c_h5_80,
-                t03,
-                fma(
-                    c_mh5_240,
-                    t12,
-                    fma(c_h5_720, mul(t01, kk0), mul(c_h7_1344, t23)),
-                ),
-            ),
+        let a = [simd.load(&a1[g]), simd.load(&a2[g])];
+        let k = [simd.load(&v1[g]), simd.load(&v2[g])];
+        let e = [simd.load(&e1[g]), simd.load(&e2[g])];
+        // ω on the step as a cubic in u = s − s_mid, ω = a₀ + a₁u + a₂u² + a₃u³, per
+        // component from the jet at both ends, scaled: A₀ = 2a₀, A₁ = h·a₁, E = 4a₂,
+        // F = 6h·a₃.
+        let [p0, p1, pe, pf] =
+            scaled_coefficients(simd, c_a0, c_a1, k[0], prev_k[0], e[0], prev_e[0]);
+        let [r0, r1, re, rf] =
+            scaled_coefficients(simd, c_a0, c_a1, k[1], prev_k[1], e[1], prev_e[1]);
+        // ω = (k₂, 0, −k₁): X × Y = (Y_p·X_r − X_p·Y_r)·e_T.
+        let t01 = simd.fms(p1, r0, simd.mul(p0, r1));
+        // (A₀ × F − A₁ × E)·e_T and (E × F)·e_T.
+        let tg = simd.fma(
+            p1,
+            re,
+            simd.fnma(pe, r1, simd.fms(pf, r0, simd.mul(p0, rf))),
         );
-        let z = fma(ox, ox, fma(oy, oy, mul(oz, oz)));
+        let tef = simd.fms(pf, re, simd.mul(pe, rf));
+        let t0e = simd.fms(pe, r0, simd.mul(p0, re));
+        let kk0 = simd.fma(p0, p0, simd.mul(r0, r0));
+        let i1 = simd.sub(a[0], prev_a[0]);
+        let i2 = simd.sub(a[1], prev_a[1]);
+        let (u0, u1) = (simd.mul(c_u0, t0e), simd.mul(c_u1, t01));
+        let ox = simd.fma(u0, p0, simd.fma(u1, p1, i2));
+        let oz = simd.fma(u0, r0, simd.fms(u1, r1, i1));
+        let oy = simd.fma(
+            t01,
+            simd.fma(c_y2, kk0, c_y1),
+            simd.fma(c_g, tg, simd.mul(c_h, tef)),
+        );
+        let z = simd.fma(ox, ox, simd.fma(oy, oy, simd.mul(oz, oz)));
         // exp(Ω/2) = (cos x, (sin x / x)·Ω/2), x = |Ω|/2, x² = z/4.
-        let (cw, sx) = if simd.all_le(z, SERIES_LIMIT) {
-            let w = mul(c(0.25), z);
-            let cw = fma(
-                w,
-                fma(
-                    w,
-                    fma(w, fma(w, fma(w, c(C10), c(C8)), c(C6)), c(C4)),
-                    c(C2),
+        let (cw, sx) = if simd.all_le(z, SHORT_LIMIT) {
+            let cw = simd.fma(
+                z,
+                simd.fma(
+                    z,
+                    simd.fma(
+                        z,
+                        simd.fma(z, simd.splat(C8 / 256.0), simd.splat(C6 / 64.0)),
+                        simd.splat(C4 / 16.0),
+                    ),
+                    simd.splat(C2 / 4.0),
                 ),
                 one,
             );
-            let sx = fma(
-                w,
-                fma(
-                    w,
-                    fma(w, fma(w, fma(w, c(S11), c(S9)), c(S7)), c(S5)),
-                    c(S3),
+            let sx = simd.fma(
+                z,
+                simd.fma(
+                    z,
+                    simd.fma(z, simd.splat(S7 / 128.0), simd.splat(S5 / 32.0)),
+                    simd.splat(S3 / 8.0),
+                ),
+                simd.splat(0.5),
+            );
+            (cw, sx)
+        } else if simd.all_le(z, SERIES_LIMIT) {
+            let pc = simd.fma(
+                z,
+                simd.fma(z, simd.splat(C10 / 1024.0), simd.splat(C8 / 256.0)),
+                simd.splat(C6 / 64.0),
+            );
+            let cw = simd.fma(
+                z,
+                simd.fma(
+                    z,
+                    simd.fma(z, pc, simd.splat(C4 / 16.0)),
+                    simd.splat(C2 / 4.0),
                 ),
                 one,
+            );
+            let ps = simd.fma(
+                z,
+                simd.fma(z, simd.splat(S11 / 2048.0), simd.splat(S9 / 512.0)),
+                simd.splat(S7 / 128.0),
+            );
+            let sx = simd.fma(
+                z,
+                simd.fma(
+                    z,
+                    simd.fma(z, ps, simd.splat(S5 / 32.0)),
+                    simd.splat(S3 / 8.0),
+                ),
+                simd.splat(0.5),
             );
             (cw, sx)
         } else {
             let (cw, sx) = half_angle_each(&simd.store(z));
             (simd.load(&cw), simd.load(&sx))
         };
-        let s = mul(c_half, sx);
-        let r = [cw, mul(s, ox), mul(s, oy), mul(s, oz)];
+        let r = [cw, simd.mul(sx, ox), simd.mul(sx, oy), simd.mul(sx, oz)];
         // q ← q·r.
         q = [
-            sub(
-                sub(sub(mul(q[0], r[0]), mul(q[1], r[1])), mul(q[2], r[2])),
-                mul(q[3], r[3]),
+            simd.fnma(
+                q[3],
+                r[3],
+                simd.fnma(q[2], r[2], simd.fnma(q[1], r[1], simd.mul(q[0], r[0]))),
             ),
-            sub(
-                add(add(mul(q[0], r[1]), mul(q[1], r[0])), mul(q[2], r[3])),
-                mul(q[3], r[2]),
+            simd.fnma(
+                q[3],
+                r[2],
+                simd.fma(q[2], r[3], simd.fma(q[1], r[0], simd.mul(q[0], r[1]))),
             ),
-            add(
-                add(sub(mul(q[0], r[2]), mul(q[1], r[3])), mul(q[2], r[0])),
-                mul(q[3], r[1]),
+            simd.fma(
+                q[3],
+                r[1],
+                simd.fma(q[2], r[0], simd.fnma(q[1], r[3], simd.mul(q[0], r[2]))),
             ),
-            add(
-                sub(add(mul(q[0], r[3]), mul(q[1], r[2])), mul(q[2], r[1])),
-                mul(q[3], r[0]),
+            simd.fma(
+                q[3],
+                r[0],
+                simd.fnma(q[2], r[1], simd.fma(q[1], r[2], simd.mul(q[0], r[3]))),
             ),
         ];
-        // The rotation matrix of q.
+        if g == g_tip {
+            q_tip = q;
+        }
+        // The rotation matrix of q (a unit quaternion).
         let [w, x, y, zq] = q;
-        let (xx, yy, zz) = (mul(x, x), mul(y, y), mul(zq, zq));
-        let (xy, xz, yz) = (mul(x, y), mul(x, zq), mul(y, zq));
-        let (wx, wy, wz) = (mul(w, x), mul(w, y), mul(w, zq));
+        let (x2, y2, z2) = (simd.add(x, x), simd.add(y, y), simd.add(zq, zq));
+        let (wx, wy, wz) = (simd.mul(w, x2), simd.mul(w, y2), simd.mul(w, z2));
+        let tz = simd.fnma(zq, z2, one);
         let rm = [
             [
-                sub(one, mul(two, add(yy, zz))),
-                mul(two, sub(xy, wz)),
-                mul(two, add(xz, wy)),
+                simd.fnma(y, y2, tz),
+                simd.fms(x, y2, wz),
+                simd.fma(x, z2, wy),
             ],
             [
-                mul(two, add(xy, wz)),
-                sub(one, mul(two, add(xx, zz))),
-                mul(two, sub(yz, wx)),
+                simd.fma(x, y2, wz),
+                simd.fnma(x, x2, tz),
+                simd.fms(y, z2, wx),
             ],
             [
-                mul(two, sub(xz, wy)),
-                mul(two, add(yz, wx)),
-                sub(one, mul(two, add(xx, yy))),
+                simd.fms(x, z2, wy),
+                simd.fma(y, z2, wx),
+                simd.fnma(x, x2, simd.fnma(y, y2, one)),
             ],
         ];
-        let v = body(k[0], gather(d1, g), e[0], k[1], gather(d2, g), e[1]);
-        let slot = (g - 1) * LANES;
-        for row in 0..3 {
-            sum[row] = add(sum[row], rm[row][1]);
-            let rv = fma(
+        let v = body_vector(
+            simd,
+            body_c,
+            [k[0], e[0], simd.load(&q1[g])],
+            [k[1], e[1], simd.load(&q2[g])],
+        );
+        let slot = g - 1;
+        for (row, out) in [&mut lx[slot], &mut ly[slot], &mut lz[slot]]
+            .into_iter()
+            .enumerate()
+        {
+            sum[row] = simd.add(sum[row], rm[row][1]);
+            let rv = simd.fma(
                 rm[row][0],
                 v[0],
-                fma(rm[row][1], v[1], mul(rm[row][2], v[2])),
+                simd.fma(rm[row][1], v[1], simd.mul(rm[row][2], v[2])),
             );
-            let p = sub(fma(ch, sum[row], rv), start_v[row]);
-            let out: &mut [f64] = match row {
-                0 => lx,
-                1 => ly,
-                _ => lz,
-            };
-            let chunk: &mut [f64; LANES] = (&mut out[slot..slot + LANES])
-                .try_into()
-                .expect("a whole group");
-            *chunk = simd.store(p);
+            *out = simd.store(simd.fma(ch, sum[row], rv));
         }
         prev_a = a;
         prev_k = k;
@@ -382,27 +505,57 @@ fn walk<L: Lanes>(
     }
 
     // Chain the segments: segment l starts where segment l − 1 ends.
-    let q_end = q.map(|v| simd.store(v));
-    let last = (m - 1) * LANES;
+    let q_end = [0, 1, 2, 3].map(|c| simd.store(q[c]));
+    let q_tip = [0, 1, 2, 3].map(|c| simd.store(q_tip[c]));
     let mut frame: Quat = [1.0, 0.0, 0.0, 0.0];
     let mut origin = [0.0; 3];
-    points[0] = [0.0; 3];
+    let mut frames = [[[0.0; LANES]; 3]; 3];
+    let mut origins = [[0.0; LANES]; 3];
+    let mut tip_frame = frame;
     for l in 0..LANES {
         let rm = quat_matrix(frame);
-        for g in 1..=m {
-            let i = l * m + g;
-            if i >= n {
-                break;
+        for r in 0..3 {
+            origins[r][l] = origin[r];
+            for col in 0..3 {
+                frames[r][col][l] = rm[r][col];
             }
-            let slot = (g - 1) * LANES + l;
-            let p = mat_vec(&rm, [lx[slot], ly[slot], lz[slot]]);
-            points[i] = [origin[0] + p[0], origin[1] + p[1], origin[2] + p[2]];
         }
-        let p = mat_vec(&rm, [lx[last + l], ly[last + l], lz[last + l]]);
+        if l == l_tip {
+            tip_frame = quat_mul(frame, [q_tip[0][l], q_tip[1][l], q_tip[2][l], q_tip[3][l]]);
+        }
+        let end = [lx[m - 1][l], ly[m - 1][l], lz[m - 1][l]];
+        let p = mat_vec(&rm, end);
         origin = [origin[0] + p[0], origin[1] + p[1], origin[2] + p[2]];
         frame = quat_mul(frame, [q_end[0][l], q_end[1][l], q_end[2][l], q_end[3][l]]);
     }
-    let rm = quat_matrix(frame);
+    // Each segment's points into place.
+    let mut f = [[simd.splat(0.0); 3]; 3];
+    let mut o = [simd.splat(0.0); 3];
+    for r in 0..3 {
+        o[r] = simd.load(&origins[r]);
+        for col in 0..3 {
+            f[r][col] = simd.load(&frames[r][col]);
+        }
+    }
+    points[0] = [0.0; 3];
+    for g in 1..=m {
+        let slot = g - 1;
+        let (x, y, z) = (
+            simd.load(&lx[slot]),
+            simd.load(&ly[slot]),
+            simd.load(&lz[slot]),
+        );
+        let mut p = [[0.0; LANES]; 3];
+        for r in 0..3 {
+            let v = simd.fma(f[r][2], z, o[r]);
+            p[r] = simd.store(simd.fma(f[r][0], x, simd.fma(f[r][1], y, v)));
+        }
+        // Points l·M + g below N (at most eight: 8M + g > N − 1).
+        for (l, point) in points.iter_mut().skip(g).step_by(m).enumerate() {
+            *point = [p[0][l], p[1][l], p[2][l]];
+        }
+    }
+    let rm = quat_matrix(tip_frame);
     SpatialTip {
         tangent: [rm[0][1], rm[1][1], rm[2][1]],
     }
@@ -411,6 +564,7 @@ fn walk<L: Lanes>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planar::Portable;
     use bragg_numeric::spline::{Extrapolation, SplineKind};
 
     /// The output grid as the engine builds it: s = i·h, the last point exactly L.
@@ -446,10 +600,50 @@ mod tests {
     }
 
     fn run(k1: &PiecewiseCubic, k2: &PiecewiseCubic, g: &[f64]) -> (Vec<[f64; 3]>, SpatialTip) {
+        run_in(Build::Engine, k1, k2, g)
+    }
+
+    /// Which lanes a test walks in.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    enum Build {
+        /// What the engine calls.
+        Engine,
+        /// One of the run-time builds.
+        Simd(Simd),
+        /// The portable lanes with fused multiply-adds (`mul_add`), on any machine.
+        Fused,
+        /// The portable lanes without (the x86-64 baseline build).
+        Unfused,
+    }
+
+    /// Every build this machine runs, and the two portable ones.
+    fn builds() -> Vec<Build> {
+        let mut b = vec![Build::Engine, Build::Fused, Build::Unfused];
+        b.extend(
+            Simd::ALL
+                .into_iter()
+                .filter(|s| s.available())
+                .map(Build::Simd),
+        );
+        b
+    }
+
+    fn run_in(
+        build: Build,
+        k1: &PiecewiseCubic,
+        k2: &PiecewiseCubic,
+        g: &[f64],
+    ) -> (Vec<[f64; 3]>, SpatialTip) {
         let mut scratch = SpatialScratch::new(g);
         let mut points = vec![[f64::NAN; 3]; g.len()];
         let h = g[g.len() - 1] / (g.len() - 1) as f64;
-        let tip = integrate(k1, k2, &mut scratch, h, &mut points);
+        let s = &mut scratch;
+        let tip = match build {
+            Build::Engine => integrate(k1, k2, s, h, &mut points),
+            Build::Simd(simd) => integrate_with(simd, k1, k2, s, h, &mut points),
+            Build::Fused => walk(Portable::<true>, k1, k2, s, h, &mut points),
+            Build::Unfused => walk(Portable::<false>, k1, k2, s, h, &mut points),
+        };
         (points, tip)
     }
 
@@ -623,18 +817,71 @@ mod tests {
         }
     }
 
+    /// Every build, the x86-64 baseline without fused multiply-adds included.
     #[test]
     fn turning_bends_match_an_rk4_reference() {
         for s in shapes() {
             let (k1, k2) = profiles(s.kappa, s.a, s.b, s.knots, (0.0, s.length));
             let g = grid(s.samples, s.length);
-            let (points, tip) = run(&k1, &k2, &g);
             let (want, want_tip) = reference(&k1, &k2, &g, 16, 1e-11);
-            let err = max_error(&points, &want);
-            // Measured: 1.8e-11 (needle), 3e-13 (CDM), 5e-12 (catheter), 2.6e-11 mm (400 mm).
-            assert!(err < 1e-10, "{}: {err:e} mm", s.name);
-            for (got, want) in tip.tangent.iter().zip(want_tip) {
-                assert!((got - want).abs() < 1e-11, "{}", s.name);
+            for build in builds() {
+                let (points, tip) = run_in(build, &k1, &k2, &g);
+                let err = max_error(&points, &want);
+                // Measured: 1.8e-11 (needle), 3e-13 (CDM), 5e-12 (catheter), 2.6e-11 mm (400 mm).
+                assert!(err < 1e-10, "{} {build:?}: {err:e} mm", s.name);
+                for (got, want) in tip.tangent.iter().zip(want_tip) {
+                    assert!((got - want).abs() < 1e-11, "{} {build:?}", s.name);
+                }
+            }
+        }
+    }
+
+    fn bits(points: &[[f64; 3]], tip: SpatialTip) -> Vec<u64> {
+        let mut b: Vec<u64> = points.iter().flatten().map(|v| v.to_bits()).collect();
+        b.extend(tip.tangent.map(f64::to_bits));
+        b
+    }
+
+    /// The fused builds (every one but the x86-64 baseline) give the same bits as the
+    /// portable lanes with `mul_add`: on the shapes above, on grids from 2 to 40 points
+    /// (the short series, the long one and sin/cos per lane), with knots inside and
+    /// outside the grid and held ends.
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        assert!(Simd::Baseline.available());
+        assert!(Simd::in_use().available());
+        let mut cases: Vec<(PiecewiseCubic, PiecewiseCubic, Vec<f64>)> = shapes()
+            .into_iter()
+            .map(|s| {
+                let (k1, k2) = profiles(s.kappa, s.a, s.b, s.knots, (0.0, s.length));
+                (k1, k2, grid(s.samples, s.length))
+            })
+            .collect();
+        for samples in 2..=40 {
+            let length = 10.0 + 3.0 * samples as f64;
+            // Curvatures up to 0.3 per mm: on the coarsest grids a step turns by radians.
+            let kappa = [0.01, 0.05, 0.3][samples % 3];
+            let knots = 2 + samples % 5;
+            let (mut k1, k2) = profiles(kappa, 0.2, 1e-3, knots, (-1.0, length + 3.0));
+            if samples % 2 == 0 {
+                let x: Vec<f64> = (0..knots)
+                    .map(|i| length * i as f64 / knots as f64)
+                    .collect();
+                let y: Vec<f64> = x.iter().map(|&s| kappa * (0.3 * s).sin()).collect();
+                k1.fit(SplineKind::Natural, Extrapolation::Constant, &x, &y)
+                    .expect("fit");
+            }
+            cases.push((k1, k2, grid(samples, length)));
+        }
+        for (k1, k2, g) in &cases {
+            let (points, tip) = run_in(Build::Fused, k1, k2, g);
+            let want = bits(&points, tip);
+            for build in builds() {
+                let fused = !matches!(build, Build::Unfused | Build::Simd(Simd::Baseline));
+                if fused || crate::planar::BASELINE_FUSED && build != Build::Unfused {
+                    let (points, tip) = run_in(build, k1, k2, g);
+                    assert_eq!(bits(&points, tip), want, "{build:?}, N {}", g.len());
+                }
             }
         }
     }
