@@ -23,10 +23,16 @@
 //! rational integration over the ordered simplices; R' = R·[ω]ₓ flips the sign of the
 //! even terms). The first omitted terms are O(h⁷) per step, so the global error is
 //! O(h⁶); a step that straddles a knot of the profile loses the cubic's exactness in the
-//! commutator terms only. Measured against an RK4 reference at 351 samples: 1.8e-11 mm
-//! (165 mm needle-like), 3e-13 (35 mm), 5e-12 (200 mm), 2.6e-11 mm (400 mm), for bends
-//! whose direction turns once or twice along the length. exp is the unit quaternion
-//! exp(Ω/2) by its series, the frame a quaternion product.
+//! commutator terms only. Measured against an RK4 reference at 351 samples: 1.7e-11 mm
+//! (165 mm needle-like), 2e-13 (35 mm), 6e-12 (200 mm), 2.4e-11 mm (400 mm), for bends
+//! whose direction turns once or twice along the length, in every build. The walk
+//! evaluates it on scaled coefficients A₀ = 2a₀, A₁ = h·a₁, E = 4a₂, F = 6h·a₃ (so
+//! A₀ = S − h²E/8, A₁ = D − h²F/24 with S, D the sum and difference of k at the ends, E,
+//! F those of k''), the powers of h and the rational factors folded into per-frame
+//! constants. exp is the unit quaternion exp(Ω/2): a short series (cos to x⁸, sin x / x
+//! to x⁶) when every lane's |Ω| ≤ 1/16 (the default grids turn ≈ 0.02 rad a step), a
+//! longer one up to |Ω| ≤ 1/4, sin/cos lane by lane beyond. The frame is a quaternion
+//! product; its rotation matrix is taken from it with fused multiply-adds.
 //!
 //! **Position: Euler–Maclaurin, O(h⁶).** p = ∫ T by the corrected trapezoidal rule of the
 //! planar walk on the vector T:
@@ -36,14 +42,23 @@
 //! ```
 //!
 //! with T^{(n)} = R·β_n in body coordinates: β₁ = ω × e_T = (k₁, 0, k₂), and for τ = 0
-//! β₃ = (k₁'' − k₁K, −3(k₁k₁' + k₂k₂'), k₂'' − k₂K), K = k₁² + k₂².
+//! β₃ = (k₁'' − k₁K, −3(k₁k₁' + k₂k₂'), k₂'' − k₂K), K = k₁² + k₂². The walk carries
+//! Σ T_k − v_a/h (v the end correction less h/2·e_T) so that each point is one h·Σ + R·v.
 //!
 //! **Lanes.** The grid steps 1…N−1 are cut into eight consecutive segments of M steps
-//! (padded at the end with zero-length steps at s' = L, which turn nothing). Lane l walks
-//! segment l from the identity: eight independent chains, in eight `f64` lanes. A short
-//! scalar pass chains the segments' end frames, and a last pass moves each segment's
-//! local points into place. The lanes are plain `[f64; 8]` arrays ([`Portable`] without
-//! fused multiply-adds): every operation is one IEEE operation, the same in every build,
+//! (padded at the end with zero-length steps at s' = L; the tip's tangent is taken at its
+//! own step, so they enter nothing). Lane l walks segment l from the identity: eight
+//! independent chains, in eight `f64` lanes. The spline's jets (A, k, k'', k·k' of both
+//! profiles) are taken in grid order and moved into the lanes by 8 × 8 transposes; a
+//! short scalar pass chains the segments' end frames, and a last pass in the lanes moves
+//! each segment's local points into place. The walk is written over the planar walk's
+//! [`Lanes`] and run by [`Simd::run`] in the build chosen at run time (AVX-512, AVX2,
+//! the baseline): every build performs the same IEEE operations with the same fused
+//! multiply-adds, so the results are the same bits on every machine (tested) — but for
+//! the x86-64 baseline, which has no FMA and rounds a·b + c twice (tested against the
+//! RK4 reference like the others). Closures are kept out of the per-step code: they are
+//! compiled without the build's target features, and LLVM does not always inline them.
+
 use bragg_numeric::spline::{Ascending, PiecewiseCubic};
 
 use crate::planar::{Kernel, LANES, Lanes, Simd};
@@ -827,7 +842,7 @@ mod tests {
             for build in builds() {
                 let (points, tip) = run_in(build, &k1, &k2, &g);
                 let err = max_error(&points, &want);
-                // Measured: 1.8e-11 (needle), 3e-13 (CDM), 5e-12 (catheter), 2.6e-11 mm (400 mm).
+                // Measured: 1.7e-11 (needle), 2e-13 (CDM), 6e-12 (catheter), 2.4e-11 mm (400 mm).
                 assert!(err < 1e-10, "{} {build:?}: {err:e} mm", s.name);
                 for (got, want) in tip.tangent.iter().zip(want_tip) {
                     assert!((got - want).abs() < 1e-11, "{} {build:?}", s.name);
