@@ -458,10 +458,10 @@ impl Engine {
     }
 
     /// Steps 12–13, spatial: a rotation-minimising (Bishop) frame (T, N₁, N₂) with
-    /// T' = k₁N₁ + k₂N₂, N₁' = −k₁T, N₂' = −k₂T, advanced over each step by a
-    /// fourth-order Magnus rotation from the exact moments of the profiles, and the
-    /// position by the Euler–Maclaurin corrected trapezoidal rule on T, O(h⁶); see
-    /// [`spatial`].
+    /// T' = k₁N₁ + k₂N₂, N₁' = −k₁T, N₂' = −k₂T, advanced over each output step by one
+    /// Magnus rotation (the exact curvature integral plus the commutator terms of the
+    /// cubic pieces, O(h⁶) globally), and the position by the Euler–Maclaurin corrected
+    /// trapezoidal rule on T, O(h⁶); see [`spatial`].
     fn integrate_spatial(&mut self) {
         let h = self.plan.step_mm();
         let tip = spatial::integrate(
