@@ -9,7 +9,7 @@ use bragg::engine::Engine;
 use bragg::model::Sensor;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 
-const SENSORS: [(&str, &str); 4] = [
+const SENSORS: [(&str, &str); 7] = [
     (
         "reference-cdm",
         include_str!("../sensors/reference-cdm.yaml"),
@@ -26,6 +26,18 @@ const SENSORS: [(&str, &str); 4] = [
         "two-fiber-five-node",
         include_str!("../sensors/two-fiber-five-node.yaml"),
     ),
+    (
+        "needle-three-fiber",
+        include_str!("../sensors/needle-three-fiber.yaml"),
+    ),
+    (
+        "mcf-4core-catheter",
+        include_str!("../sensors/mcf-4core-catheter.yaml"),
+    ),
+    (
+        "mcf-7core-helical",
+        include_str!("../sensors/mcf-7core-helical.yaml"),
+    ),
 ];
 
 fn sensor(yaml: &str) -> Sensor {
@@ -36,9 +48,9 @@ fn sensor(yaml: &str) -> Sensor {
 }
 
 /// Frames of in-plane bends from −90° to +90° tip angle, from the strain law (eq. 3–7)
-/// with a little temperature: realistic inputs, different every frame.
+/// with each core's own K_ε and K_T and 0.5 K of temperature (reference cores and
+/// gratings see it alone): realistic inputs, different every frame.
 fn frames(s: &Sensor, count: usize) -> Vec<Vec<f64>> {
-    let k = s.optics.strain_coefficient;
     (0..count)
         .map(|i| {
             let tip = -90.0 + 180.0 * i as f64 / (count.max(2) - 1) as f64;
@@ -48,9 +60,18 @@ fn frames(s: &Sensor, count: usize) -> Vec<Vec<f64>> {
                 let phi = 0.01 * j as f64;
                 for core in &node.cores {
                     let l = core.lever_arm;
-                    let ratio = k * kappa * (l.x * phi.cos() - l.y * phi.sin()) + 6.45e-6 * 0.5;
+                    let bend = if core.temperature_only {
+                        0.0
+                    } else {
+                        kappa * (l.x * phi.cos() - l.y * phi.sin())
+                    };
+                    let ratio =
+                        core.strain_coefficient * bend + core.temperature_coefficient_per_k * 0.5;
                     w.push(core.reference_wavelength_nm * (1.0 + ratio));
                 }
+            }
+            for r in &s.reference_gratings {
+                w.push(r.reference_wavelength_nm * (1.0 + r.temperature_coefficient_per_k * 0.5));
             }
             w
         })
