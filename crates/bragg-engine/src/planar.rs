@@ -262,6 +262,8 @@ pub(crate) trait Lanes: Copy {
     fn all_le(self, v: Self::V, limit: f64) -> bool;
     /// The points [x_l, y_l, 0].
     fn points(self, x: Self::V, y: Self::V, out: &mut [[f64; 3]; LANES]);
+    /// The points [x_l, y_l, z_l] (a move, no arithmetic).
+    fn points_xyz(self, x: Self::V, y: Self::V, z: Self::V, out: &mut [[f64; 3]; LANES]);
 }
 
 /// [`Lanes`] as plain arrays, for the compiler to vectorise. `FUSED`: a·b + c with one
@@ -347,6 +349,10 @@ impl<const FUSED: bool> Lanes for Portable<FUSED> {
     #[inline(always)]
     fn points(self, x: V, y: V, out: &mut [[f64; 3]; LANES]) {
         *out = std::array::from_fn(|l| [x[l], y[l], 0.0]);
+    }
+    #[inline(always)]
+    fn points_xyz(self, x: V, y: V, z: V, out: &mut [[f64; 3]; LANES]) {
+        *out = std::array::from_fn(|l| [x[l], y[l], z[l]]);
     }
 }
 
@@ -691,6 +697,14 @@ mod avx512 {
                 _mm512_storeu_pd(p.add(16), c);
             }
         }
+        #[inline(always)]
+        fn points_xyz(self, x: __m512d, y: __m512d, z: __m512d, out: &mut [[f64; 3]; LANES]) {
+            // Through memory: no closures here (they would not be compiled for AVX-512).
+            let (x, y, z) = (self.store(x), self.store(y), self.store(z));
+            for l in 0..LANES {
+                out[l] = [x[l], y[l], z[l]];
+            }
+        }
     }
 }
 
@@ -776,6 +790,23 @@ mod avx2 {
             _mm256_storeu_pd(p, _mm256_permute2f128_pd::<0x20>(xy, x0)); // x0 y0 0 x1
             _mm256_storeu_pd(p.add(4), _mm256_permute2f128_pd::<0x30>(y0, xy)); // y1 0 x2 y2
             _mm256_storeu_pd(p.add(8), _mm256_permute2f128_pd::<0x31>(x0, y0)); // 0 x3 y3 0
+        }
+    }
+
+    /// The points [x_l, y_l, z_l] of four lanes, as three stores of four `f64` at `p`.
+    ///
+    /// # Safety
+    /// AVX2 is present and `p` is valid for writing 12 `f64`.
+    #[inline(always)]
+    unsafe fn points4_xyz(x: __m256d, y: __m256d, z: __m256d, p: *mut f64) {
+        unsafe {
+            let a = _mm256_unpacklo_pd(x, y); // x0 y0 x2 y2
+            let b = _mm256_unpackhi_pd(x, y); // x1 y1 x3 y3
+            let c = _mm256_shuffle_pd::<0b0000>(z, b); // z0 x1 z2 x3
+            let d = _mm256_shuffle_pd::<0b1111>(b, z); // y1 z1 y3 z3
+            _mm256_storeu_pd(p, _mm256_permute2f128_pd::<0x20>(a, c)); // x0 y0 z0 x1
+            _mm256_storeu_pd(p.add(4), _mm256_permute2f128_pd::<0x30>(d, a)); // y1 z1 x2 y2
+            _mm256_storeu_pd(p.add(8), _mm256_permute2f128_pd::<0x31>(c, d)); // z2 x3 y3 z3
         }
     }
 
@@ -923,6 +954,15 @@ mod avx2 {
             unsafe {
                 points4(x.0, y.0, p);
                 points4(x.1, y.1, p.add(12));
+            }
+        }
+        #[inline(always)]
+        fn points_xyz(self, x: Pair, y: Pair, z: Pair, out: &mut [[f64; 3]; LANES]) {
+            let p = out.as_mut_ptr().cast::<f64>();
+            // SAFETY: also, `out` is 24 contiguous `f64`: 12 from `p` and 12 from `p + 12`.
+            unsafe {
+                points4_xyz(x.0, y.0, z.0, p);
+                points4_xyz(x.1, y.1, z.1, p.add(12));
             }
         }
     }

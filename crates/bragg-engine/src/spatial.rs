@@ -97,7 +97,8 @@ pub(crate) struct SpatialScratch {
     /// (g = 0…M), step g of segment l.
     lanes: [Vec<f64>; 8],
     /// Local points of the segments, lane-interleaved: slot 8(g − 1) + l is step g of
-    /// segment l, in segment l's starting frame.
+    /// segment l, in segment l's starting frame (padded with zeros to whole blocks of
+    /// eight steps).
     local: [Vec<f64>; 3],
 }
 
@@ -118,7 +119,8 @@ impl SpatialScratch {
             grid: Ascending::new(g).expect("the output grid ascends"),
             jet: std::array::from_fn(|_| std::array::from_fn(|_| column())),
             lanes: std::array::from_fn(|_| vec![0.0; blocks * LANES * LANES]),
-            local: std::array::from_fn(|_| vec![0.0; segment * LANES]),
+            // Whole blocks of eight steps for the transpose of the last pass.
+            local: std::array::from_fn(|_| vec![0.0; segment.div_ceil(LANES) * LANES * LANES]),
         }
     }
 }
@@ -256,6 +258,15 @@ fn scaled_coefficients<L: Lanes>(
     let a0 = simd.fnma(c_a0, e, simd.add(kb, ka));
     let a1 = simd.fnma(c_a1, f, simd.sub(kb, ka));
     [a0, a1, e, f]
+}
+
+/// Block `b` of a lane-interleaved column: its eight rows, for [`Lanes::transpose`].
+#[inline(always)]
+fn block_rows(c: &[[f64; LANES]], b: usize) -> [&[f64; LANES]; LANES] {
+    let rows = &c[b * LANES..(b + 1) * LANES];
+    [
+        &rows[0], &rows[1], &rows[2], &rows[3], &rows[4], &rows[5], &rows[6], &rows[7],
+    ]
 }
 
 /// The walk; see the module documentation.
@@ -520,8 +531,19 @@ fn walk<L: Lanes>(
     }
 
     // Chain the segments: segment l starts where segment l − 1 ends.
-    let q_end = [0, 1, 2, 3].map(|c| simd.store(q[c]));
-    let q_tip = [0, 1, 2, 3].map(|c| simd.store(q_tip[c]));
+    // No closures (`map`): they would not be compiled for the build.
+    let q_end = [
+        simd.store(q[0]),
+        simd.store(q[1]),
+        simd.store(q[2]),
+        simd.store(q[3]),
+    ];
+    let q_tip = [
+        simd.store(q_tip[0]),
+        simd.store(q_tip[1]),
+        simd.store(q_tip[2]),
+        simd.store(q_tip[3]),
+    ];
     let mut frame: Quat = [1.0, 0.0, 0.0, 0.0];
     let mut origin = [0.0; 3];
     let mut frames = [[[0.0; LANES]; 3]; 3];
@@ -543,31 +565,41 @@ fn walk<L: Lanes>(
         origin = [origin[0] + p[0], origin[1] + p[1], origin[2] + p[2]];
         frame = quat_mul(frame, [q_end[0][l], q_end[1][l], q_end[2][l], q_end[3][l]]);
     }
-    // Each segment's points into place.
-    let mut f = [[simd.splat(0.0); 3]; 3];
-    let mut o = [simd.splat(0.0); 3];
-    for r in 0..3 {
-        o[r] = simd.load(&origins[r]);
-        for col in 0..3 {
-            f[r][col] = simd.load(&frames[r][col]);
-        }
-    }
+    // Each segment's points into place, eight steps at a time: the 8 × 8 transpose of a
+    // block of local points gives eight consecutive points of one segment per vector,
+    // moved by that segment's frame and stored interleaved. Points l·M + 8b + 1 + j of
+    // block b: blocks are taken last first and segments in order, so that the block that
+    // runs past its segment's end (M not a multiple of eight) writes its surplus before
+    // the segments after it write theirs.
     points[0] = [0.0; 3];
-    for g in 1..=m {
-        let slot = g - 1;
-        let (x, y, z) = (
-            simd.load(&lx[slot]),
-            simd.load(&ly[slot]),
-            simd.load(&lz[slot]),
-        );
-        let mut p = [[0.0; LANES]; 3];
-        for r in 0..3 {
-            let v = simd.fma(f[r][2], z, o[r]);
-            p[r] = simd.store(simd.fma(f[r][0], x, simd.fma(f[r][1], y, v)));
-        }
-        // Points l·M + g below N (at most eight: 8M + g > N − 1).
-        for (l, point) in points.iter_mut().skip(g).step_by(m).enumerate() {
-            *point = [p[0][l], p[1][l], p[2][l]];
+    let blocks = m.div_ceil(LANES);
+    for b in (0..blocks).rev() {
+        let tx = simd.transpose(block_rows(lx, b));
+        let ty = simd.transpose(block_rows(ly, b));
+        let tz = simd.transpose(block_rows(lz, b));
+        for l in 0..LANES {
+            let start = l * m + b * LANES + 1;
+            if start >= n {
+                break;
+            }
+            let (x, y, z) = (tx[l], ty[l], tz[l]);
+            let mut p = [simd.splat(0.0); 3];
+            for r in 0..3 {
+                let f = &frames[r];
+                let v = simd.fma(simd.splat(f[2][l]), z, simd.splat(origins[r][l]));
+                p[r] = simd.fma(simd.splat(f[0][l]), x, simd.fma(simd.splat(f[1][l]), y, v));
+            }
+            match points.get_mut(start..start + LANES) {
+                Some(out) => {
+                    let out: &mut [[f64; 3]; LANES] = out.try_into().expect("eight points");
+                    simd.points_xyz(p[0], p[1], p[2], out);
+                }
+                None => {
+                    let mut block = [[0.0; 3]; LANES];
+                    simd.points_xyz(p[0], p[1], p[2], &mut block);
+                    points[start..].copy_from_slice(&block[..n - start]);
+                }
+            }
         }
     }
     let rm = quat_matrix(tip_frame);
