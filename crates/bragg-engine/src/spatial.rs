@@ -44,11 +44,14 @@
 //! with T^{(n)} = R·β_n in body coordinates: β₁ = ω × e_T = (k₁, 0, k₂), and for τ = 0
 //! β₃ = (k₁'' − k₁K, −3(k₁k₁' + k₂k₂'), k₂'' − k₂K), K = k₁² + k₂². The walk carries
 //! Σ T_k − v_a/h (v the end correction less h/2·e_T) so that each point is one h·Σ + R·v.
+//! k' at a grid point is the derivative of the step's cubic (the step ending there; at a
+//! segment's start, the step beginning there) — the spline's own k' but where the step
+//! straddles a knot, a difference of order h²·Δk''' weighted by h⁴/240·k.
 //!
 //! **Lanes.** The grid steps 1…N−1 are cut into eight consecutive segments of M steps
 //! (padded at the end with zero-length steps at s' = L; the tip's tangent is taken at its
 //! own step, so they enter nothing). Lane l walks segment l from the identity: eight
-//! independent chains, in eight `f64` lanes. The spline's jets (A, k, k'', k·k' of both
+//! independent chains, in eight `f64` lanes. The spline's jets (A, k, k'' of both
 //! profiles) are taken in grid order and moved into the lanes by 8 × 8 transposes; a
 //! short scalar pass chains the segments' end frames, and a last pass in the lanes moves
 //! each segment's local points into place. The walk is written over the planar walk's
@@ -91,11 +94,11 @@ pub(crate) struct SpatialScratch {
     segment: usize,
     /// The output grid padded with copies of its last point to 1 + 8M points.
     grid: Ascending,
-    /// Per profile: A = ∫k, k, k'', k·k' on `grid`.
-    jet: [[Vec<f64>; 4]; 2],
-    /// The eight columns of `jet` lane-interleaved: slot 8g + l is grid point l·M + g
+    /// Per profile: A = ∫k, k, k'' on `grid`.
+    jet: [[Vec<f64>; 3]; 2],
+    /// The six columns of `jet` lane-interleaved: slot 8g + l is grid point l·M + g
     /// (g = 0…M), step g of segment l.
-    lanes: [Vec<f64>; 8],
+    lanes: [Vec<f64>; 6],
     /// Local points of the segments, lane-interleaved: slot 8(g − 1) + l is step g of
     /// segment l, in segment l's starting frame (padded with zeros to whole blocks of
     /// eight steps).
@@ -227,15 +230,15 @@ fn half_angle_each(z: &[f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
 }
 
 /// v = −h²/12·β₁ + h⁴/720·β₃ − (h/2)·e_T at a grid point in body coordinates, from each
-/// profile's (k, k'', k·k'); `c` = [−h²/12, h⁴/720, −3h⁴/720, −h/2].
+/// profile's (k, k'', h·k'); `c` = [−h²/12, h⁴/720, −3h³/720, −h/2].
 #[inline(always)]
 fn body_vector<L: Lanes>(simd: L, c: [L::V; 4], p1: [L::V; 3], p2: [L::V; 3]) -> [L::V; 3] {
     let [cc2, cc4, c3c4, half_h] = c;
-    let [k1, e1, q1] = p1;
-    let [k2, e2, q2] = p2;
+    let [k1, e1, d1] = p1;
+    let [k2, e2, d2] = p2;
     let kk = simd.fma(k1, k1, simd.mul(k2, k2));
     let vx = simd.fma(cc4, simd.fnma(k1, kk, e1), simd.mul(cc2, k1));
-    let vy = simd.fma(c3c4, simd.add(q1, q2), half_h);
+    let vy = simd.fma(c3c4, simd.fma(k1, d1, simd.mul(k2, d2)), half_h);
     let vz = simd.fma(cc4, simd.fnma(k2, kk, e2), simd.mul(cc2, k2));
     [vx, vy, vz]
 }
@@ -288,8 +291,8 @@ fn walk<L: Lanes>(
         local,
         ..
     } = scratch;
-    for (profile, [a, k, e, q]) in [k1, k2].into_iter().zip(jet.iter_mut()) {
-        profile.jet_derived(L::FUSED, grid, a, [k, e, q], |v, s, c| [v, c, v * s]);
+    for (profile, [a, k, e]) in [k1, k2].into_iter().zip(jet.iter_mut()) {
+        profile.jet_derived(L::FUSED, grid, a, [k, e], |v, _, c| [v, c]);
     }
     // Into lanes: lane l of step g is grid point l·M + g.
     for (col, out) in jet.iter().flatten().zip(lanes.iter_mut()) {
@@ -316,14 +319,14 @@ fn walk<L: Lanes>(
             }
         }
     }
-    let [a1, v1, e1, q1, a2, v2, e2, q2] = lanes.each_ref().map(|c| c.as_chunks::<LANES>().0);
+    let [a1, v1, e1, a2, v2, e2] = lanes.each_ref().map(|c| c.as_chunks::<LANES>().0);
     let h2 = h * h;
     let h4 = h2 * h2;
     // v = −h²/12·β₁ + h⁴/720·β₃ − (h/2)·e_T at a grid point, body coordinates.
     let (cc2, cc4, c3c4, half_h) = (
         simd.splat(-h2 / 12.0),
         simd.splat(h4 / 720.0),
-        simd.splat(-h4 / 240.0),
+        simd.splat(-h4 / (240.0 * h)),
         simd.splat(-0.5 * h),
     );
     let body_c = [cc2, cc4, c3c4, half_h];
@@ -332,12 +335,27 @@ fn walk<L: Lanes>(
     let mut prev_a = [simd.load(&a1[0]), simd.load(&a2[0])];
     let mut prev_k = [simd.load(&v1[0]), simd.load(&v2[0])];
     let mut prev_e = [simd.load(&e1[0]), simd.load(&e2[0])];
-    let start_v = body_vector(
-        simd,
-        body_c,
-        [prev_k[0], prev_e[0], simd.load(&q1[0])],
-        [prev_k[1], prev_e[1], simd.load(&q2[0])],
-    );
+    let (c_a0, c_a1) = (simd.splat(h2 / 8.0), simd.splat(h2 / 24.0));
+    // h·k' at the step's ends from its cubic: A₁ ∓ h²/4·E + h²/8·F.
+    let (c_de, c_df) = (simd.splat(h2 / 4.0), simd.splat(h2 / 8.0));
+    let start_v = {
+        let (k, e) = (
+            [simd.load(&v1[1]), simd.load(&v2[1])],
+            [simd.load(&e1[1]), simd.load(&e2[1])],
+        );
+        let [_, p1, pe, pf] =
+            scaled_coefficients(simd, c_a0, c_a1, k[0], prev_k[0], e[0], prev_e[0]);
+        let [_, r1, re, rf] =
+            scaled_coefficients(simd, c_a0, c_a1, k[1], prev_k[1], e[1], prev_e[1]);
+        let d1 = simd.fnma(c_de, pe, simd.fma(c_df, pf, p1));
+        let d2 = simd.fnma(c_de, re, simd.fma(c_df, rf, r1));
+        body_vector(
+            simd,
+            body_c,
+            [prev_k[0], prev_e[0], d1],
+            [prev_k[1], prev_e[1], d2],
+        )
+    };
     let (zero, one) = (simd.splat(0.0), simd.splat(1.0));
     // The segment's frame relative to its start, a quaternion per lane.
     let mut q = [one, zero, zero, zero];
@@ -348,7 +366,6 @@ fn walk<L: Lanes>(
         simd.mul(start_v[1], inv),
         simd.mul(start_v[2], inv),
     ];
-    let (c_a0, c_a1) = (simd.splat(h2 / 8.0), simd.splat(h2 / 24.0));
     let (c_y1, c_y2, c_g, c_h) = (
         simd.splat(h2 / 24.0),
         simd.splat(h4 / 5760.0),
@@ -509,8 +526,8 @@ fn walk<L: Lanes>(
         let v = body_vector(
             simd,
             body_c,
-            [k[0], e[0], simd.load(&q1[g])],
-            [k[1], e[1], simd.load(&q2[g])],
+            [k[0], e[0], simd.fma(c_de, pe, simd.fma(c_df, pf, p1))],
+            [k[1], e[1], simd.fma(c_de, re, simd.fma(c_df, rf, r1))],
         );
         let slot = g - 1;
         for (row, out) in [&mut lx[slot], &mut ly[slot], &mut lz[slot]]
