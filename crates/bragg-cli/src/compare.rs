@@ -644,19 +644,13 @@ fn compare_layout(
 /// `common_mode`: the out-of-plane column is then parallel to the temperature column or
 /// zero); the planar engine's in-plane curvature does not depend on that direction.
 fn scaled_condition(sensor: &Sensor, node: &bragg_model::Node) -> f64 {
-    let matrix = &node.system.matrix;
-    if is_spatial(sensor) || matrix.ncols() < 2 {
+    if is_spatial(sensor) || node.system.matrix.ncols() < 2 {
         return node.system.scaled_condition_number;
     }
-    let (sin, cos) = node.twist_offset_rad.sin_cos();
-    let planar = bragg_model::math::DMat::from_fn(matrix.nrows(), matrix.ncols() - 1, |i, j| {
-        if j == 0 {
-            sin * matrix[(i, 0)] + cos * matrix[(i, 1)]
-        } else {
-            matrix[(i, j + 1)]
-        }
-    });
-    bragg_model::node_matrix::scaled_condition_number(&planar)
+    bragg_model::node_matrix::in_plane_scaled_condition_number(
+        &node.system.matrix,
+        node.twist_offset_rad,
+    )
 }
 
 /// A layout's worst bias: the largest noise-free figure over the cases it carries, with

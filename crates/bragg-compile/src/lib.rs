@@ -124,8 +124,8 @@ pub struct Plan {
     pub temperature_coefficient_per_k: f64,
     /// Temperature column present (`common_mode` or `reference_core`)?
     pub temperature: bool,
-    /// Per column: the core's K_ε (the global one unless overridden).
-    pub column_strain_coefficient: Vec<f64>,
+    /// Per column: 1/K_ε of the core (the global K_ε unless overridden).
+    pub column_inverse_strain_coefficient: Vec<f64>,
     /// Per column: the temperature column's entry w = K_T,core / K_T.
     pub column_temperature_weight: Vec<f64>,
     /// Per column: a temperature-reference core (strain-free, no bending terms).
@@ -242,7 +242,7 @@ fn tidy(v: f64) -> f64 {
 pub fn compile(sensor: &Sensor) -> Plan {
     let mut columns = Vec::new();
     let mut reference_nm = Vec::new();
-    let mut column_strain_coefficient = Vec::new();
+    let mut column_inverse_strain_coefficient = Vec::new();
     let mut column_temperature_weight = Vec::new();
     let mut column_temperature_only = Vec::new();
     let kt = sensor.optics.temperature_coefficient_per_k;
@@ -252,7 +252,7 @@ pub fn compile(sensor: &Sensor) -> Plan {
         for core in &node.cores {
             columns.push(format!("{}.{}", sensor.fibers[core.fiber].id, node.id));
             reference_nm.push(core.reference_wavelength_nm);
-            column_strain_coefficient.push(core.strain_coefficient);
+            column_inverse_strain_coefficient.push(1.0 / core.strain_coefficient);
             column_temperature_weight.push(if kt == 0.0 {
                 1.0
             } else {
@@ -295,7 +295,7 @@ pub fn compile(sensor: &Sensor) -> Plan {
     for r in &sensor.reference_gratings {
         columns.push(format!("{}.{}", sensor.fibers[r.fiber].id, r.id));
         reference_nm.push(r.reference_wavelength_nm);
-        column_strain_coefficient.push(sensor.optics.strain_coefficient);
+        column_inverse_strain_coefficient.push(1.0 / sensor.optics.strain_coefficient);
         column_temperature_weight.push(r.temperature_weight);
         column_temperature_only.push(true);
     }
@@ -342,7 +342,7 @@ pub fn compile(sensor: &Sensor) -> Plan {
         strain_coefficient: sensor.optics.strain_coefficient,
         temperature_coefficient_per_k: sensor.optics.temperature_coefficient_per_k,
         temperature: sensor.optics.temperature.has_column(),
-        column_strain_coefficient,
+        column_inverse_strain_coefficient,
         column_temperature_weight,
         column_temperature_only,
         reference_columns,

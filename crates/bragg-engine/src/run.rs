@@ -170,7 +170,6 @@ impl Engine {
             strain_limit: plan.strain_limit,
             ..FrameDiagnostics::default()
         };
-        let inv_k = 1.0 / plan.strain_coefficient;
         for (j, node) in plan.nodes.iter().enumerate() {
             let ratio = &self.ratio[node.columns.clone()];
             let m = ratio.len();
@@ -242,20 +241,11 @@ impl Engine {
                 if plan.column_temperature_only[c] {
                     continue; // strain-free by description
                 }
-                // (Λ − w·B3)/K_ε with the core's own coefficients; the global K_ε's
-                // reciprocal where the core has it (bit-identical to before).
-                let weight = plan.column_temperature_weight[c];
-                let k = plan.column_strain_coefficient[c];
-                let inv = if k == plan.strain_coefficient {
-                    inv_k
-                } else {
-                    1.0 / k
-                };
-                let strain = if weight == 1.0 {
-                    ((l - b3) * inv).abs()
-                } else {
-                    ((l - weight * b3) * inv).abs()
-                };
+                // (Λ − w·B3)/K_ε with the core's own coefficients (w = 1 and the global
+                // K_ε for a sensor with one set of optics: the same bits as before).
+                let strain = ((l - plan.column_temperature_weight[c] * b3)
+                    * plan.column_inverse_strain_coefficient[c])
+                    .abs();
                 if strain > diagnostics.max_strain {
                     diagnostics.max_strain = strain;
                     diagnostics.max_strain_column = c;

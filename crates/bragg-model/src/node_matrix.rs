@@ -194,6 +194,26 @@ pub fn analyse(matrix: DMat) -> Option<NodeSystem> {
     })
 }
 
+/// The column-scaled condition number of what a planar reconstruction solves for: the
+/// in-plane column sin φ_t·A₀ + cos φ_t·A₁ (φ_t the node's twist offset) and, if present,
+/// the temperature column. The full matrix of two cores with a temperature column is
+/// rank-deficient by construction (∞); this says how well the in-plane curvature and the
+/// temperature are told apart.
+pub fn in_plane_scaled_condition_number(matrix: &DMat, twist_rad: f64) -> f64 {
+    if matrix.ncols() < 2 {
+        return f64::INFINITY;
+    }
+    let (sin, cos) = twist_rad.sin_cos();
+    let planar = DMat::from_fn(matrix.nrows(), matrix.ncols() - 1, |i, j| {
+        if j == 0 {
+            sin * matrix[(i, 0)] + cos * matrix[(i, 1)]
+        } else {
+            matrix[(i, j + 1)]
+        }
+    });
+    scaled_condition_number(&planar)
+}
+
 /// The condition number of `matrix` with its columns scaled to unit 2-norm; infinite when
 /// a column is zero or the scaled matrix is rank-deficient.
 pub fn scaled_condition_number(matrix: &DMat) -> f64 {

@@ -272,6 +272,16 @@ fn channel_direction(sensor: &Sensor) -> f64 {
     }
 }
 
+/// The largest |ℓx cos φ' − ℓz sin φ'| of the node's cores for raw direction φ': the
+/// strain per unit raw curvature of the farthest core.
+fn reach(node: &bragg_model::Node, raw: f64) -> f64 {
+    let (s, c) = raw.sin_cos();
+    node.cores
+        .iter()
+        .map(|core| (core.lever_arm.x * c - core.lever_arm.y * s).abs())
+        .fold(0.0, f64::max)
+}
+
 /// The largest |κ_cm| (1/mm) for which no core of `sensor` exceeds its strain limit, for
 /// either sign of the bend (temperature not counted); at most below 1/d.
 pub fn strain_bound(sensor: &Sensor) -> f64 {
@@ -283,11 +293,7 @@ pub fn strain_bound(sensor: &Sensor) -> f64 {
         for (sign, phi) in [(1.0, phi_c), (-1.0, phi_c + std::f64::consts::PI)] {
             let gain = gain(node, phi);
             let raw = phi + node.twist_offset_rad;
-            let reach = node
-                .cores
-                .iter()
-                .map(|c| (c.lever_arm.x * raw.cos() - c.lever_arm.y * raw.sin()).abs())
-                .fold(0.0, f64::max);
+            let reach = reach(node, raw);
             if reach == 0.0 {
                 continue;
             }
@@ -324,11 +330,7 @@ pub fn strain_bound_any_direction(sensor: &Sensor) -> f64 {
     for psi in directions {
         for node in &sensor.nodes {
             let raw = psi + node.twist_offset_rad;
-            let reach = node
-                .cores
-                .iter()
-                .map(|c| (c.lever_arm.x * raw.cos() - c.lever_arm.y * raw.sin()).abs())
-                .fold(0.0, f64::max);
+            let reach = reach(node, raw);
             if reach == 0.0 {
                 continue;
             }
