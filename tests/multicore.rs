@@ -191,7 +191,8 @@ fn a_heated_constant_bend_in_any_direction_is_the_circle() {
 /// the grating centre, against a brute-force mean of the position over the window.
 #[test]
 fn helical_mean_lever_arm_is_the_sinc_closed_form() {
-    let s = load_with_warnings(include_str!("../sensors/mcf-7core-helical.yaml"));
+    // It estimates twist (tests/twist.rs), so it loads without the twist warning.
+    let s = load(include_str!("../sensors/mcf-7core-helical.yaml"));
     let core = s.nodes[3].cores[2].clone(); // mcf.c2 at node aa4
     let h = core.helix.expect("a helical core");
     assert!((h.rate_rad_per_mm - std::f64::consts::TAU / 15.0).abs() < 1e-15);
@@ -210,21 +211,4 @@ fn helical_mean_lever_arm_is_the_sinc_closed_form() {
     // 120° of helix under a 5 mm grating: |mean| = 0.035·sin(60°)/(π/3).
     let expected = 0.035 * (60.0_f64.to_radians().sin() / (std::f64::consts::PI / 3.0));
     assert!((core.lever_arm.norm() - expected).abs() < 1e-12);
-}
-
-fn load_with_warnings(yaml: &str) -> bragg_model::Sensor {
-    match bragg_model::load(yaml.as_bytes()) {
-        Ok(v) => {
-            let paths: Vec<&str> = v.warnings.iter().map(|w| w.path.as_str()).collect();
-            assert_eq!(
-                paths,
-                ["fibers[0]"],
-                "only the twist assumption: {:#?}",
-                v.warnings
-            );
-            assert!(v.warnings[0].message.contains("assumes it does not twist"));
-            v.sensor
-        }
-        Err(d) => panic!("does not load: {d:#?}"),
-    }
 }

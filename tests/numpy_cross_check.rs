@@ -618,9 +618,11 @@ fn multicore_catheter_agrees_with_numpy() {
 
 #[test]
 fn helical_multicore_agrees_with_numpy() {
+    // The NumPy pipeline does not estimate twist yet: compare the untwisted reading.
+    let yaml = MCF7.replace("samples: 801 }", "samples: 801, twist: zero }");
     assert_agrees(
         "mcf-7core-helical",
-        MCF7,
+        &yaml,
         FRAMES_MCF7,
         EXPECTED_MCF7,
         SPATIAL,

@@ -68,8 +68,10 @@ pub struct NodeReport {
     pub arc_position_mm: f64,
     /// Fiber ids of the matrix rows.
     pub fibers: Vec<String>,
-    /// A_j, rows in fiber order; columns κ·sin φ, κ·cos φ (, K_T·ΔT).
+    /// A_j, rows in fiber order; columns κ·sin φ, κ·cos φ (, K_T·ΔT) (, τ).
     pub matrix: Vec<Vec<f64>>,
+    /// Does the node estimate the fiber's twist rate τ (the last column)?
+    pub estimates_twist: bool,
     /// The solve map: A_j⁺, or with `reference_core` the two-stage map (temperature from
     /// the reference cores, then bending from the others).
     pub pseudo_inverse: Vec<Vec<f64>>,
@@ -108,6 +110,9 @@ pub struct NodeNoise {
     /// Temperature spread, K per pm (when the node solves for temperature).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub temperature_k_per_pm: Option<f64>,
+    /// Twist-rate spread, rad/mm per pm (when the node solves for twist).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub twist_rad_per_mm_per_pm: Option<f64>,
 }
 
 /// A diagnostic in the JSON report.
@@ -273,7 +278,11 @@ impl Checked {
                         .noise
                         .temperature_k_per_pm
                         .map(|t| format!(", ΔT {} K", fmt_sci(t)))
-                        .unwrap_or_default();
+                        .unwrap_or_default()
+                        + &n.noise
+                            .twist_rad_per_mm_per_pm
+                            .map(|t| format!(", twist rate {} rad/mm", fmt_sci(t)))
+                            .unwrap_or_default();
                     let _ = writeln!(
                         out,
                         "    noise gain per pm: curvature {} 1/mm{temperature}; scaled condition number {}",
@@ -290,7 +299,7 @@ impl Checked {
                             "A⁺"
                         },
                         &sys.pseudo_inverse,
-                        &column_labels(sys.matrix.ncols()),
+                        &column_labels(s, n),
                     );
                 }
                 if let Some(g) = layout_noise(s) {
@@ -338,6 +347,7 @@ fn node_reports(s: &Sensor) -> Vec<NodeReport> {
                 .map(|c| s.fibers[c.fiber].id.clone())
                 .collect(),
             matrix: rows(&n.system.matrix),
+            estimates_twist: n.estimates_twist,
             pseudo_inverse: rows(&n.system.pseudo_inverse),
             rank: n.system.rank,
             singular_values: n.system.singular_values.clone(),
@@ -346,6 +356,7 @@ fn node_reports(s: &Sensor) -> Vec<NodeReport> {
             noise_gain: NodeNoise {
                 curvature_per_mm_per_pm: n.noise.curvature_per_mm_per_pm,
                 temperature_k_per_pm: n.noise.temperature_k_per_pm,
+                twist_rad_per_mm_per_pm: n.noise.twist_rad_per_mm_per_pm,
             },
             max_curvature_per_mm: n.max_curvature_per_mm,
         })
@@ -379,12 +390,16 @@ fn row_labels(s: &Sensor, n: &bragg_model::Node) -> Vec<String> {
         .collect()
 }
 
-fn column_labels(count: usize) -> Vec<String> {
-    ["κ·sin φ", "κ·cos φ", "K_T·ΔT"]
-        .iter()
-        .take(count)
-        .map(|s| (*s).to_owned())
-        .collect()
+/// The unknowns of node `n`: κ·sin φ, κ·cos φ, then K_T·ΔT and τ where modelled.
+fn column_labels(s: &Sensor, n: &bragg_model::Node) -> Vec<String> {
+    let mut labels = vec!["κ·sin φ".to_owned(), "κ·cos φ".to_owned()];
+    if s.optics.temperature.has_column() {
+        labels.push("K_T·ΔT".to_owned());
+    }
+    if n.estimates_twist {
+        labels.push("τ".to_owned());
+    }
+    labels
 }
 
 fn write_matrix(out: &mut String, name: &str, m: &bragg_model::math::DMat, labels: &[String]) {

@@ -238,6 +238,7 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
     let options = ForwardOptions {
         temperature: Temperature::Uniform(request.temperature_k),
         grating_average: request.grating_average,
+        ..ForwardOptions::default()
     };
     let mut noise = Noise::new(request.noise_pm, request.seed, bragg_sim::FRAME_STREAM)
         .map_err(|e| Fatal(e.to_string()))?;

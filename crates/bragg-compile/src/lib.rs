@@ -47,8 +47,15 @@ pub struct NodePlan {
     pub arc_position_mm: f64,
     /// The node's columns in a frame (its cores, in fiber order).
     pub columns: Range<usize>,
-    /// Unknowns: 2 (bending) or 3 (with the common-mode temperature term).
+    /// Unknowns: 2 (bending), then the temperature term (row 2) where modelled and the
+    /// twist rate (the last row) where the node estimates it.
     pub unknowns: usize,
+    /// Does the node estimate the twist rate τ (rad/mm, row `unknowns − 1`)?
+    pub twist: bool,
+    /// The radius (mm), rate (rad/mm) and grating length (mm) of the node's first
+    /// helically wound core, for [`bragg_model::node_matrix::twist_rate_exact`] and
+    /// [`bragg_model::node_matrix::helix_bending_factor`] (zeros without twist).
+    pub twist_helix: [f64; 3],
     /// A_j⁺, `unknowns` rows × `columns.len()` columns, row-major.
     pub pseudo_inverse: Vec<f64>,
     /// With `reference_grating` compensation: the solve map's part on the plan's
@@ -124,6 +131,9 @@ pub struct Plan {
     pub temperature_coefficient_per_k: f64,
     /// Temperature column present (`common_mode` or `reference_core`)?
     pub temperature: bool,
+    /// Does any node estimate the twist rate (so the frame turns the nodes' curvature
+    /// vectors into the manipulator's frame)?
+    pub twist: bool,
     /// Per column: 1/K_ε of the core (the global K_ε unless overridden).
     pub column_inverse_strain_coefficient: Vec<f64>,
     /// Per column: the temperature column's entry w = K_T,core / K_T.
@@ -216,7 +226,12 @@ impl Plan {
                     .iter()
                     .map(|&v| format!("{:>14.9}", tidy(v)))
                     .collect();
-                let label = ["B1 = κ'·sin φ'", "B2 = κ'·cos φ'", "B3 = K_T·ΔT"][r];
+                let label = match r {
+                    0 => "B1 = κ'·sin φ'",
+                    1 => "B2 = κ'·cos φ'",
+                    _ if n.twist && r + 1 == n.unknowns => "B4 = τ (linear)",
+                    _ => "B3 = K_T·ΔT",
+                };
                 let _ = writeln!(out, "    {label:<15} = [{} ]·Λ", row.join(""));
             }
         }
@@ -283,6 +298,17 @@ pub fn compile(sensor: &Sensor) -> Plan {
             arc_position_mm: node.arc_position_mm,
             columns: start..columns.len(),
             unknowns,
+            twist: node.estimates_twist,
+            twist_helix: node
+                .cores
+                .iter()
+                .filter(|_| node.estimates_twist)
+                .find_map(|c| {
+                    sensor.fibers[c.fiber]
+                        .helix
+                        .map(|h| [h.radius_mm, h.rate_rad_per_mm, c.grating_length_mm])
+                })
+                .unwrap_or([0.0; 3]),
             pseudo_inverse,
             gain_positive: node.friction.positive,
             gain_negative: node.friction.negative,
@@ -342,6 +368,7 @@ pub fn compile(sensor: &Sensor) -> Plan {
         strain_coefficient: sensor.optics.strain_coefficient,
         temperature_coefficient_per_k: sensor.optics.temperature_coefficient_per_k,
         temperature: sensor.optics.temperature.has_column(),
+        twist: sensor.nodes.iter().any(|n| n.estimates_twist),
         column_inverse_strain_coefficient,
         column_temperature_weight,
         column_temperature_only,

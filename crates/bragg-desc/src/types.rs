@@ -542,6 +542,22 @@ pub enum Extrapolation {
     Constant,
 }
 
+/// Whether the reconstruction estimates the fiber's twist rate at each node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Twist {
+    /// Estimate it at every node whose layout determines it (helically wound cores of a
+    /// fiber on the neutral axis, with a straight central core or another core that tells
+    /// the twist from the temperature term), assume zero elsewhere; `bragg check` says
+    /// which.
+    #[default]
+    Auto,
+    /// Assume the fiber does not twist.
+    Zero,
+    /// Estimate it at every node; a node whose layout does not determine it is an error.
+    Estimate,
+}
+
 /// Reconstruction choices.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -557,6 +573,9 @@ pub struct Reconstruction {
     #[serde(default = "default_samples")]
     #[schemars(default = "default_samples", range(min = 2))]
     pub samples: u32,
+    /// Twist of the fiber. Default `auto`.
+    #[serde(default)]
+    pub twist: Twist,
 }
 
 fn default_samples() -> u32 {
@@ -569,6 +588,7 @@ impl Default for Reconstruction {
             interpolation: Interpolation::default(),
             extrapolation: Extrapolation::default(),
             samples: default_samples(),
+            twist: Twist::default(),
         }
     }
 }

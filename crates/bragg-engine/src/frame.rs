@@ -17,6 +17,13 @@ pub struct NodeState {
     pub curvature_vector: [f64; 2],
     /// Common-mode term B3 = K_T·ΔT (0 without the temperature column).
     pub temperature_term: f64,
+    /// The fiber's twist rate τ, rad per mm of sensor arc (the section turns from +x
+    /// toward +z as s grows from the tip); 0 where the node does not estimate it.
+    pub twist_rate_rad_per_mm: f64,
+    /// The angle ψ_j the section has turned by at the node since the manipulator's base,
+    /// rad (0 without twist). `curvature_vector` is in the fiber's own frame,
+    /// `cdm_curvature_vector` in the manipulator's (turned by ψ_j).
+    pub twist_angle_rad: f64,
     /// Arc position from the sensor tip, mm.
     pub sensor_arc_mm: f64,
     /// Arc position s'_j on the manipulator from its proximal end, mm (step 9, D3).

@@ -3,6 +3,7 @@
 use bragg_compile::Mount;
 use bragg_compile::{Geometry, Plan};
 use bragg_model::math::wrap_angle;
+use bragg_model::node_matrix::{helix_bending_factor, twist_rate_exact};
 use bragg_numeric::spline::PiecewiseCubic;
 
 use crate::error::FrameError;
@@ -31,6 +32,8 @@ pub struct Engine {
     values_z: Vec<f64>,
     profile: PiecewiseCubic,
     profile_z: PiecewiseCubic,
+    /// The twist rate τ(s') through the nodes, when they estimate it.
+    profile_twist: PiecewiseCubic,
     /// The planar walk's columns (θ, κ_cm, κ_cm', κ_cm'' on the padded grid).
     planar: PlanarScratch,
     /// The spatial walk's columns (both profiles' jets, the segments' local points).
@@ -62,6 +65,7 @@ impl Engine {
             values_z: vec![0.0; n],
             profile: PiecewiseCubic::with_capacity(n),
             profile_z: PiecewiseCubic::with_capacity(n),
+            profile_twist: PiecewiseCubic::with_capacity(n),
             planar: PlanarScratch::new(&grid),
             spatial: SpatialScratch::new(&grid),
             frame: Frame {
@@ -198,10 +202,23 @@ impl Engine {
             } else {
                 (row(0) + reference(0), row(1) + reference(1))
             };
-            let b3 = match (node.unknowns, refs.is_empty()) {
-                (3, true) => row(2),
-                (3, false) => row(2) + reference(2),
-                _ => 0.0,
+            let solved = |r: usize| -> f64 {
+                if refs.is_empty() {
+                    row(r)
+                } else {
+                    row(r) + reference(r)
+                }
+            };
+            let b3 = if plan.temperature { solved(2) } else { 0.0 };
+            // The solve is linear in the helix's stretch; the rate that makes it, exactly,
+            // and the bend its gratings averaged over the helix wound at ω + τ.
+            let (twist_rate, b1, b2) = if node.twist {
+                let [r, w, length] = node.twist_helix;
+                let tau = twist_rate_exact(solved(node.unknowns - 1), r, w).0;
+                let (f, _) = helix_bending_factor(w, tau, length);
+                (tau, b1 * f, b2 * f)
+            } else {
+                (0.0, b1, b2)
             };
             // √(B1² + B2²): hypot without its overflow guard, which curvatures never need.
             let raw_curvature = (b1 * b1 + b2 * b2).sqrt();
@@ -222,6 +239,8 @@ impl Engine {
                 direction_rad: wrap_angle(raw_direction - node.twist_rad),
                 curvature_vector: k,
                 temperature_term: b3,
+                twist_rate_rad_per_mm: twist_rate,
+                twist_angle_rad: 0.0,
                 sensor_arc_mm: node.arc_position_mm,
                 cdm_arc_mm: 0.0,
                 cdm_curvature_vector: [0.0; 2],
@@ -334,6 +353,9 @@ impl Engine {
             }
         }
         let (kind, extrapolation) = (self.plan.interpolation, self.plan.extrapolation);
+        if self.plan.twist {
+            self.untwist(kind, extrapolation)?;
+        }
         let (knots, values, values_z) = (
             &self.knots[..active],
             &self.values[..active],
@@ -354,6 +376,47 @@ impl Engine {
             // can only mean non-finite curvatures, which the checks above exclude.
             Err(FrameError::ArcOrder { node: 0 })
         }
+    }
+
+    /// With twist estimated: the nodes' curvature vectors, read in the fiber's own
+    /// (twisting) frame, turned into the manipulator's (Bishop) frame.
+    ///
+    /// τ is the rate of the section's turn per mm of sensor arc from the tip (the helix's
+    /// convention, dψ/ds = τ); the fiber is held at the manipulator's base (s' = 0,
+    /// ψ = 0), and with no channel offset s' = L − s, so the section at node j has turned
+    /// by ψ_j = −∫₀^{s'_j} τ ds' — the integral of the spline through the nodes' τ (the
+    /// curvature profile's interpolation and extrapolation), exact. A core at lever arm ℓ
+    /// in the fiber's frame sits at R(ψ)ℓ in the manipulator's, so the solve read
+    /// u = (k₁, −k₂) as R(−ψ)u: the manipulator-frame vector is
+    /// (k₁ cos ψ + k₂ sin ψ, −k₁ sin ψ + k₂ cos ψ), which is what the profiles interpolate.
+    fn untwist(
+        &mut self,
+        kind: bragg_numeric::spline::SplineKind,
+        extrapolation: bragg_numeric::spline::Extrapolation,
+    ) -> Result<(), FrameError> {
+        let active = self.active;
+        for (i, &j) in self.order.iter().enumerate() {
+            self.values[i] = self.frame.nodes[j].twist_rate_rad_per_mm;
+        }
+        self.profile_twist
+            .fit(
+                kind,
+                extrapolation,
+                &self.knots[..active],
+                &self.values[..active],
+            )
+            .map_err(|_| FrameError::ArcOrder { node: 0 })?;
+        for (i, &j) in self.order.iter().enumerate() {
+            let node = &mut self.frame.nodes[j];
+            let psi = -self.profile_twist.integral(0.0, self.knots[i]);
+            let (sin, cos) = psi.sin_cos();
+            let [k1, k2] = node.cdm_curvature_vector;
+            node.twist_angle_rad = psi;
+            node.cdm_curvature_vector = [k1 * cos + k2 * sin, k2 * cos - k1 * sin];
+            self.values[i] = node.cdm_curvature_vector[0];
+            self.values_z[i] = node.cdm_curvature_vector[1];
+        }
+        Ok(())
     }
 
     /// The whole profile against the strain limit, and how much of it is extrapolated.

@@ -52,6 +52,7 @@
 //!   linearisation represents.)
 
 use bragg_compile::{Geometry, Mount, Plan};
+use bragg_model::node_matrix::{helix_bending_factor, twist_rate_exact};
 use bragg_numeric::Extrapolation;
 use bragg_numeric::dual::Dual;
 use bragg_numeric::generic_spline::{GenericCubic, GenericJet};
@@ -282,6 +283,9 @@ struct Work<const N: usize> {
     values_z: Vec<Dual<N>>,
     profile: GenericCubic<Dual<N>>,
     profile_z: GenericCubic<Dual<N>>,
+    /// Per node: the twist rate (0 where not estimated), and its profile.
+    twist: Vec<Dual<N>>,
+    profile_twist: GenericCubic<Dual<N>>,
     /// Output grid s' = i·h, ends exact (as the engine's).
     grid: Vec<f64>,
     /// Midpoint-refined grid (spatial).
@@ -311,6 +315,8 @@ impl<const N: usize> Work<N> {
             values_z: vec![zero; n],
             profile: GenericCubic::with_capacity(n),
             profile_z: GenericCubic::with_capacity(n),
+            twist: vec![zero; n],
+            profile_twist: GenericCubic::with_capacity(n),
             grid,
             half_grid,
             points: vec![[zero; 3]; plan.samples],
@@ -357,6 +363,24 @@ impl<const N: usize> Work<N> {
                 sum
             };
             let (b1, b2) = (row(0), row(1));
+            // `Engine::node_states`: the exact twist rate and the helix's bending factor.
+            self.twist[j] = if node.twist {
+                let linear = row(node.unknowns - 1);
+                let [r, w, _] = node.twist_helix;
+                let (tau, slope) = twist_rate_exact(linear.value, r, w);
+                linear.chain(tau, slope)
+            } else {
+                Dual::<N>::constant(0.0)
+            };
+            let (b1, b2) = if node.twist {
+                let [_, w, length] = node.twist_helix;
+                let tau = self.twist[j];
+                let (f, df) = helix_bending_factor(w, tau.value, length);
+                let f = tau.chain(f, df);
+                (b1 * f, b2 * f)
+            } else {
+                (b1, b2)
+            };
             let in_plane = b2 * node.twist_cos + b1 * node.twist_sin;
             let out_of_plane = b1 * node.twist_cos - b2 * node.twist_sin;
             let gain = if in_plane.value >= 0.0 {
@@ -441,6 +465,40 @@ impl<const N: usize> Work<N> {
             self.values_z[i] = self.curvature[j][1];
         }
         let (kind, extrapolation) = (plan.interpolation, plan.extrapolation);
+        if plan.twist {
+            // `Engine::untwist`: the curvature vectors into the manipulator's frame, turned
+            // by ψ_j = −∫₀^{s'_j} τ (the knots are fixed: twist needs no channel offset).
+            for (i, &j) in self.order.iter().enumerate() {
+                self.values[i] = self.twist[j];
+            }
+            if self
+                .profile_twist
+                .fit(
+                    kind,
+                    extrapolation,
+                    &self.knots[..active],
+                    &self.values[..active],
+                )
+                .is_err()
+            {
+                return Err(FrameError::ArcOrder { node: 0 });
+            }
+            let mut hint = 0;
+            let base = self.profile_twist.jet(0.0, &mut hint).integral;
+            for (i, &j) in self.order.iter().enumerate() {
+                let at = self
+                    .profile_twist
+                    .jet(self.knots[i].value, &mut hint)
+                    .integral;
+                let psi = base - at;
+                let (sin, cos) = psi.value.sin_cos();
+                let (s, c) = (psi.chain(sin, cos), psi.chain(cos, -sin));
+                let [k1, k2] = self.curvature[j];
+                self.curvature[j] = [k1 * c + k2 * s, k2 * c - k1 * s];
+                self.values[i] = self.curvature[j][0];
+                self.values_z[i] = self.curvature[j][1];
+            }
+        }
         let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
         let fitted = self
             .profile

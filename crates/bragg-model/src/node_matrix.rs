@@ -43,7 +43,8 @@ pub fn node_matrix(arms: &[Vec2], strain_coefficient: f64, temperature: Temperat
 }
 
 /// One row of a node matrix in general: a core's lever arm, its own K_ε, the weight of
-/// the temperature term (its K_T over the global K_T) and whether it sees temperature only.
+/// the temperature term (its K_T over the global K_T), whether it sees temperature only,
+/// and its response to the fiber's twist.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoreRow {
     /// Lever arm (ℓx, ℓz), mm.
@@ -54,102 +55,184 @@ pub struct CoreRow {
     pub temperature_weight: f64,
     /// A strain-free reference: no bending terms.
     pub temperature_only: bool,
+    /// ∂Λ/∂τ, mm: the relative wavelength shift per rad/mm of twist
+    /// ([`twist_coefficient`]; 0 for a straight core).
+    pub twist_coefficient: f64,
 }
 
-/// A_j for general rows: `[−K_ε,k·ℓz, K_ε,k·ℓx (, w_k)]`, a temperature-only row
-/// `[0, 0 (, w_k)]`. With one K_ε, unit weights and no reference rows this is
-/// [`node_matrix`] exactly.
-pub fn node_matrix_rows(rows: &[CoreRow], temperature: TemperatureModel) -> DMat {
-    let cols = if temperature.has_column() { 3 } else { 2 };
+/// The twist column's entry of a helically wound core: K_ε·r²ω/(1 + r²ω²), mm.
+///
+/// A core at radius r wound at ω rad/mm about the fiber's axis is r·ω long per mm of axis
+/// around and 1 along, √(1 + r²ω²) in all; a twist of the fiber at τ rad/mm winds it at
+/// ω + τ, so its axial strain is √(1 + r²(ω + τ)²)/√(1 + r²ω²) − 1 = r²ωτ/(1 + r²ω²) to
+/// first order in τ. A straight core (ω = 0) does not see twist to first order; the
+/// bending terms do not change with τ (the helix stays on its radius).
+pub fn twist_coefficient(strain_coefficient: f64, radius_mm: f64, rate_rad_per_mm: f64) -> f64 {
+    let rw = radius_mm * rate_rad_per_mm;
+    strain_coefficient * radius_mm * rw / (1.0 + rw * rw)
+}
+
+/// The twist rate τ that winds a helix of radius r (mm) at rate ω (rad/mm) to the
+/// stretch the linear model reads as `linear` (the solve's τ, through the column
+/// r²ω/(1 + r²ω²) of [`twist_coefficient`]): exact where the first-order column is not,
+/// whose relative bias is τ/(2ω) (0.6 % at τ = 0.005 rad/mm on a 15 mm pitch).
+///
+/// The solve gives the helix's stretch ε = linear·r²ω/(1 + r²ω²); a helix wound at ω + τ
+/// is stretched by √(1 + r²(ω + τ)²)/√(1 + r²ω²) − 1, so
+/// (ω + τ)² = ((1 + ε)²(1 + r²ω²) − 1)/r², taken as
+/// τ = sgn ω·(2ε + ε²)(1 + r²ω²)/(r²(√q + |ω|)), q = (ω + τ)², free of cancellation.
+/// Returns (τ, ∂τ/∂linear) — the slope (1 + ε)ω/(ω + τ) — or the linear value and 1 when
+/// r or ω is zero; a stretch below the fully unwound helix's (q < 0) gives NaN.
+pub fn twist_rate_exact(linear: f64, radius_mm: f64, rate_rad_per_mm: f64) -> (f64, f64) {
+    let (r2, w) = (radius_mm * radius_mm, rate_rad_per_mm);
+    if r2 == 0.0 || w == 0.0 {
+        return (linear, 1.0);
+    }
+    let a = r2 * w * w;
+    let e = linear * r2 * w / (1.0 + a);
+    let q = ((1.0 + e) * (1.0 + e) * (1.0 + a) - 1.0) / r2;
+    if !(q >= 0.0) {
+        return (f64::NAN, f64::NAN);
+    }
+    let tau = w.signum() * (2.0 * e + e * e) * (1.0 + a) / (r2 * (q.sqrt() + w.abs()));
+    (tau, (1.0 + e) * w / (w + tau))
+}
+
+/// sin x / x, and its derivative, with the series near 0.
+fn sinc(x: f64) -> (f64, f64) {
+    if x.abs() < 1e-4 {
+        let x2 = x * x;
+        (1.0 - x2 / 6.0 + x2 * x2 / 120.0, -x / 3.0 + x * x2 / 30.0)
+    } else {
+        let (s, c) = x.sin_cos();
+        (s / x, (x * c - s) / (x * x))
+    }
+}
+
+/// The factor that turns a bend read through helical lever arms averaged at the design
+/// rate ω into the bend itself when the fiber twists at τ: a grating of length ℓ averages
+/// a helix wound at ω + τ, whose mean lever arm is sinc((ω + τ)ℓ/2)/sinc(ωℓ/2) times the
+/// model's ([`CoreHelix::mean_position`](crate::CoreHelix::mean_position)), so the solve
+/// reads the bend scaled by that ratio and this undoes it: sinc(ωℓ/2)/sinc((ω + τ)ℓ/2).
+/// Exact when the node's bending rows are helical cores of one rate and grating length
+/// (a spun multicore fiber); 0.5 % at τ = 0.005 rad/mm, 15 mm pitch, 5 mm gratings.
+/// Returns the factor and its derivative in τ.
+pub fn helix_bending_factor(rate_rad_per_mm: f64, tau: f64, grating_length_mm: f64) -> (f64, f64) {
+    let half = 0.5 * grating_length_mm;
+    let (design, _) = sinc(rate_rad_per_mm * half);
+    let (actual, slope) = sinc((rate_rad_per_mm + tau) * half);
+    let f = design / actual;
+    (f, -f / actual * slope * half)
+}
+
+/// A_j for general rows: `[−K_ε,k·ℓz, K_ε,k·ℓx (, w_k) (, c_k)]`, a temperature-only row
+/// `[0, 0 (, w_k) (, 0)]`; the twist column c when `twist`. With one K_ε, unit weights, no
+/// reference rows and no twist this is [`node_matrix`] exactly.
+pub fn node_matrix_rows(rows: &[CoreRow], temperature: TemperatureModel, twist: bool) -> DMat {
+    let temp = temperature.has_column();
+    let cols = 2 + usize::from(temp) + usize::from(twist);
     DMat::from_fn(rows.len(), cols, |i, j| {
         let r = &rows[i];
         match j {
-            0 if r.temperature_only => 0.0,
-            1 if r.temperature_only => 0.0,
+            0 | 1 if r.temperature_only => 0.0,
             0 => -r.strain_coefficient * r.lever_arm.y,
             1 => r.strain_coefficient * r.lever_arm.x,
-            _ => r.temperature_weight,
+            2 if temp => r.temperature_weight,
+            _ if r.temperature_only => 0.0,
+            _ => r.twist_coefficient,
         }
     })
 }
 
-/// The solve map of `reference_core` compensation (3 × m): the temperature term from the
-/// temperature-only rows alone, B3 = Σ_r w_r Λ_r / Σ_r w_r² (their least squares), then
-/// the bending terms from the other rows with it subtracted,
-/// (B1, B2) = P·(Λ_o − w_o·B3), P the pseudo-inverse of their bending columns. A left
-/// inverse of A_j whenever those columns have full rank. `None` without a reference row
-/// or without another row.
+/// The columns other than the temperature term (column 2): the bending terms and, where
+/// modelled, the twist — what the second stage of a reference solve determines.
+fn stage_columns(n: usize) -> Vec<usize> {
+    (0..n).filter(|&c| c != 2).collect()
+}
+
+/// The solve map of `reference_core` compensation (unknowns × m): the temperature term
+/// from the temperature-only rows alone, B3 = Σ_r w_r Λ_r / Σ_r w_r² (their least
+/// squares), then the other unknowns (bending, and twist where modelled) from the other
+/// rows with it subtracted, (B1, B2[, B4]) = P·(Λ_o − w_o·B3), P the pseudo-inverse of
+/// their columns. A left inverse of A_j whenever those columns have full rank. `None`
+/// without a reference row or without another row.
 pub fn reference_core_solve(matrix: &DMat, temperature_only: &[bool]) -> Option<DMat> {
-    let m = matrix.nrows();
+    let (m, n) = matrix.shape();
     let refs: Vec<usize> = (0..m).filter(|&i| temperature_only[i]).collect();
     let others: Vec<usize> = (0..m).filter(|&i| !temperature_only[i]).collect();
-    if refs.is_empty() || others.is_empty() || matrix.ncols() != 3 {
+    if refs.is_empty() || others.is_empty() || n < 3 {
         return None;
     }
     let norm: f64 = refs.iter().map(|&r| matrix[(r, 2)].powi(2)).sum();
     if !(norm > 0.0) {
         return None;
     }
-    let bending = DMat::from_fn(others.len(), 2, |i, j| matrix[(others[i], j)]);
-    let p = analyse(bending)?.pseudo_inverse; // 2 × others
-    let mut map = DMat::zeros(3, m);
+    let stage = stage_columns(n);
+    let block = DMat::from_fn(others.len(), stage.len(), |i, j| {
+        matrix[(others[i], stage[j])]
+    });
+    let p = analyse(block)?.pseudo_inverse; // stage × others
+    let mut map = DMat::zeros(n, m);
     for &r in &refs {
         let t = matrix[(r, 2)] / norm; // ∂B3/∂Λ_r
         map[(2, r)] = t;
-        for row in 0..2 {
+        for (row, &u) in stage.iter().enumerate() {
             // −P·w_o·t: the temperature estimate subtracted from the other rows.
             let pw: f64 = others
                 .iter()
                 .enumerate()
                 .map(|(i, &o)| p[(row, i)] * matrix[(o, 2)])
                 .sum();
-            map[(row, r)] = -pw * t;
+            map[(u, r)] = -pw * t;
         }
     }
     for (i, &o) in others.iter().enumerate() {
-        for row in 0..2 {
-            map[(row, o)] = p[(row, i)];
+        for (row, &u) in stage.iter().enumerate() {
+            map[(u, o)] = p[(row, i)];
         }
     }
     Some(map)
 }
 
-/// The solve map of `reference_grating` compensation: the node's own part M (3 × m) and
-/// the part R (3 × refs) on the reference gratings' columns, with B = M·Λ + R·Λ_ref:
-/// B3 = Σ_r w_r Λ_r / Σ_r w_r² over the reference gratings (weights `reference_weights`),
-/// then (B1, B2) = P·(Λ_o − w_o·B3) from the node's rows that bend (P the pseudo-inverse
-/// of their bending columns; temperature-only rows take no part). `None` without
-/// references or bending rows.
+/// The solve map of `reference_grating` compensation: the node's own part M (unknowns ×
+/// m) and the part R (unknowns × refs) on the reference gratings' columns, with
+/// B = M·Λ + R·Λ_ref: B3 = Σ_r w_r Λ_r / Σ_r w_r² over the reference gratings (weights
+/// `reference_weights`), then (B1, B2[, B4]) = P·(Λ_o − w_o·B3) from the node's rows that
+/// bend (P the pseudo-inverse of their columns other than the temperature term;
+/// temperature-only rows take no part). `None` without references or bending rows.
 pub fn reference_grating_solve(
     matrix: &DMat,
     temperature_only: &[bool],
     reference_weights: &[f64],
 ) -> Option<(DMat, DMat)> {
-    let m = matrix.nrows();
+    let (m, n) = matrix.shape();
     let others: Vec<usize> = (0..m).filter(|&i| !temperature_only[i]).collect();
     let norm: f64 = reference_weights.iter().map(|w| w * w).sum();
-    if others.is_empty() || reference_weights.is_empty() || !(norm > 0.0) || matrix.ncols() != 3 {
+    if others.is_empty() || reference_weights.is_empty() || !(norm > 0.0) || n < 3 {
         return None;
     }
-    let bending = DMat::from_fn(others.len(), 2, |i, j| matrix[(others[i], j)]);
-    let p = analyse(bending)?.pseudo_inverse;
-    let mut map = DMat::zeros(3, m);
+    let stage = stage_columns(n);
+    let block = DMat::from_fn(others.len(), stage.len(), |i, j| {
+        matrix[(others[i], stage[j])]
+    });
+    let p = analyse(block)?.pseudo_inverse;
+    let mut map = DMat::zeros(n, m);
     for (i, &o) in others.iter().enumerate() {
-        for row in 0..2 {
-            map[(row, o)] = p[(row, i)];
+        for (row, &u) in stage.iter().enumerate() {
+            map[(u, o)] = p[(row, i)];
         }
     }
-    let mut reference = DMat::zeros(3, reference_weights.len());
+    let mut reference = DMat::zeros(n, reference_weights.len());
     for (r, &w) in reference_weights.iter().enumerate() {
         let t = w / norm;
         reference[(2, r)] = t;
-        for row in 0..2 {
+        for (row, &u) in stage.iter().enumerate() {
             let pw: f64 = others
                 .iter()
                 .enumerate()
                 .map(|(i, &o)| p[(row, i)] * matrix[(o, 2)])
                 .sum();
-            reference[(row, r)] = -pw * t;
+            reference[(u, r)] = -pw * t;
         }
     }
     Some((map, reference))

@@ -222,6 +222,8 @@ pub struct Node {
     pub friction: FrictionGains,
     /// Twist offset φ_t, rad.
     pub twist_offset_rad: f64,
+    /// Does the node solve for the fiber's twist rate τ (rad/mm, the last unknown)?
+    pub estimates_twist: bool,
     /// The node matrix A_j and its analysis.
     pub system: NodeSystem,
     /// With `reference_grating` compensation, the solve map's part on the reference
@@ -244,10 +246,12 @@ pub struct NoiseGain {
     pub curvature_per_mm_per_pm: f64,
     /// Temperature spread, K per pm, when the node solves for temperature.
     pub temperature_k_per_pm: Option<f64>,
+    /// Twist-rate spread, rad/mm per pm, when the node solves for twist.
+    pub twist_rad_per_mm_per_pm: Option<f64>,
 }
 
 impl Node {
-    /// The node matrix A_j (rows in fiber order; columns κ sin φ, κ cos φ[, K_T ΔT]).
+    /// The node matrix A_j (rows in fiber order; columns κ sin φ, κ cos φ[, K_T ΔT][, τ]).
     pub fn matrix(&self) -> &DMat {
         &self.system.matrix
     }
@@ -318,4 +322,17 @@ pub struct Reconstruction {
     pub extrapolation: Extrapolation,
     /// Output samples along the flexible length, ends included (≥ 2).
     pub samples: usize,
+    /// Whether the nodes estimate the fiber's twist rate.
+    pub twist: TwistEstimate,
+}
+
+/// The description's `reconstruction.twist`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TwistEstimate {
+    /// Where the layout determines it.
+    Auto,
+    /// Never: the fiber is taken not to twist.
+    Zero,
+    /// At every node (validation made sure each one determines it).
+    Estimate,
 }

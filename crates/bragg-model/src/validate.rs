@@ -14,6 +14,7 @@ use crate::math::{
 };
 use crate::node_matrix::{
     CoreRow, analyse, node_matrix_rows, reference_core_solve, reference_grating_solve,
+    twist_coefficient,
 };
 use crate::section::{self, ElementRole, SectionElement};
 use crate::sensor::*;
@@ -743,17 +744,6 @@ impl Validator {
                 }
             }
         }
-        for (i, p) in placed.iter().enumerate() {
-            if p.as_ref()
-                .is_some_and(|(_, cores)| cores.iter().flatten().any(|c| c.1.is_some()))
-            {
-                self.warn(
-                    format!("fibers[{i}]"),
-                    format!("fiber `{}` has helically wound cores: the reconstruction assumes it does not twist (a twist rate is not estimated from its layout)", d.fibers[i].id),
-                    "a twist of the fiber turns its helix and moves every core's lever arm; keep the fiber from twisting, or calibrate the twist offsets per node",
-                );
-            }
-        }
         let mut out = Vec::with_capacity(flat.len());
         for fl in flat {
             let mut seen: HashMap<&str, usize> = HashMap::new();
@@ -846,6 +836,7 @@ impl Validator {
             .collect();
         let centroid = section.map(|s| s.properties.centroid);
         let mut out = Vec::with_capacity(d.nodes.len());
+        let mut twist_outcomes: Vec<Result<(), NoTwist>> = Vec::with_capacity(d.nodes.len());
         let mut previous: Option<(usize, f64)> = None;
         for (j, n) in d.nodes.iter().enumerate() {
             let base = format!("nodes[{j}]");
@@ -962,6 +953,20 @@ impl Validator {
                                 f.temperature_coefficient_per_k / o.temperature_coefficient_per_k
                             },
                             temperature_only: f.temperature_reference,
+                            // A helical core about an axis on the neutral axis: a twist of
+                            // the fiber then turns the whole section (see `twist_note`).
+                            twist_coefficient: match (f.helix, centroid) {
+                                (Some(h), Some(c))
+                                    if (h.axis - c).norm() <= GEOMETRY_TOLERANCE_MM =>
+                                {
+                                    twist_coefficient(
+                                        f.strain_coefficient,
+                                        h.radius_mm,
+                                        h.rate_rad_per_mm,
+                                    )
+                                }
+                                _ => 0.0,
+                            },
                         })
                     })
                     .collect(),
@@ -998,9 +1003,18 @@ impl Validator {
                     }
                 }
             }
+            // Twist: estimated where asked for (or `auto`) and the layout determines it.
+            let twist_column = match (&core_rows, optics) {
+                (Some(cr), Some(o)) if !cr.is_empty() => {
+                    let estimate = self.twist_column(&base, n, cr, o, manipulator, reconstruction);
+                    twist_outcomes.push(estimate);
+                    estimate.is_ok()
+                }
+                _ => false,
+            };
             let system = match (&core_rows, optics) {
                 (Some(cr), Some(o)) if !cr.is_empty() => {
-                    let sys = analyse(node_matrix_rows(cr, o.temperature));
+                    let sys = analyse(node_matrix_rows(cr, o.temperature, twist_column));
                     // Rank of the bending columns alone: with a temperature column of ones
                     // the whole matrix can have rank 2 while κ·sin φ is not observable.
                     // With `reference_core`, of the cores that are not references.
@@ -1018,8 +1032,12 @@ impl Validator {
                     let bending_rank = if bending_rows.is_empty() {
                         0
                     } else {
-                        analyse(node_matrix_rows(&bending_rows, TemperatureModel::None))
-                            .map_or(0, |b| b.rank)
+                        analyse(node_matrix_rows(
+                            &bending_rows,
+                            TemperatureModel::None,
+                            false,
+                        ))
+                        .map_or(0, |b| b.rank)
                     };
                     let spatial = matches!(
                         manipulator.map(|m| m.kind),
@@ -1029,7 +1047,11 @@ impl Validator {
                         Some(_) if bending_rank < 2 => {
                             let unseen = (!bending_rows.is_empty())
                                 .then(|| {
-                                    analyse(node_matrix_rows(&bending_rows, TemperatureModel::None))
+                                    analyse(node_matrix_rows(
+                                        &bending_rows,
+                                        TemperatureModel::None,
+                                        false,
+                                    ))
                                 })
                                 .flatten()
                                 .and_then(|b| b.null_space.first().map(|v| unseen_direction(v)))
@@ -1060,11 +1082,11 @@ impl Validator {
                                     n.id,
                                     sys.matrix.nrows(),
                                     sys.matrix.ncols(),
-                                    if sys.matrix.ncols() == 3 { ", K_T·ΔT" } else { "" },
+                                    if o.temperature.has_column() { ", K_T·ΔT" } else { "" },
                                     sys.rank,
                                     combos.join("; ")
                                 ),
-                                if sys.matrix.ncols() == 3 {
+                                if o.temperature.has_column() {
                                     "a spatial node with a temperature term needs three cores whose lever arms do not lie on one line; add a core, or use `temperature_compensation: none` if the temperature is constant"
                                 } else {
                                     "add a core whose lever arm is not parallel to the others"
@@ -1164,6 +1186,7 @@ impl Validator {
                 twist.to_radians(),
                 manipulator.map(|m| m.kind),
                 o.temperature_coefficient_per_k,
+                twist_column,
             );
             out.push(Some(Node {
                 id: n.id.clone(),
@@ -1198,11 +1221,15 @@ impl Validator {
                 lever_arm_form: form,
                 friction,
                 twist_offset_rad: twist.to_radians(),
+                estimates_twist: twist_column,
                 system,
                 reference_map,
                 max_curvature_per_mm: max_curvature,
                 noise,
             }));
+        }
+        if reconstruction.is_none_or(|r| r.twist != TwistEstimate::Estimate) {
+            self.twist_note(flat, fibers, &twist_outcomes);
         }
         let nodes = out.into_iter().collect::<Option<Vec<_>>>()?;
         if let (Some(m), Some(o)) = (manipulator, optics) {
@@ -1582,6 +1609,136 @@ impl Validator {
         arms.into_iter().collect()
     }
 
+    /// Whether node `n` (field path `base`, core rows `cr`) solves for the twist rate: with
+    /// `reconstruction.twist: auto` where its layout determines it, with `estimate` at
+    /// every node (an error where it cannot), never with `zero`.
+    ///
+    /// Determined means: a helically wound core about the neutral axis (a straight core
+    /// sees no twist to first order), a spatial manipulator, no channel offset (the fiber
+    /// on the manipulator's axis, so that a twist turns the whole section about it), and
+    /// the columns the node solves for — with the twist column added — of full rank and a
+    /// column-scaled condition number no larger than the warning threshold of spatial
+    /// nodes. Six helical outer cores and a straight centre pass; helical outer cores alone
+    /// with a temperature term do not (the twist column is then a multiple of it).
+    fn twist_column(
+        &mut self,
+        base: &str,
+        n: &desc::Node,
+        cr: &[CoreRow],
+        o: &Optics,
+        manipulator: Option<&Manipulator>,
+        reconstruction: Option<&Reconstruction>,
+    ) -> Result<(), NoTwist> {
+        let mode = reconstruction.map_or(TwistEstimate::Auto, |r| r.twist);
+        let outcome = if !cr
+            .iter()
+            .any(|r| r.twist_coefficient != 0.0 && !r.temperature_only)
+        {
+            Err(NoTwist::NoHelix)
+        } else if mode == TwistEstimate::Zero {
+            Err(NoTwist::Zero)
+        } else if !matches!(
+            manipulator.map(|m| m.kind),
+            Some(ManipulatorKind::Spatial { .. })
+        ) {
+            Err(NoTwist::Planar)
+        } else if manipulator.is_some_and(|m| m.channel_offset_mm != 0.0) {
+            Err(NoTwist::Offset)
+        } else {
+            // The columns the solve determines: all of them for `none` and `common_mode`;
+            // for the reference models the temperature comes from the references, and the
+            // other unknowns from the other rows.
+            let reference = matches!(
+                o.temperature,
+                TemperatureModel::ReferenceCore | TemperatureModel::ReferenceGrating
+            );
+            let rows: Vec<CoreRow> = cr
+                .iter()
+                .filter(|r| !(reference && r.temperature_only))
+                .copied()
+                .collect();
+            let temperature = if reference {
+                TemperatureModel::None
+            } else {
+                o.temperature
+            };
+            match analyse(node_matrix_rows(&rows, temperature, true)) {
+                Some(sys)
+                    if sys.rank == sys.matrix.ncols()
+                        && sys.scaled_condition_number <= ILL_CONDITIONED_SCALED =>
+                {
+                    Ok(())
+                }
+                Some(sys) => Err(NoTwist::Undetermined {
+                    scaled_condition_number: sys.scaled_condition_number,
+                }),
+                None => Err(NoTwist::Undetermined {
+                    scaled_condition_number: f64::INFINITY,
+                }),
+            }
+        };
+        if let (TwistEstimate::Estimate, Err(reason)) = (mode, outcome) {
+            self.error(
+                format!("{base}.lever_arms"),
+                format!(
+                    "node `{}` cannot estimate the twist rate: {}",
+                    n.id,
+                    reason.sentence()
+                ),
+                "use `reconstruction.twist: auto` to estimate it only where the layout determines it, or `zero`",
+            );
+        }
+        outcome
+    }
+
+    /// The warning that twist is assumed zero where a fiber with helically wound cores
+    /// does not estimate it (`auto` and `zero`; `estimate` made each such node an error).
+    fn twist_note(
+        &mut self,
+        flat: &[Flat<'_>],
+        fibers: &[Option<Fiber>],
+        outcomes: &[Result<(), NoTwist>],
+    ) {
+        let Some(k) = fibers
+            .iter()
+            .position(|f| f.as_ref().is_some_and(|f| f.helix.is_some()))
+        else {
+            return;
+        };
+        let assumed: Vec<NoTwist> = outcomes
+            .iter()
+            .filter_map(|o| o.err())
+            .filter(|r| *r != NoTwist::NoHelix)
+            .collect();
+        let Some(reason) = assumed.first() else {
+            return;
+        };
+        let path = flat[k]
+            .path
+            .split(".cores")
+            .next()
+            .unwrap_or("fibers")
+            .to_owned();
+        let estimated = outcomes.iter().filter(|o| o.is_ok()).count();
+        let where_ = if estimated == 0 {
+            "the reconstruction assumes it does not twist".to_owned()
+        } else {
+            format!(
+                "twist is estimated at {estimated} node(s) and assumed zero at {}",
+                assumed.len()
+            )
+        };
+        self.warn(
+            path,
+            format!(
+                "fiber `{}` has helically wound cores: {where_} ({})",
+                flat[k].id.split('.').next().unwrap_or_default(),
+                reason.sentence()
+            ),
+            "a twist of the fiber turns its helix and moves every core's lever arm; keep the fiber from twisting, or give it a layout that determines the twist (a straight central core with helical outer cores, on the manipulator's axis, spatial)",
+        );
+    }
+
     fn strain_limit_warnings(&mut self, nodes: &[Node], m: &Manipulator, strain_limit: f64) {
         let Some(kappa) = m.max_curvature_per_mm else {
             return;
@@ -1781,6 +1938,11 @@ impl Validator {
                 desc::Extrapolation::Constant => Extrapolation::Constant,
             },
             samples: samples?,
+            twist: match r.twist {
+                desc::Twist::Auto => TwistEstimate::Auto,
+                desc::Twist::Zero => TwistEstimate::Zero,
+                desc::Twist::Estimate => TwistEstimate::Estimate,
+            },
         })
     }
 }
@@ -1819,6 +1981,7 @@ pub fn noise_gain(
     twist_rad: f64,
     kind: Option<ManipulatorKind>,
     temperature_coefficient_per_k: f64,
+    twist: bool,
 ) -> NoiseGain {
     const PM: f64 = 1.0e-3; // nm
     let row = |r: usize, c: usize| pseudo_inverse[(r, c)] / reference_nm[c];
@@ -1834,14 +1997,14 @@ pub fn noise_gain(
             _ => row(0, c).powi(2) + row(1, c).powi(2),
         })
         .sum();
-    let temperature =
-        (pseudo_inverse.nrows() == 3 && temperature_coefficient_per_k != 0.0).then(|| {
-            (0..cores).map(|c| row(2, c).powi(2)).sum::<f64>().sqrt() * PM
-                / temperature_coefficient_per_k.abs()
-        });
+    let unknowns = pseudo_inverse.nrows();
+    let spread = |r: usize| (0..cores).map(|c| row(r, c).powi(2)).sum::<f64>().sqrt() * PM;
+    let temperature = (unknowns - usize::from(twist) == 3 && temperature_coefficient_per_k != 0.0)
+        .then(|| spread(2) / temperature_coefficient_per_k.abs());
     NoiseGain {
         curvature_per_mm_per_pm: gain * variance.sqrt() * PM,
         temperature_k_per_pm: temperature,
+        twist_rad_per_mm_per_pm: twist.then(|| spread(unknowns - 1)),
     }
 }
 
@@ -1864,6 +2027,36 @@ fn unseen_direction(v: &[f64]) -> String {
 }
 
 /// What a null vector (B1, B2[, B3]) of a node matrix leaves undetermined, in words.
+/// Why a node does not solve for the twist rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum NoTwist {
+    /// No helically wound core about the neutral axis: nothing sees twist.
+    NoHelix,
+    /// `reconstruction.twist: zero`.
+    Zero,
+    /// A planar manipulator.
+    Planar,
+    /// The fiber is off the manipulator's axis (a channel offset).
+    Offset,
+    /// The layout does not tell the twist from the other unknowns.
+    Undetermined { scaled_condition_number: f64 },
+}
+
+impl NoTwist {
+    fn sentence(self) -> String {
+        match self {
+            NoTwist::NoHelix => "no helically wound core about the neutral axis sees it".into(),
+            NoTwist::Zero => "`reconstruction.twist` is `zero`".into(),
+            NoTwist::Planar => "the manipulator is planar".into(),
+            NoTwist::Offset => "the fiber sits off the manipulator's axis (`channel_offset_mm` is not 0), where a twist does not turn the section about the neutral axis".into(),
+            NoTwist::Undetermined { scaled_condition_number } if scaled_condition_number.is_finite() => format!(
+                "the layout hardly tells the twist from the other unknowns (column-scaled condition number {scaled_condition_number:.4e} with a twist column)"
+            ),
+            NoTwist::Undetermined { .. } => "the layout does not tell the twist from the other unknowns: with a twist column the node's matrix is rank-deficient, the helical cores' common response to twist being a multiple of the temperature term's".into(),
+        }
+    }
+}
+
 fn undetermined(v: &[f64], temperature_coefficient_per_k: f64) -> String {
     // A null vector's sign is arbitrary: take the one whose bend points into
     // (−90°, 90°], so the sentence does not depend on the SVD's choice.
@@ -2029,6 +2222,7 @@ mod tests {
             0.3,
             Some(ManipulatorKind::Planar),
             kt,
+            false,
         );
         assert!((planar.curvature_per_mm_per_pm / one - 1.0).abs() < 1e-12);
         let spatial = noise_gain(
@@ -2040,6 +2234,7 @@ mod tests {
                 channel_direction_rad: 0.0,
             }),
             kt,
+            false,
         );
         assert!((spatial.curvature_per_mm_per_pm / (one * 2.0_f64.sqrt()) - 1.0).abs() < 1e-12);
         let t = spatial.temperature_k_per_pm.expect("temperature column");

@@ -97,6 +97,12 @@ pub struct ForwardOptions {
     /// Average the strain over each grating's length (default: the point value at the
     /// grating centre).
     pub grating_average: bool,
+    /// A twist of the fiber at this constant rate τ, rad per mm of sensor arc (spatial
+    /// frames; default 0): the section turns by ψ(s) = −τ·(s_b − s) at sensor arc s (from
+    /// the tip; s_b the arc at the manipulator's base, where the fiber is held), from +x
+    /// toward +z, so every core's lever arm turns with it, and a helically wound core's
+    /// helix winds at ω + τ — the strain of its changed length, exactly.
+    pub twist_rate_rad_per_mm: f64,
 }
 
 /// Why a frame cannot be simulated.
@@ -508,22 +514,37 @@ fn core_strain(
 /// its direction φ = atan2(k₂, k₁), the gain C(φ), κ' = |k|/C, φ' = φ + φ_t and
 /// ε = κ'(ℓx cos φ' − ℓz sin φ').
 /// A helical core's lever arm is taken at sensor arc `s_arc`.
-fn core_strain_vector(
+///
+/// For a fiber twisting at rate τ whose section has turned by ψ at `s_arc`: the lever arm turned by ψ (about the neutral axis), plus for a helically wound
+/// core (radius r, rate ω) the strain of its helix wound at ω + τ instead of ω,
+/// √(1 + r²(ω + τ)²)/√(1 + r²ω²) − 1 (a straight core keeps its length).
+fn core_strain_twisted(
     node: &bragg_model::Node,
     core: &bragg_model::NodeCore,
     s_arc: f64,
     k: [f64; 2],
+    tau: f64,
+    psi: f64,
 ) -> f64 {
+    let twist = match &core.helix {
+        Some(h) if tau != 0.0 => {
+            let (r, w) = (h.radius_mm, h.rate_rad_per_mm);
+            ((1.0 + (r * (w + tau)).powi(2)) / (1.0 + (r * w).powi(2))).sqrt() - 1.0
+        }
+        _ => 0.0,
+    };
     let magnitude = k[0].hypot(k[1]);
     if magnitude == 0.0 {
-        return 0.0;
+        return twist;
     }
     let phi = k[1].atan2(k[0]);
     let raw_curvature = magnitude / gain(node, phi);
     let raw_direction = phi + node.twist_offset_rad;
     let (s, c) = raw_direction.sin_cos();
-    let arm = core.lever_arm_at(s_arc);
-    raw_curvature * (arm.x * c - arm.y * s)
+    let a = core.lever_arm_at(s_arc);
+    let (sp, cp) = psi.sin_cos();
+    let arm = bragg_model::math::Vec2::new(a.x * cp - a.y * sp, a.x * sp + a.y * cp);
+    raw_curvature * (arm.x * c - arm.y * s) + twist
 }
 
 /// ΔT per node from the options, checked.
@@ -696,6 +717,9 @@ pub fn simulate_spatial(
         .collect();
     let mut wavelengths = Vec::with_capacity(columns(sensor).len());
     let mut nodes = Vec::with_capacity(n);
+    let tau = options.twist_rate_rad_per_mm;
+    let s_base = map.sensor_arc(0.0);
+    let psi = |s: f64| -tau * (s_base - s);
     for (node, &dt) in sensor.nodes.iter().zip(&temperatures) {
         let s_j = node.arc_position_mm;
         let cdm = map.cdm_arc(s_j);
@@ -706,11 +730,13 @@ pub fn simulate_spatial(
                 Some((lo, hi)) => {
                     let total = quadrature::integrate(
                         |s| {
-                            core_strain_vector(
+                            core_strain_twisted(
                                 node,
                                 core,
                                 s,
                                 sensor_curvature(curvature(map.cdm_arc(s))),
+                                tau,
+                                psi(s),
                             )
                         },
                         lo,
@@ -719,7 +745,7 @@ pub fn simulate_spatial(
                     );
                     total / (hi - lo)
                 }
-                None => core_strain_vector(node, core, s_j, k),
+                None => core_strain_twisted(node, core, s_j, k, tau, psi(s_j)),
             };
             wavelengths.push(wavelength(sensor, core, strain, dt));
         }

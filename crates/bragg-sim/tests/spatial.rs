@@ -180,6 +180,7 @@ fn fixed_direction_profiles_equal_the_planar_profile_frames() {
         ForwardOptions {
             grating_average: true,
             temperature: Temperature::PerNode(vec![3.0, -1.0, 0.5]),
+            ..ForwardOptions::default()
         },
     ];
     let profiles: Vec<(&str, Profile)> = [
