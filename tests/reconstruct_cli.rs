@@ -615,17 +615,18 @@ fn frame_and_time_columns_are_passed_through() {
         format!("12.5,{},a-1", row(&REFERENCE)),
         format!("0.25,{},42", row(&REFERENCE)),
         format!("-3,{},-7", row(&REFERENCE)),
-        // An empty id falls back to the row index.
+        // An empty id is no id (not the row index, which could be another frame's id).
         format!("1e3,{},", row(&REFERENCE)),
     ];
     let run = reconstruct(&[], &csv_text(&header, &rows));
     assert_eq!(run.code, 0, "stderr: {}", run.stderr);
     let records = run.json();
     assert_eq!(records.len(), 4);
+    // The first id is text, so every id of the stream is text, as written.
     assert_eq!(records[0]["frame"], "a-1");
-    assert_eq!(records[1]["frame"], 42);
-    assert_eq!(records[2]["frame"], -7);
-    assert_eq!(records[3]["frame"], 3);
+    assert_eq!(records[1]["frame"], "42");
+    assert_eq!(records[2]["frame"], "-7");
+    assert_eq!(records[3]["frame"], Value::Null);
     let times: Vec<f64> = records.iter().map(|r| number(&r["time_s"])).collect();
     for (t, expected) in times.iter().zip([12.5, 0.25, -3.0, 1000.0]) {
         assert_abs_diff_eq!(*t, expected);

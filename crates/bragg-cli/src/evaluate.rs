@@ -26,15 +26,16 @@
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::PathBuf;
 
 use bragg_engine::Engine;
 use bragg_sim::FrameMetrics;
 use serde::{Deserialize, Serialize};
 
-use crate::input::{self, Columns, LineCounter};
-use crate::reconstruct::{EXIT_SOME_REJECTED, Fatal, FrameId};
+use bragg_io::{FrameId, FrameReader};
+
+use crate::reconstruct::{EXIT_SOME_REJECTED, Fatal};
+use crate::{Failure, diag, input};
 
 /// Report format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,6 +63,12 @@ pub struct Request {
 
 #[derive(Deserialize)]
 struct TruthIn {
+    /// The truth sensor's name (any version of `bragg simulate`).
+    #[serde(default)]
+    sensor: Option<String>,
+    /// The grating columns of the frames file it came with (newer files).
+    #[serde(default)]
+    columns: Option<Vec<String>>,
     frames: Vec<TruthFrameIn>,
 }
 
@@ -99,7 +106,14 @@ struct TruthFrame {
     tip_angle_deg: f64,
 }
 
-fn read_truth(path: &std::path::Path) -> Result<HashMap<String, TruthFrame>, Fatal> {
+struct Truth {
+    sensor: Option<String>,
+    columns: Option<Vec<String>>,
+    count: usize,
+    frames: HashMap<String, TruthFrame>,
+}
+
+fn read_truth(path: &std::path::Path) -> Result<Truth, Fatal> {
     let where_ = path.display();
     let bytes = std::fs::read(path).map_err(|e| Fatal(format!("cannot read {where_}: {e}")))?;
     let parsed: TruthIn = serde_json::from_slice(&bytes).map_err(|e| {
@@ -108,6 +122,7 @@ fn read_truth(path: &std::path::Path) -> Result<HashMap<String, TruthFrame>, Fat
         ))
     })?;
     let mut frames = HashMap::new();
+    let count = parsed.frames.len();
     for (i, f) in parsed.frames.into_iter().enumerate() {
         let id = truth_id(&f.frame);
         let centerline = f
@@ -132,7 +147,12 @@ fn read_truth(path: &std::path::Path) -> Result<HashMap<String, TruthFrame>, Fat
             return Err(Fatal(format!("{where_}: frame {id} appears twice")));
         }
     }
-    Ok(frames)
+    Ok(Truth {
+        sensor: parsed.sensor,
+        columns: parsed.columns,
+        count,
+        frames,
+    })
 }
 
 #[derive(Serialize)]
@@ -168,9 +188,36 @@ struct Report {
 }
 
 /// Run the command; returns the exit status.
-pub fn run(request: &Request) -> Result<u8, Fatal> {
+pub fn run(request: &Request) -> Result<u8, Failure> {
+    let mut inputs = bragg_io::Inputs::new();
+    inputs
+        .add("the sensor", &request.sensor)
+        .add("the frames", &request.frames)
+        .add("the truth", &request.truth);
+    if let Some(path) = &request.reference {
+        inputs.add("the reference", path);
+    }
+    inputs.check_stdout()?;
     let plan = crate::load_plan(&request.sensor, None)?;
     let truth = read_truth(&request.truth)?;
+    let truth_where = request.truth.display();
+    // A truth file names its sensor's gratings: another sensor's truth is refused.
+    if let Some(columns) = &truth.columns {
+        let mut theirs = columns.clone();
+        let mut ours = plan.columns.clone();
+        theirs.sort();
+        ours.sort();
+        if theirs != ours {
+            return Err(Fatal(format!(
+                "{truth_where}: the truth is of a sensor{} with the gratings [{}], but `{}` has [{}]; evaluate frames against the truth simulated with them",
+                truth.sensor.as_ref().map(|s| format!(" `{s}`")).unwrap_or_default(),
+                columns.join(", "),
+                plan.name,
+                plan.columns.join(", ")
+            ))
+            .into());
+        }
+    }
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
         let reference = input::mean_reference(path, engine.plan())?;
@@ -186,48 +233,37 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
     let where_ = request.frames.display();
     let file = std::fs::File::open(&request.frames)
         .map_err(|e| Fatal(format!("cannot read {where_}: {e}")))?;
-    let mut csv = csv::ReaderBuilder::new()
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(LineCounter::new(std::io::BufReader::new(file)));
-    let columns =
-        Columns::from_header(&mut csv, &plan).map_err(|e| Fatal(format!("{where_}: {e}")))?;
-    let mut record = csv::StringRecord::new();
+    let mut frames = FrameReader::new(std::io::BufReader::new(file), &plan.columns)
+        .map_err(|e| Fatal(format!("{where_}: {e}")))?;
     let mut wavelengths = vec![0.0; plan.columns.len()];
     let mut out = Vec::new();
     let mut good: Vec<FrameMetrics> = Vec::new();
-    let mut index = 0usize;
-    loop {
-        match csv.read_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => {
-                let line = csv.get_ref().line();
-                return Err(Fatal(format!(
-                    "{where_}: line {line}: {}",
-                    input::csv_error(&e).0
-                )));
-            }
-        }
-        let line = input::start_line(csv.get_ref().line(), record.as_byte_record());
-        let id = columns.frame_id(&record, index);
-        index += 1;
-        let Some(expected) = truth.get(&id.to_string()) else {
-            return Err(Fatal(format!(
-                "{where_}: line {line}: frame {id} is not in the truth file {}",
-                request.truth.display()
-            )));
+    while let Some(row) = frames.next_row(&mut wavelengths) {
+        let line = row.line;
+        let id = row.id;
+        let expected = match &id {
+            FrameId::None => None,
+            id => match truth.frames.get(&id.to_string()) {
+                Some(expected) => Some(expected),
+                None => {
+                    return Err(Fatal(format!(
+                        "{where_}: line {line}: frame {} is not in the truth file {truth_where}",
+                        bragg_io::excerpt(id.to_string().as_bytes())
+                    ))
+                    .into());
+                }
+            },
         };
-        let outcome = columns
-            .parse(&record, &mut wavelengths)
-            .map_err(|e| e.0)
-            .and_then(|()| {
-                engine
-                    .reconstruct(&wavelengths)
-                    .map_err(|e| crate::reconstruct::describe_frame_error(&e, &plan))
-            });
+        let outcome = row.outcome.map_err(|e| e.0).and_then(|()| {
+            let expected =
+                expected.ok_or_else(|| "the row has no frame id to match the truth".to_owned())?;
+            engine
+                .reconstruct(&wavelengths)
+                .map(|frame| (expected, frame))
+                .map_err(|e| crate::reconstruct::describe_frame_error(&e, &plan))
+        });
         match outcome {
-            Ok(frame) => {
+            Ok((expected, frame)) => {
                 let m = bragg_sim::frame_metrics(
                     &expected.centerline,
                     expected.tip,
@@ -245,13 +281,28 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
                 });
             }
             Err(message) => {
-                eprintln!("{where_}: line {line} (frame {id}): {message}");
+                match &id {
+                    FrameId::None => diag!("{where_}: line {line}: {message}"),
+                    id => diag!(
+                        "{where_}: line {line} (frame {}): {message}",
+                        bragg_io::excerpt(id.to_string().as_bytes())
+                    ),
+                }
                 out.push(FrameOut::Rejected {
                     frame: id,
                     error: message,
                 });
             }
         }
+    }
+    // Every truth frame must have its row: fewer rows are frames of another run.
+    if out.len() != truth.count {
+        return Err(Fatal(format!(
+            "{where_} has {} frames but the truth file {truth_where} has {}: they are not from the same run",
+            out.len(),
+            truth.count
+        ))
+        .into());
     }
     let rejected = out.len() - good.len();
     let overall = (!good.is_empty()).then(|| bragg_sim::overall(&good));
@@ -274,13 +325,9 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         }
         ReportFormat::Markdown => markdown(&report, &plan.name, &request.frames, &good),
     };
-    let mut stdout = std::io::stdout().lock();
-    // Stdout closed (e.g. piped into `head`): nothing more to say.
-    let _ = stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush());
+    crate::print_product(text.as_bytes())?;
     if rejected > 0 {
-        eprintln!(
+        diag!(
             "{where_}: {rejected} of {} frames rejected",
             report.frames.len()
         );

@@ -17,7 +17,7 @@ pub mod reconstruct;
 mod render;
 pub mod simulate;
 
-use std::io::{IsTerminal, Write};
+use std::io::{self, IsTerminal, Write};
 use std::process::ExitCode;
 
 use clap::Parser;
@@ -30,6 +30,81 @@ pub const EXIT_OK: u8 = 0;
 pub const EXIT_INVALID: u8 = 1;
 /// Exit status: the command line was wrong (clap's own code for usage errors).
 pub const EXIT_USAGE: u8 = 2;
+/// Exit status: the product could not be completely written (disk full, I/O error).
+pub const EXIT_WRITE_FAILED: u8 = 4;
+/// Exit status: standard output was closed by its reader (`bragg … | head`): the run
+/// ends quietly. 128 + SIGPIPE, what a shell reports for a tool stopped by a closed pipe,
+/// so `set -o pipefail` scripts treat `bragg` like `cat` or `grep`.
+pub const EXIT_CLOSED_PIPE: u8 = 141;
+
+/// Write a diagnostic line on stderr. A failure to write it (stderr full or closed) is
+/// ignored: it never stops the stream and never panics, unlike `eprintln!`.
+#[macro_export]
+macro_rules! diag {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// Why a command stopped: unusable input, or its product could not be written.
+#[derive(Debug)]
+pub enum Failure {
+    /// Unusable input (exit 1), with its message.
+    Fatal(reconstruct::Fatal),
+    /// A write of the product failed: exit [`EXIT_CLOSED_PIPE`] quietly when the reader
+    /// closed stdout, else [`EXIT_WRITE_FAILED`] with the message.
+    Write {
+        /// What was being written (`standard output`, a path).
+        what: String,
+        /// The error.
+        error: io::Error,
+    },
+}
+
+impl Failure {
+    /// A failed write of `what`.
+    pub fn write(what: impl std::fmt::Display) -> impl Fn(io::Error) -> Failure {
+        let what = what.to_string();
+        move |error| Failure::Write {
+            what: what.clone(),
+            error,
+        }
+    }
+}
+
+impl From<reconstruct::Fatal> for Failure {
+    fn from(f: reconstruct::Fatal) -> Failure {
+        Failure::Fatal(f)
+    }
+}
+
+impl From<io::Error> for Failure {
+    fn from(error: io::Error) -> Failure {
+        Failure::Write {
+            what: "the output".to_owned(),
+            error,
+        }
+    }
+}
+
+impl From<bragg_io::Clash> for Failure {
+    fn from(c: bragg_io::Clash) -> Failure {
+        Failure::Fatal(reconstruct::Fatal(c.0))
+    }
+}
+
+/// Write the product `text` on stdout and flush it.
+///
+/// # Errors
+/// A failed or closed stdout.
+pub fn print_product(text: &[u8]) -> Result<(), Failure> {
+    let mut stdout = io::stdout().lock();
+    stdout
+        .write_all(text)
+        .and_then(|()| stdout.flush())
+        .map_err(Failure::write("standard output"))
+}
 
 /// Load and validate a sensor description (with an optional sample-count override); an
 /// invalid one comes back as its rendered diagnostics.
@@ -49,6 +124,22 @@ pub fn load_sensor(
                     )));
                 }
                 sensor.reconstruction.samples = n;
+                let kappa = sensor
+                    .nodes
+                    .iter()
+                    .map(|node| node.max_curvature_per_mm)
+                    .fold(0.0, f64::max);
+                let length = sensor.manipulator.flexible_length_mm;
+                if let Some(g) = bragg_io::coarse_grid(length, n, kappa) {
+                    diag!(
+                        "warning: --samples {n}: the output step of {} mm turns the tangent by up to {:.1}° at the sensor's largest readable curvature {} 1/mm; the centreline (and the tip) is a coarse approximation — use at least {} samples for at most {:.1}° per step",
+                        bragg_io::number(g.step_mm),
+                        g.turn_rad.to_degrees(),
+                        bragg_io::number(kappa),
+                        g.samples_needed,
+                        bragg_io::COARSE_TURN_RAD.to_degrees()
+                    );
+                }
             }
             Ok(sensor)
         }
@@ -68,7 +159,7 @@ pub fn load_plan(
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     if let Err(message) = bragg_engine::Simd::from_env() {
-        eprintln!("error: {message}");
+        diag!("error: {message}");
         return ExitCode::from(EXIT_USAGE);
     }
     ExitCode::from(run(cli))
@@ -79,34 +170,43 @@ pub fn run(cli: Cli) -> u8 {
     match cli.command {
         Command::Check { files, format } => {
             let color = std::io::stdout().is_terminal();
-            let mut stdout = std::io::stdout().lock();
-            let mut status = EXIT_OK;
-            for path in &files {
-                let checked = check::check_file(path);
-                if !checked.is_valid() {
-                    status = EXIT_INVALID;
+            let run = || -> Result<u8, Failure> {
+                let mut inputs = bragg_io::Inputs::new();
+                for path in &files {
+                    inputs.add("the description", path);
                 }
-                let written = match format {
-                    Format::Text => stdout.write_all(checked.text(color).as_bytes()),
-                    Format::Json => {
-                        let line = serde_json::to_string(&checked.report())
-                            .unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"));
-                        writeln!(stdout, "{line}")
+                inputs.check_stdout()?;
+                let mut stdout = std::io::stdout().lock();
+                let mut status = EXIT_OK;
+                let to_stdout = Failure::write("standard output");
+                for path in &files {
+                    let checked = check::check_file(path);
+                    if !checked.is_valid() {
+                        status = EXIT_INVALID;
                     }
-                };
-                if written.is_err() {
-                    // Stdout closed (e.g. piped into `head`): stop quietly.
-                    return status;
+                    match format {
+                        Format::Text => stdout.write_all(checked.text(color).as_bytes()),
+                        Format::Json => {
+                            let line = serde_json::to_string(&checked.report())
+                                .unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"));
+                            writeln!(stdout, "{line}")
+                        }
+                    }
+                    .and_then(|()| stdout.flush())
+                    .map_err(&to_stdout)?;
                 }
-            }
-            status
+                Ok(status)
+            };
+            report(run())
         }
-        Command::Compile { sensor, samples } => {
-            report_fatal(load_plan(&sensor, samples).map(|plan| {
-                let _ = std::io::stdout().write_all(plan.describe().as_bytes());
-                EXIT_OK
-            }))
-        }
+        Command::Compile { sensor, samples } => report((|| -> Result<u8, Failure> {
+            bragg_io::Inputs::new()
+                .add("the sensor", &sensor)
+                .check_stdout()?;
+            let plan = load_plan(&sensor, samples)?;
+            print_product(plan.describe().as_bytes())?;
+            Ok(EXIT_OK)
+        })()),
         Command::Reconstruct {
             sensor,
             frames,
@@ -129,7 +229,7 @@ pub fn run(cli: Cli) -> u8 {
                 output,
                 uncertainty_pm: uncertainty.then(|| noise_pm.unwrap_or(1.0)),
             };
-            report_fatal(reconstruct::run(&request))
+            report(reconstruct::run(&request))
         }
         Command::Simulate {
             sensor,
@@ -157,7 +257,7 @@ pub fn run(cli: Cli) -> u8 {
                 truth,
                 reference_out,
             };
-            report_fatal(simulate::run(&request))
+            report(simulate::run(&request))
         }
         Command::Evaluate {
             sensor,
@@ -176,7 +276,7 @@ pub fn run(cli: Cli) -> u8 {
                     args::ReportFormat::Json => evaluate::ReportFormat::Json,
                 },
             };
-            report_fatal(evaluate::run(&request))
+            report(evaluate::run(&request))
         }
         Command::Calibrate(what) => {
             let (kind, a) = match what {
@@ -185,7 +285,7 @@ pub fn run(cli: Cli) -> u8 {
                 args::CalibrateCommand::Gains(a) => (bragg_calibrate::Kind::Gains, a),
                 args::CalibrateCommand::Twist(a) => (bragg_calibrate::Kind::Twist, a),
             };
-            report_fatal(calibrate::run(&calibrate::Request {
+            report(calibrate::run(&calibrate::Request {
                 kind,
                 sensor: a.sensor,
                 jig: a.jig,
@@ -220,7 +320,7 @@ pub fn run(cli: Cli) -> u8 {
                 },
                 plot,
             };
-            report_fatal(compare::run(&request))
+            report(compare::run(&request))
         }
         Command::Demo {
             noise_pm,
@@ -241,12 +341,12 @@ pub fn run(cli: Cli) -> u8 {
                 }
                 Ok(text)
             });
-            report_fatal(result.map(|text| {
-                let _ = std::io::stdout().write_all(text.as_bytes());
+            report(result.map_err(Failure::from).and_then(|text| {
+                print_product(text.as_bytes())?;
                 if let Some(path) = &request.svg {
-                    eprintln!("wrote {}", path.display());
+                    diag!("wrote {}", path.display());
                 }
-                EXIT_OK
+                Ok(EXIT_OK)
             }))
         }
         Command::Bench {
@@ -258,7 +358,7 @@ pub fn run(cli: Cli) -> u8 {
         } => {
             let result =
                 load_sensor(&sensor, samples).and_then(|model| bench::run(&model, frames, runs));
-            report_fatal(result.map(|report| {
+            report(result.map_err(Failure::from).and_then(|report| {
                     let text = match format {
                         Format::Json => serde_json::to_string(&report)
                             .unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}")),
@@ -273,50 +373,58 @@ pub fn run(cli: Cli) -> u8 {
                             report.simd
                         ),
                     };
-                    println!("{text}");
-                    EXIT_OK
+                    print_product(format!("{text}\n").as_bytes())?;
+                    Ok(EXIT_OK)
             }))
         }
         Command::Schema { output } => {
             let schema = bragg_desc::schema_json();
-            match output {
-                None => {
-                    let _ = std::io::stdout().write_all(schema.as_bytes());
-                    EXIT_OK
-                }
-                Some(dir) => {
-                    let path = dir.join(bragg_desc::SCHEMA_FILE_NAME);
-                    let result =
-                        std::fs::create_dir_all(&dir).and_then(|()| std::fs::write(&path, schema));
-                    match result {
-                        Ok(()) => {
-                            eprintln!("wrote {}", path.display());
-                            EXIT_OK
-                        }
-                        Err(err) => {
-                            eprintln!("error: cannot write {}: {err}", path.display());
-                            EXIT_INVALID
-                        }
+            report((|| -> Result<u8, Failure> {
+                match output {
+                    None => print_product(schema.as_bytes())?,
+                    Some(dir) => {
+                        let path = dir.join(bragg_desc::SCHEMA_FILE_NAME);
+                        // A directory or file that cannot be made is unusable (exit 1);
+                        // a write that fails once the file is open is exit 4.
+                        let mut file = std::fs::create_dir_all(&dir)
+                            .and_then(|()| bragg_io::AtomicFile::create(&path))
+                            .map_err(|e| {
+                                reconstruct::Fatal(format!("cannot write {}: {e}", path.display()))
+                            })?;
+                        file.write_all(schema.as_bytes())
+                            .and_then(|()| file.commit())
+                            .map_err(Failure::write(path.display()))?;
+                        diag!("wrote {}", path.display());
                     }
                 }
-            }
+                Ok(EXIT_OK)
+            })())
         }
     }
 }
 
-/// The status of a command that may fail outright: a fatal error is printed on stderr
-/// (rendered diagnostics as they are, anything else as `error: …`) and exits 1.
-fn report_fatal(result: Result<u8, reconstruct::Fatal>) -> u8 {
-    match result {
+/// The exit status of a command, its failure reported on stderr: unusable input as its
+/// rendered diagnostics or `error: …` (exit 1); a failed write of the product as `error:
+/// cannot write …` (exit 4); a stdout closed by its reader quietly (exit 141). Every
+/// command's result goes through here, whatever error type it returns.
+pub fn report<E: Into<Failure>>(result: Result<u8, E>) -> u8 {
+    match result.map_err(Into::into) {
         Ok(status) => status,
-        Err(reconstruct::Fatal(message)) => {
+        Err(Failure::Fatal(reconstruct::Fatal(message))) => {
             let message = message.trim_end();
             if message.contains('\n') {
-                eprintln!("{message}");
+                diag!("{message}");
             } else {
-                eprintln!("error: {message}");
+                diag!("error: {message}");
             }
             EXIT_INVALID
+        }
+        Err(Failure::Write { error, .. }) if error.kind() == io::ErrorKind::BrokenPipe => {
+            EXIT_CLOSED_PIPE
+        }
+        Err(Failure::Write { what, error }) => {
+            diag!("error: cannot write {what}: {error}");
+            EXIT_WRITE_FAILED
         }
     }
 }

@@ -19,9 +19,12 @@ use std::path::{Path, PathBuf};
 
 use bragg_compile::{Geometry, Plan};
 use bragg_engine::{Engine, Frame, FrameError, Spread};
+use bragg_io::{AtomicFile, FrameReader, RowError, TimeS, excerpt, number};
 use serde::Serialize;
 
-use crate::input::{self, Columns, LineCounter, RowError};
+use crate::{Failure, diag};
+
+pub use bragg_io::FrameId;
 
 /// Exit status: some frames were rejected (the good ones were written).
 pub const EXIT_SOME_REJECTED: u8 = 3;
@@ -58,123 +61,124 @@ pub struct Request {
 pub struct Fatal(pub String);
 
 /// Run the command; returns the exit status.
-pub fn run(request: &Request) -> Result<u8, Fatal> {
-    // A sample count below 2 is a usage error (exit 2), whatever the description says.
+pub fn run(request: &Request) -> Result<u8, Failure> {
+    let from_stdin = request.frames.as_ref().is_none_or(|p| p.as_os_str() == "-");
+    let frames_path = request
+        .frames
+        .as_ref()
+        .map_or(Path::new("-"), PathBuf::as_path);
+    // An output that is one of the inputs is refused before anything is read or written.
+    let mut inputs = bragg_io::Inputs::new();
+    inputs.add("the sensor", &request.sensor);
+    if let Some(path) = &request.reference {
+        inputs.add("the reference", path);
+    }
+    if from_stdin {
+        inputs.add_stdin();
+    } else {
+        inputs.add("the frames", frames_path);
+    }
+    match &request.output {
+        Some(path) => inputs.check_output("the output", path)?,
+        None => inputs.check_stdout()?,
+    }
     let plan = crate::load_plan(&request.sensor, request.samples)?;
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
-        let reference = input::mean_reference(path, engine.plan())?;
+        let reference = crate::input::mean_reference(path, engine.plan())?;
         engine.set_reference(&reference).map_err(|e| {
             let message = match e {
                 // Name the column, as frame errors do (the engine only knows its index).
                 FrameError::BadReference { column, value_nm } => format!(
-                    "column `{}`: the mean reference wavelength {value_nm} nm is not a finite positive number",
-                    engine.plan().columns.get(column).map_or("?", String::as_str)
+                    "column `{}`: the mean reference wavelength {} nm is not a finite positive number",
+                    engine.plan().columns.get(column).map_or("?", String::as_str),
+                    number(value_nm)
                 ),
                 other => other.to_string(),
             };
             Fatal(format!("{}: {message}", path.display()))
         })?;
     }
-    let from_stdin = request.frames.as_ref().is_none_or(|p| p.as_os_str() == "-");
     let reader: Box<dyn Read> = if from_stdin {
         Box::new(io::stdin().lock())
     } else {
-        let path = request
-            .frames
-            .as_ref()
-            .map_or(Path::new("-"), PathBuf::as_path);
         Box::new(
-            File::open(path).map_err(|e| Fatal(format!("cannot read {}: {e}", path.display())))?,
+            File::open(frames_path)
+                .map_err(|e| Fatal(format!("cannot read {}: {e}", frames_path.display())))?,
         )
-    };
-    let writer: Box<dyn Write> = match &request.output {
-        None => Box::new(io::stdout().lock()),
-        // Created on the first write, so an unusable input leaves no empty file behind.
-        Some(path) => Box::new(LazyFile {
-            path: path.clone(),
-            file: None,
-        }),
     };
     let source = if from_stdin {
         "<stdin>".to_owned()
     } else {
-        request
-            .frames
-            .as_ref()
-            .map_or_else(String::new, |p| p.display().to_string())
+        frames_path.display().to_string()
     };
-    stream(
-        &mut engine,
-        BufReader::new(reader),
-        &mut BufWriter::new(writer),
-        request.format,
-        from_stdin,
-        &source,
-        request.uncertainty_pm,
-    )
-}
-
-/// An output file created on its first write, so an unusable input leaves no empty file.
-struct LazyFile {
-    path: PathBuf,
-    file: Option<File>,
-}
-
-impl LazyFile {
-    fn file(&mut self) -> io::Result<&mut File> {
-        if self.file.is_none() {
-            let file = File::create(&self.path)
-                .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", self.path.display())))?;
-            self.file = Some(file);
+    let reader = BufReader::new(reader);
+    let output = Output {
+        format: request.format,
+        flush_each: from_stdin,
+        uncertainty_pm: request.uncertainty_pm,
+    };
+    match &request.output {
+        None => stream(
+            &mut engine,
+            reader,
+            &mut BufWriter::new(io::stdout().lock()),
+            &output,
+            &source,
+            "standard output",
+        ),
+        Some(path) => {
+            // Written under a temporary name, renamed into place when complete: an
+            // unusable input or an interrupted run leaves the final name untouched.
+            let mut file = AtomicFile::create(path)
+                .map_err(|e| Fatal(format!("cannot write {}: {e}", path.display())))?;
+            let what = path.display().to_string();
+            let status = stream(&mut engine, reader, &mut file, &output, &source, &what)?;
+            file.commit().map_err(Failure::write(&what))?;
+            Ok(status)
         }
-        self.file
-            .as_mut()
-            .ok_or_else(|| io::Error::other("output file not open"))
     }
 }
 
-impl Write for LazyFile {
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.file()?.write(buf)
-    }
-
-    /// Creates the file if nothing was written yet: a valid stream of zero frames still
-    /// leaves its (empty) output.
-    fn flush(&mut self) -> io::Result<()> {
-        self.file()?.flush()
-    }
+/// How frames are written.
+#[derive(Debug, Clone, Copy)]
+pub struct Output {
+    /// The format.
+    pub format: OutputFormat,
+    /// Flush after every frame (a live stream).
+    pub flush_each: bool,
+    /// Add each frame's spread for this noise σ, pm.
+    pub uncertainty_pm: Option<f64>,
 }
 
-/// Stream frames from `reader` to `writer`, with each frame's spread for noise σ =
-/// `uncertainty_pm` if given. Returns the exit status.
+/// Stream frames from `reader` (named `source` in messages) to `writer` (named `what`).
+/// Returns the exit status.
+///
+/// # Errors
+/// An unusable header (nothing written), or a failed write of the output.
 pub fn stream(
     engine: &mut Engine,
     reader: impl BufRead,
     writer: &mut impl Write,
-    format: OutputFormat,
-    flush_each: bool,
+    output: &Output,
     source: &str,
-    uncertainty_pm: Option<f64>,
-) -> Result<u8, Fatal> {
-    let mut csv = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        // Fields are trimmed below, once the record's line breaks have been counted.
-        .trim(csv::Trim::Headers)
-        .from_reader(LineCounter::new(reader));
+    what: &str,
+) -> Result<u8, Failure> {
+    let Output {
+        format,
+        flush_each,
+        uncertainty_pm,
+    } = *output;
     // One copy of the plan for formatting, so frames can borrow the engine.
     let plan = engine.plan().clone();
     let plan = &plan;
-    let columns =
-        Columns::from_header(&mut csv, plan).map_err(|e| Fatal(format!("{source}: {e}")))?;
-    // Rows are read as bytes, so a row that is not UTF-8 still has its line and frame id.
-    let mut bytes = csv::ByteRecord::new();
+    let mut frames =
+        FrameReader::new(reader, &plan.columns).map_err(|e| Fatal(format!("{source}: {e}")))?;
     let mut wavelengths = vec![0.0; plan.columns.len()];
     let mut buffer = Vec::with_capacity(64 * 1024);
     let mut rejected = 0usize;
-    let mut index = 0usize;
-    let write_err = |e: io::Error| Fatal(format!("cannot write output: {e}"));
+    let mut count = 0usize;
+    let write_err = Failure::write(what);
     if format == OutputFormat::Csv {
         let header: &[u8] = match plan.geometry {
             Geometry::Planar => b"frame,s_mm,x_mm,y_mm",
@@ -185,54 +189,12 @@ pub fn stream(
         } else {
             b"\n"
         };
-        writer.write_all(header).map_err(write_err)?;
-        writer.write_all(std_column).map_err(write_err)?;
+        writer.write_all(header).map_err(&write_err)?;
+        writer.write_all(std_column).map_err(&write_err)?;
     }
-    loop {
-        match csv.read_byte_record(&mut bytes) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => {
-                // An unreadable row (I/O): report it and go on.
-                rejected += 1;
-                let id = FrameId::Index(index);
-                let line = csv.get_ref().line();
-                report(
-                    writer,
-                    &mut buffer,
-                    format,
-                    &id,
-                    line,
-                    &input::csv_error(&e),
-                )
-                .map_err(write_err)?;
-                index += 1;
-                if csv.is_done() {
-                    break;
-                }
-                continue;
-            }
-        }
-        let line = input::start_line(csv.get_ref().line(), &bytes);
-        bytes.trim();
-        let record = match csv::StringRecord::from_byte_record(bytes) {
-            Ok(record) => record,
-            Err(e) => {
-                rejected += 1;
-                let message = columns.utf8_error(&e);
-                bytes = e.into_byte_record();
-                let id = columns.frame_id_bytes(&bytes, index);
-                report(writer, &mut buffer, format, &id, line, &message).map_err(write_err)?;
-                if flush_each {
-                    writer.flush().map_err(write_err)?;
-                }
-                index += 1;
-                continue;
-            }
-        };
-        let id = columns.frame_id(&record, index);
-        let time = columns.time(&record);
-        let outcome = columns.parse(&record, &mut wavelengths).and_then(|()| {
+    while let Some(row) = frames.next_row(&mut wavelengths) {
+        count += 1;
+        let outcome = row.outcome.and_then(|()| {
             match uncertainty_pm {
                 None => engine.reconstruct(&wavelengths).map(|_| None),
                 // Reconstructs the frame too (engine.frame() below).
@@ -240,65 +202,35 @@ pub fn stream(
             }
             .map_err(|e| frame_error(&e, plan))
         });
-        bytes = record.into_byte_record();
         buffer.clear();
         match outcome {
             Ok(spread) => {
                 let frame = engine.frame();
                 let spread = spread.as_ref();
                 match format {
-                    OutputFormat::Jsonl => write_json(&mut buffer, plan, frame, &id, time, spread),
-                    OutputFormat::Csv => write_csv(&mut buffer, plan, frame, &id, spread),
+                    OutputFormat::Jsonl => {
+                        write_json(&mut buffer, plan, frame, &row.id, row.time.as_ref(), spread);
+                    }
+                    OutputFormat::Csv => write_csv(&mut buffer, plan, frame, &row.id, spread),
                 }
-                writer.write_all(&buffer).map_err(write_err)?;
+                writer.write_all(&buffer).map_err(&write_err)?;
             }
             Err(message) => {
                 rejected += 1;
-                report(writer, &mut buffer, format, &id, line, &message).map_err(write_err)?;
+                report(writer, &mut buffer, format, &row.id, row.line, &message)
+                    .map_err(&write_err)?;
             }
         }
         if flush_each {
-            writer.flush().map_err(write_err)?;
+            writer.flush().map_err(&write_err)?;
         }
-        index += 1;
     }
-    writer.flush().map_err(write_err)?;
+    writer.flush().map_err(&write_err)?;
     if rejected > 0 {
-        eprintln!("{source}: {rejected} of {index} frames rejected");
+        diag!("{source}: {rejected} of {count} frames rejected");
         Ok(EXIT_SOME_REJECTED)
     } else {
         Ok(crate::EXIT_OK)
-    }
-}
-
-/// A frame's id: the `frame` column's value, or its index among the data rows.
-#[derive(Debug, Clone, PartialEq)]
-pub enum FrameId {
-    /// Index of the data row (0-based), when there is no `frame` column.
-    Index(usize),
-    /// An integer id from the `frame` column.
-    Integer(i64),
-    /// Any other id from the `frame` column.
-    Text(String),
-}
-
-impl Serialize for FrameId {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        match self {
-            FrameId::Index(i) => s.serialize_u64(*i as u64),
-            FrameId::Integer(i) => s.serialize_i64(*i),
-            FrameId::Text(t) => s.serialize_str(t),
-        }
-    }
-}
-
-impl std::fmt::Display for FrameId {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            FrameId::Index(i) => write!(f, "{i}"),
-            FrameId::Integer(i) => write!(f, "{i}"),
-            FrameId::Text(t) => write!(f, "{t}"),
-        }
     }
 }
 
@@ -314,8 +246,9 @@ fn frame_error(e: &FrameError, plan: &Plan) -> RowError {
     let text = match *e {
         FrameError::NonFinite { column, value } => {
             format!(
-                "column `{}`: wavelength {value} is not a finite number",
-                name(column)
+                "column `{}`: wavelength {} is not a finite number",
+                name(column),
+                number(value)
             )
         }
         FrameError::Implausible {
@@ -324,8 +257,9 @@ fn frame_error(e: &FrameError, plan: &Plan) -> RowError {
             low_nm,
             high_nm,
         } => format!(
-            "column `{}`: wavelength {value_nm} nm is outside the grating's plausible window [{low_nm:.3}, {high_nm:.3}] nm (a lost peak?)",
-            name(column)
+            "column `{}`: wavelength {} nm is outside the grating's plausible window [{low_nm:.3}, {high_nm:.3}] nm (a lost peak?)",
+            name(column),
+            number(value_nm)
         ),
         FrameError::OffsetExceeded {
             node: j,
@@ -359,8 +293,16 @@ fn report(
     line: u64,
     message: &RowError,
 ) -> io::Result<()> {
-    // One line per bad row on stderr, even when a quoted value holds a line break.
-    let text = format!("line {line} (frame {id}): {}", message.0);
+    // One line per bad row on stderr, even when a value holds control characters; a
+    // failed write of it is ignored (the stream goes on).
+    let text = match id {
+        FrameId::None => format!("line {line}: {}", message.0),
+        id => format!(
+            "line {line} (frame {}): {}",
+            excerpt(id.to_string().as_bytes()),
+            message.0
+        ),
+    };
     let mut escaped = String::with_capacity(text.len());
     for c in text.chars() {
         if c.is_control() {
@@ -369,7 +311,7 @@ fn report(
             escaped.push(c);
         }
     }
-    eprintln!("{escaped}");
+    diag!("{escaped}");
     if format == OutputFormat::Jsonl {
         buffer.clear();
         let record = ErrorRecord {
@@ -429,7 +371,7 @@ struct Diagnostics<'a> {
 struct FrameOut<'a> {
     frame: &'a FrameId,
     #[serde(skip_serializing_if = "Option::is_none")]
-    time_s: Option<f64>,
+    time_s: Option<&'a TimeS>,
     nodes: Vec<NodeOut<'a>>,
     tip_mm: Point,
     tip_angle_deg: f64,
@@ -467,7 +409,7 @@ fn write_json(
     plan: &Plan,
     frame: &Frame,
     id: &FrameId,
-    time: Option<f64>,
+    time: Option<&TimeS>,
     spread: Option<&Spread>,
 ) {
     let spatial = matches!(plan.geometry, Geometry::Spatial { .. });

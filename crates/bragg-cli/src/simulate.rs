@@ -9,14 +9,16 @@
 //! out of any one plane and need a spatial manipulator in both sensors. Noise (`--noise-pm`) is seeded (`--seed`): the same command
 //! writes the same files on every platform.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
+
+use bragg_io::AtomicFile;
 
 use bragg_model::{ManipulatorKind, Sensor};
 use bragg_sim::{ForwardOptions, Noise, Shape, Temperature};
 use serde::Serialize;
 
+use crate::Failure;
 use crate::reconstruct::Fatal;
 
 /// What `bragg simulate` was asked to do.
@@ -52,6 +54,8 @@ pub struct Request {
 /// ```json
 /// {
 ///   "sensor": "reference-cdm",         // the truth sensor's name
+///   "columns": ["f1.aa1", …],          // its grating columns (`bragg evaluate`
+///                                      // refuses a truth of other gratings)
 ///   "shape": "constant", "steps": 19, "seed": 0, "noise_pm": 0.0,
 ///   "temperature_k": 0.0, "grating_average": false,
 ///   "length_mm": 35.0, "samples": 351,
@@ -82,6 +86,8 @@ pub struct Request {
 pub struct TruthFile {
     /// Name of the truth sensor.
     pub sensor: String,
+    /// The grating columns of the frames file, in its order.
+    pub columns: Vec<String>,
     /// Shape family.
     pub shape: String,
     /// Frames.
@@ -156,14 +162,9 @@ fn load_sensor(path: &Path) -> Result<Sensor, Fatal> {
     }
 }
 
-fn write_err(path: &Path) -> impl Fn(std::io::Error) -> Fatal + '_ {
-    move |e| Fatal(format!("cannot write {}: {e}", path.display()))
-}
-
-fn create(path: &Path) -> Result<BufWriter<File>, Fatal> {
-    File::create(path)
-        .map(BufWriter::new)
-        .map_err(write_err(path))
+/// Create an output's temporary file (an unwritable place is unusable: exit 1).
+fn create(path: &Path) -> Result<AtomicFile, Fatal> {
+    AtomicFile::create(path).map_err(|e| Fatal(format!("cannot write {}: {e}", path.display())))
 }
 
 /// A CSV row of wavelengths, shortest round-trip formatting.
@@ -183,7 +184,24 @@ fn row(out: &mut impl Write, id: Option<usize>, values: &[f64]) -> std::io::Resu
 }
 
 /// Run the command; returns the exit status.
-pub fn run(request: &Request) -> Result<u8, Fatal> {
+pub fn run(request: &Request) -> Result<u8, Failure> {
+    // Outputs that are inputs, or each other, are refused before anything is written.
+    let mut inputs = bragg_io::Inputs::new();
+    inputs.add("the sensor", &request.sensor);
+    if let Some(path) = &request.truth_sensor {
+        inputs.add("the truth sensor", path);
+    }
+    let mut outputs: Vec<(&str, &Path)> = vec![("the frames output", &request.output)];
+    if let Some(path) = &request.truth {
+        outputs.push(("the truth output", path));
+    }
+    if let Some(path) = &request.reference_out {
+        outputs.push(("the reference output", path));
+    }
+    for (what, path) in &outputs {
+        inputs.check_output(what, path)?;
+    }
+    bragg_io::distinct_outputs(&outputs)?;
     let sensor = load_sensor(&request.sensor)?;
     let truth_sensor = match &request.truth_sensor {
         Some(path) => load_sensor(path)?,
@@ -196,14 +214,15 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
             "the truth sensor's gratings [{}] are not the sensor's [{}]",
             truth_columns.join(", "),
             columns.join(", ")
-        )));
+        ))
+        .into());
     }
     for (what, value) in [
         ("--noise-pm", request.noise_pm),
         ("--temperature-k", request.temperature_k),
     ] {
         if !value.is_finite() {
-            return Err(Fatal(format!("{what} {value}: not a finite number")));
+            return Err(Fatal(format!("{what} {value}: not a finite number")).into());
         }
     }
     let length = truth_sensor.manipulator.flexible_length_mm;
@@ -211,12 +230,12 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
     let shapes: Vec<(Option<String>, Shape)> = if bragg_sim::is_spatial_shape(&request.shape) {
         for (which, s) in [("sensor", &sensor), ("truth sensor", &truth_sensor)] {
             if !is_spatial(s) {
-                return Err(Fatal(format!(
+                return Err(Failure::Fatal(Fatal(format!(
                     "shape `{}` bends out of the plane and needs a spatial manipulator, but the {which} `{}` is planar (manipulator kind: planar); use a planar shape ({}) or a sensor with `kind: spatial`",
                     request.shape,
                     s.name,
                     bragg_sim::SHAPES.join(", ")
-                )));
+                ))));
             }
         }
         let bound = (std::f64::consts::FRAC_PI_2 / length)
@@ -250,8 +269,11 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         }
     };
 
+    // Each output under a temporary name, renamed into place once all are complete.
     let mut frames_out = create(&request.output)?;
-    let werr = write_err(&request.output);
+    let mut truth_out = request.truth.as_deref().map(create).transpose()?;
+    let mut reference_out = request.reference_out.as_deref().map(create).transpose()?;
+    let werr = Failure::write(request.output.display());
     frames_out
         .write_all(format!("frame,{}\n", columns.join(",")).as_bytes())
         .map_err(&werr)?;
@@ -287,11 +309,11 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
             });
         }
     }
-    frames_out.flush().map_err(&werr)?;
 
-    if let Some(path) = &request.truth {
+    if let (Some(path), Some(out)) = (&request.truth, truth_out.as_mut()) {
         let file = TruthFile {
             sensor: truth_sensor.name.clone(),
+            columns: columns.clone(),
             shape: request.shape.clone(),
             steps: request.steps,
             seed: request.seed,
@@ -302,26 +324,29 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
             samples: truth_sensor.reconstruction.samples,
             frames: truth_frames,
         };
-        let mut out = create(path)?;
-        serde_json::to_writer(&mut out, &file)
-            .map_err(|e| Fatal(format!("cannot write {}: {e}", path.display())))?;
-        out.write_all(b"\n")
-            .and_then(|()| out.flush())
-            .map_err(write_err(path))?;
+        serde_json::to_writer(&mut *out, &file)
+            .map_err(std::io::Error::from)
+            .and_then(|()| out.write_all(b"\n"))
+            .map_err(Failure::write(path.display()))?;
     }
 
-    if let Some(path) = &request.reference_out {
+    if let (Some(path), Some(out)) = (&request.reference_out, reference_out.as_mut()) {
         // The straight sensor at the reference temperature, with its own noise stream.
         let mut reference = bragg_sim::straight_reference(&truth_sensor);
         let mut noise = Noise::new(request.noise_pm, request.seed, bragg_sim::REFERENCE_STREAM)
             .map_err(|e| Fatal(e.to_string()))?;
         noise.apply(&mut reference);
-        let mut out = create(path)?;
-        let werr = write_err(path);
+        let werr = Failure::write(path.display());
         out.write_all(format!("{}\n", columns.join(",")).as_bytes())
             .map_err(&werr)?;
-        row(&mut out, None, &reference).map_err(&werr)?;
-        out.flush().map_err(&werr)?;
+        row(out, None, &reference).map_err(&werr)?;
+    }
+    frames_out.commit().map_err(&werr)?;
+    if let (Some(path), Some(out)) = (&request.truth, truth_out) {
+        out.commit().map_err(Failure::write(path.display()))?;
+    }
+    if let (Some(path), Some(out)) = (&request.reference_out, reference_out) {
+        out.commit().map_err(Failure::write(path.display()))?;
     }
     Ok(crate::EXIT_OK)
 }

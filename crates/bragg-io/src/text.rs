@@ -10,9 +10,8 @@ pub fn excerpt(bytes: &[u8]) -> String {
     let head = &bytes[..bytes.len().min(EXCERPT_CHARS * 4)];
     let text = String::from_utf8_lossy(head);
     let mut out = String::new();
-    let mut chars = 0;
     let mut cut = head.len() < bytes.len();
-    for c in text.chars() {
+    for (chars, c) in text.chars().enumerate() {
         if chars == EXCERPT_CHARS {
             cut = true;
             break;
@@ -22,7 +21,6 @@ pub fn excerpt(bytes: &[u8]) -> String {
         } else {
             out.push(c);
         }
-        chars += 1;
     }
     if cut {
         out.push_str(&format!("… ({} bytes)", bytes.len()));
