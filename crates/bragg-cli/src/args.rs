@@ -11,7 +11,8 @@ use clap::{Parser, Subcommand, ValueEnum};
     name = "bragg",
     version,
     about = "Bragg: fiber Bragg grating shape sensing from a YAML sensor description",
-    long_about = None
+    long_about = None,
+    after_help = "Exit status (every command): 0 success; 1 unusable input, or an output that is one of the inputs; 2 usage; 3 some frames rejected, the rest written (reconstruct, evaluate); 4 the output could not be written (disk full); 141 standard output closed by its reader (| head), quietly."
 )]
 pub struct Cli {
     /// What to do.
@@ -43,7 +44,9 @@ pub enum Command {
     /// `<fiber id>.<node id>`, in nm; optional `frame` and `time_s`).
     ///
     /// Exit status: 0 every frame good; 3 some frames rejected (each reported as an error
-    /// record and on stderr, the rest written); 1 unusable input; 2 usage.
+    /// record and on stderr, the rest written); 1 unusable input; 2 usage; 4 the output
+    /// could not be written; 141 stdout closed by its reader. Lines are at most 1 MiB; a
+    /// quote never spans lines; a last line without its newline is an error record.
     Reconstruct {
         /// Sensor description (YAML).
         sensor: PathBuf,
@@ -74,7 +77,8 @@ pub enum Command {
     /// Simulate frames of wavelengths for a named family of manipulator shapes (the
     /// forward model), in the input format of `bragg reconstruct`.
     ///
-    /// Exit status: 0 written; 1 unusable input or a shape the sensor cannot follow; 2 usage.
+    /// Exit status: 0 written; 1 unusable input, a shape the sensor cannot follow or an
+    /// output that is an input; 2 usage; 4 an output could not be written.
     Simulate {
         /// Sensor description (YAML): its gratings name the columns.
         sensor: PathBuf,
