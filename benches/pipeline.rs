@@ -47,35 +47,14 @@ fn sensor(yaml: &str) -> Sensor {
     }
 }
 
-/// Frames of in-plane bends from −90° to +90° tip angle, from the strain law (eq. 3–7)
-/// with each core's own K_ε and K_T and 0.5 K of temperature (reference cores and
-/// gratings see it alone): realistic inputs, different every frame.
+/// Frames of bends from −90° to +90° tip angle at 0.5 K, from the forward model
+/// (`bragg::eval::frames::sweep`: each core's own K_ε and K_T, reference gratings, the
+/// mount and friction): realistic inputs, different every frame.
 fn frames(s: &Sensor, count: usize) -> Vec<Vec<f64>> {
-    (0..count)
-        .map(|i| {
-            let tip = -90.0 + 180.0 * i as f64 / (count.max(2) - 1) as f64;
-            let kappa = tip.to_radians() / s.manipulator.flexible_length_mm;
-            let mut w = Vec::new();
-            for (j, node) in s.nodes.iter().enumerate() {
-                let phi = 0.01 * j as f64;
-                for core in &node.cores {
-                    let l = core.lever_arm;
-                    let bend = if core.temperature_only {
-                        0.0
-                    } else {
-                        kappa * (l.x * phi.cos() - l.y * phi.sin())
-                    };
-                    let ratio =
-                        core.strain_coefficient * bend + core.temperature_coefficient_per_k * 0.5;
-                    w.push(core.reference_wavelength_nm * (1.0 + ratio));
-                }
-            }
-            for r in &s.reference_gratings {
-                w.push(r.reference_wavelength_nm * (1.0 + r.temperature_coefficient_per_k * 0.5));
-            }
-            w
-        })
-        .collect()
+    match bragg::eval::frames::sweep(s, count) {
+        Ok(frames) => frames,
+        Err(e) => panic!("{}: cannot synthesise frames: {e}", s.name),
+    }
 }
 
 fn per_frame(c: &mut Criterion) {

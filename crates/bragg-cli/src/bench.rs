@@ -1,8 +1,8 @@
 //! `bragg bench`: time the compiled pipeline in memory, without file I/O.
 //!
-//! Frames are synthesised from the strain law (eqs. 3–7) for in-plane bends swept from −90°
-//! to +90° of tip angle with a small common-mode temperature, so consecutive frames differ
-//! as an interrogator's do. The engine runs every frame once per run; the figure is the
+//! Frames are the forward model's for bends swept from −90° to +90° of tip angle with a
+//! small uniform temperature change ([`bragg_eval::frames::sweep`], made before the clock
+//! starts), so consecutive frames differ as an interrogator's do. The engine runs every frame once per run; the figure is the
 //! median over runs. JSON contract (`--format json`):
 //! `{"frames", "samples", "frames_per_s", "us_per_frame"}`, with `"simd"` naming the build
 //! of the planar walk that ran (the fastest the processor has unless `BRAGG_SIMD` asks
@@ -36,33 +36,11 @@ pub struct BenchReport {
     pub simd: &'static str,
 }
 
-/// Synthetic frames for `sensor`: in-plane bends from −90° to +90° of tip angle.
-pub fn frames(sensor: &Sensor, count: usize) -> Vec<Vec<f64>> {
-    let k = sensor.optics.strain_coefficient;
-    let kt = sensor.optics.temperature_coefficient_per_k;
-    let length = sensor.manipulator.flexible_length_mm;
-    (0..count)
-        .map(|i| {
-            let tip = -90.0 + 180.0 * i as f64 / (count.max(2) - 1) as f64;
-            let kappa = tip.to_radians() / length;
-            sensor
-                .nodes
-                .iter()
-                .flat_map(|node| {
-                    node.cores.iter().map(move |core| {
-                        let ratio = k * kappa * core.lever_arm.x + kt * 0.5;
-                        core.reference_wavelength_nm * (1.0 + ratio)
-                    })
-                })
-                .collect()
-        })
-        .collect()
-}
-
 /// Time `runs` passes over `count` frames.
 pub fn run(sensor: &Sensor, count: usize, runs: usize) -> Result<BenchReport, Fatal> {
     let mut engine = Engine::new(bragg_compile::compile(sensor));
-    let frames = frames(sensor, count.max(1));
+    let frames = bragg_eval::frames::sweep(sensor, count.max(1))
+        .map_err(|e| Fatal(format!("cannot synthesise the frames: {e}")))?;
     // Warm up caches and branch predictors, and check every frame is accepted.
     for w in &frames {
         engine

@@ -86,7 +86,8 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         }
         Fatal(m)
     })?;
-    write_back(&mut description, &sensor, &calibration)?;
+    bragg_eval::writeback::write_back(&mut description, &sensor, &calibration)
+        .map_err(|e| Fatal(e.to_string()))?;
     description.provenance.push(provenance(request, &jig, rows));
     let yaml = serde_yaml_ng::to_string(&description)
         .map_err(|e| Fatal(format!("cannot write the description as YAML: {e}")))?;
@@ -323,74 +324,10 @@ fn read_jig(
     Ok((jig, n))
 }
 
-/// Put the fitted values into the description.
-fn write_back(
-    d: &mut desc::SensorDescription,
-    sensor: &Sensor,
-    cal: &Calibration,
-) -> Result<(), Fatal> {
-    let fiber = |k: usize| sensor.fibers[k].id.clone();
-    for node in &cal.nodes {
-        let target = d
-            .nodes
-            .get_mut(node.node)
-            .filter(|n| n.id == node.id)
-            .ok_or_else(|| Fatal(format!("node `{}` is not in the description", node.id)))?;
-        match &node.fitted {
-            Fitted::Geometry(g) => {
-                target.lever_arms = desc::LeverArms::Polar {
-                    cores: g
-                        .arms
-                        .iter()
-                        .map(|a| desc::PolarArm {
-                            fiber: fiber(a.fiber),
-                            radius_mm: a.radius_mm,
-                            angle_deg: a.angle_deg(),
-                        })
-                        .collect(),
-                };
-            }
-            Fitted::Matrix(m) => {
-                target.lever_arms = desc::LeverArms::Cartesian {
-                    cores: sensor.nodes[node.node]
-                        .cores
-                        .iter()
-                        .zip(&m.lever_arms)
-                        .map(|(c, a)| desc::CartesianArm {
-                            fiber: fiber(c.fiber),
-                            lever_x_mm: a.x,
-                            lever_z_mm: a.y,
-                        })
-                        .collect(),
-                };
-            }
-            Fitted::Gains(g) => {
-                target.compensation.friction = desc::Friction::PerSign {
-                    positive: g.gains.positive,
-                    negative: g.gains.negative,
-                };
-            }
-            Fitted::Twist(t) => {
-                target.compensation.twist_offset_deg = t.offset_rad.to_degrees();
-            }
-        }
-    }
-    Ok(())
-}
-
-fn what(kind: Kind) -> &'static str {
-    match kind {
-        Kind::Geometry => "node geometry r, α (eq. 21)",
-        Kind::Matrix => "node matrix bending columns (Cartesian lever arms)",
-        Kind::Gains => "friction gains C_p, C_n (eq. 22)",
-        Kind::Twist => "twist offsets",
-    }
-}
-
 fn provenance(request: &Request, jig: &Jig, rows: usize) -> String {
     let mut note = format!(
         "Calibrated {} with `bragg calibrate {}` from {} ({} grooves, {rows} rows)",
-        what(request.kind),
+        bragg_eval::writeback::what(request.kind),
         request.kind.name(),
         file_name(&request.jig),
         jig.observations().len()
@@ -422,23 +359,13 @@ fn check_written(text: &str, output: &Path, expected: &Sensor, color: bool) -> R
             }
             Err(Fatal(m))
         }
-        Ok(v) => {
-            for (a, b) in v.sensor.nodes.iter().zip(&expected.nodes) {
-                let scale = b.system.matrix.norm().max(1.0);
-                let same = (a.system.matrix.clone() - &b.system.matrix).norm() <= 1e-12 * scale
-                    && (a.friction.positive - b.friction.positive).abs() <= 1e-12
-                    && (a.friction.negative - b.friction.negative).abs() <= 1e-12
-                    && (a.twist_offset_rad - b.twist_offset_rad).abs() <= 1e-12;
-                if !same {
-                    return Err(Fatal(format!(
-                        "internal error: node `{}` of the written description differs from the calibration; {} not written",
-                        a.id,
-                        output.display()
-                    )));
-                }
-            }
-            Ok(())
-        }
+        Ok(v) => match bragg_eval::writeback::first_differing_node(&v.sensor, expected) {
+            Some(id) => Err(Fatal(format!(
+                "internal error: node `{id}` of the written description differs from the calibration; {} not written",
+                output.display()
+            ))),
+            None => Ok(()),
+        },
     }
 }
 
@@ -583,7 +510,7 @@ fn render_report(request: &Request, cal: &Calibration, jig: &Jig, rows: usize) -
         "bragg calibrate {}: {} — {} from {} ({} grooves, {rows} rows){}",
         cal.kind.name(),
         cal.sensor.name,
-        what(cal.kind),
+        bragg_eval::writeback::what(cal.kind),
         request.jig.display(),
         jig.observations().len(),
         request

@@ -1,0 +1,43 @@
+//! A rejected frame's reason in words, with the plan's column and node names.
+
+use bragg_compile::Plan;
+use bragg_engine::FrameError;
+
+/// A rejected frame's reason in words, naming its column or node rather than an index.
+///
+/// The same words as `bragg reconstruct`'s error records (bragg-cli keeps its own copy
+/// for its streams; see ARCHITECTURE.md, "bragg-eval").
+pub fn describe_frame_error(e: &FrameError, plan: &Plan) -> String {
+    let name = |c: usize| plan.columns.get(c).map_or("?", String::as_str).to_owned();
+    let node = |j: usize| plan.nodes.get(j).map_or("?", |n| n.id.as_str()).to_owned();
+    match *e {
+        FrameError::NonFinite { column, value } => {
+            format!(
+                "column `{}`: wavelength {value} is not a finite number",
+                name(column)
+            )
+        }
+        FrameError::Implausible {
+            column,
+            value_nm,
+            low_nm,
+            high_nm,
+        } => format!(
+            "column `{}`: wavelength {value_nm} nm is outside the grating's plausible window [{low_nm:.3}, {high_nm:.3}] nm (a lost peak?)",
+            name(column)
+        ),
+        FrameError::OffsetExceeded {
+            node: j,
+            curvature_per_mm,
+            offset_mm,
+        } => format!(
+            "node `{}`: curvature {curvature_per_mm:.6} 1/mm bends tighter than the channel offset {offset_mm} mm allows (1 + d·k ≤ 0)",
+            node(j)
+        ),
+        FrameError::ArcOrder { node: j } => format!(
+            "node `{}`: the curvature is too large for the offset mapping (node arc positions on the manipulator cross)",
+            node(j)
+        ),
+        ref other => other.to_string(),
+    }
+}
