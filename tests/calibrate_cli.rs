@@ -14,8 +14,10 @@ use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_bragg");
 const SCHEMA_LINE: &str = "# yaml-language-server: $schema=../schemas/sensor.schema.json";
-/// Table III: (C_p, C_n) per node.
-const TABLE_III: [(f64, f64); 3] = [(1.024, 0.917), (0.945, 0.836), (0.985, 0.655)];
+/// Table III: (C_p, C_n) per node, from the paper's data (`bragg::eval::paper`).
+fn table_iii() -> [(f64, f64); 3] {
+    bragg::eval::paper::TABLE_III.map(|r| (r.positive, r.negative))
+}
 const OFFSET_MM: f64 = 2.45;
 const K_EPS: f64 = 0.78;
 
@@ -90,7 +92,7 @@ fn write_jig(path: &Path, grooves: &[f64], trials: usize, reference: &[f64]) {
         for t in 0..trials {
             let _ = write!(text, "{t},");
             for &c in &order {
-                let (cp, cn) = TABLE_III[c / 2];
+                let (cp, cn) = table_iii()[c / 2];
                 let (kappa, phi) = if k >= 0.0 {
                     (k / cp, 0.0f64)
                 } else {
@@ -153,7 +155,7 @@ fn gains_end_to_end() {
     let text = std::fs::read_to_string(&out).expect("written");
     assert_eq!(text.lines().next(), Some(SCHEMA_LINE));
     let validated = bragg_model::load(text.as_bytes()).expect("the written file validates");
-    for (node, (cp, cn)) in validated.sensor.nodes.iter().zip(TABLE_III) {
+    for (node, (cp, cn)) in validated.sensor.nodes.iter().zip(table_iii()) {
         assert!(
             (node.friction.positive - cp).abs() < 1e-6,
             "{}: {:?}",
@@ -222,7 +224,7 @@ fn reference_file_replaces_the_description_reference() {
     ]);
     assert_eq!(run.code, 0, "stderr:\n{}", run.stderr);
     let validated = bragg_model::load(&std::fs::read(&out).expect("written")).expect("valid");
-    for (node, (cp, cn)) in validated.sensor.nodes.iter().zip(TABLE_III) {
+    for (node, (cp, cn)) in validated.sensor.nodes.iter().zip(table_iii()) {
         assert!(
             (node.friction.positive - cp).abs() < 1e-6,
             "{:?}",

@@ -273,32 +273,60 @@ fn three_cores_separate_temperature_two_do_not() {
     assert_eq!(per_dt[1]["temperature_k"], -5.0);
 }
 
+/// Monte-Carlo trials per frame and frames of the spread check below.
+const MC_TRIALS: usize = 200;
+const MC_FRAMES: usize = 3;
+
+/// The tolerance of the Monte-Carlo spread against the linearised one, from the sampling
+/// error of the estimate rather than a round number.
+///
+/// Per frame the tip spread is the population variance (÷ n) of `MC_TRIALS` reconstructed
+/// tips about their mean, and the reported figure the RMS over `MC_FRAMES` frames: a
+/// variance estimate with ν = MC_FRAMES·(MC_TRIALS − 1) degrees of freedom. For Gaussian
+/// draws a variance estimated from ν degrees of freedom has relative standard error
+/// √(2/ν), so its square root (the std) has ≈ √(1/(2ν)); the tip covariance's trace
+/// (x and y) has at most that relative error (the sum of two independent χ² terms is
+/// relatively tighter than one). Allowed: 4 of those standard errors, plus the bias of
+/// the ÷ n estimator, 1 − √((n − 1)/n), plus 0.5 % for the linearisation itself: σ ≤ 2 pm
+/// is ~1.7·10⁻⁶ of strain against bends of ~10⁻³, so the second-order terms the
+/// prediction leaves out are far below that.
+fn mc_tolerance() -> f64 {
+    let n = MC_TRIALS as f64;
+    let dof = MC_FRAMES as f64 * (n - 1.0);
+    4.0 * (1.0 / (2.0 * dof)).sqrt() + (1.0 - ((n - 1.0) / n).sqrt()) + 0.005
+}
+
 #[test]
 fn monte_carlo_tip_spread_matches_the_linearised_prediction() {
+    let (steps, trials) = (MC_FRAMES.to_string(), MC_TRIALS.to_string());
     let report = compare_json(&[
         &repo("sensors/reference-cdm.yaml"),
         &repo("sensors/three-fiber-120.yaml"),
         "--cases",
         "constant",
         "--steps",
-        "3",
+        &steps,
         "--trials",
-        "100",
+        &trials,
         "--noise-pm",
         "2,1",
     ]);
+    let tolerance = mc_tolerance();
+    // ν = 597: 4 × 2.89 % + 0.25 % + 0.5 %, about 12.3 % (400 trials would give 8.8 %
+    // at twice the run time of this debug-built test).
+    assert!((0.12..0.125).contains(&tolerance), "{tolerance}");
     for layout in report["layouts"].as_array().expect("layouts") {
         let levels = layout["noise"].as_array().expect("per noise level");
         assert_eq!(levels.len(), 2);
         for level in levels {
-            // σ ≤ 2 pm is deep in the linear regime: the first-order spread is the true one
-            // (to ~0.5 % with 400 trials), and 100 trials at each of 3 frames estimate it
-            // to a few %.
             let mc = number(level, "tip_std_mm_per_pm");
             let predicted = number(level, "predicted_tip_std_mm_per_pm");
             assert!(predicted > 0.0, "{level}");
-            assert!((mc / predicted - 1.0).abs() < 0.2, "{level}");
-            assert_eq!(level["frames"], 3);
+            assert!(
+                (mc / predicted - 1.0).abs() < tolerance,
+                "{level}: off by more than {tolerance}"
+            );
+            assert_eq!(level["frames"], MC_FRAMES);
         }
         // The headline is the largest over the levels; the case's spread is at the first.
         let headline = number(layout, "predicted_tip_std_mm_per_pm");

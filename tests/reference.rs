@@ -37,14 +37,21 @@ const STRAIN_LIMIT: f64 = 0.015;
 /// The lumen-circle radius Bragg reads §II-B as (D1).
 const R_LUMEN: f64 = 0.100;
 
+use bragg::eval::paper::{TABLE_II, TABLE_II_SIGNS as SIGMA};
+
 /// Table II: r_kj (mm) for fiber k = 1, 2 at nodes j = 1..3, and θ_j (degrees, the same
-/// for both fibers).
-const TABLE_II_R: [[f64; 3]; 2] = [[0.159, 0.150, 0.155], [0.159, 0.158, 0.154]];
-const TABLE_II_THETA_DEG: [f64; 3] = [60.848, 60.790, 60.733];
-/// Fiber signs σ_k.
-const SIGMA: [f64; 2] = [1.0, -1.0];
+/// for both fibers), from the paper's data (`bragg::eval::paper`).
+fn table_ii_r(k: usize, j: usize) -> f64 {
+    TABLE_II[j].radius_mm[k]
+}
+fn table_ii_theta_deg(j: usize) -> f64 {
+    TABLE_II[j].theta_deg
+}
 /// Table III friction gains C_p, C_n per node.
-const TABLE_III: [(f64, f64); 3] = [(1.024, 0.917), (0.945, 0.836), (0.985, 0.655)];
+fn table_iii(j: usize) -> (f64, f64) {
+    let r = bragg::eval::paper::TABLE_III[j];
+    (r.positive, r.negative)
+}
 
 /// Eq. (2) of the paper, written out exactly as printed (moduli in any common unit).
 fn eq2(r: f64) -> f64 {
@@ -219,9 +226,9 @@ fn in_plane_bending_stiffness_matches_the_parallel_axis_sum() {
 /// A_j of Table II, row k = [−K_ε·(z_c + r_kj·cos θ_j), σ_k·K_ε·r_kj·sin θ_j, 1].
 fn table_ii_matrix(j: usize) -> [[f64; 3]; 2] {
     let zc = eq2(R_LUMEN);
-    let t = TABLE_II_THETA_DEG[j].to_radians();
+    let t = table_ii_theta_deg(j).to_radians();
     let row = |k: usize| {
-        let r = TABLE_II_R[k][j];
+        let r = table_ii_r(k, j);
         [
             -K_EPS * (zc + r * t.cos()),
             SIGMA[k] * K_EPS * r * t.sin(),
@@ -247,7 +254,7 @@ fn node_matrices_match_table_ii() {
             }
         }
         assert_eq!(node.system.rank, 2, "node {j}");
-        let (cp, cn) = TABLE_III[j];
+        let (cp, cn) = table_iii(j);
         close(node.friction.positive, cp, 0.0, "C_p (Table III)");
         close(node.friction.negative, cn, 0.0, "C_n (Table III)");
     }
@@ -334,8 +341,8 @@ fn strain_limit_curvature_per_node() {
     // Planar manipulator: a core's strain is κ·ℓx in the bending plane, ℓx = σ_k·r_kj·sin θ_j,
     // so the limit is reached at κ = 0.015 / max_k |ℓx_k|.
     for (j, node) in reference().nodes.iter().enumerate() {
-        let t = TABLE_II_THETA_DEG[j].to_radians();
-        let reach = TABLE_II_R[0][j].max(TABLE_II_R[1][j]) * t.sin();
+        let t = table_ii_theta_deg(j).to_radians();
+        let reach = table_ii_r(0, j).max(table_ii_r(1, j)) * t.sin();
         close(
             node.max_curvature_per_mm,
             STRAIN_LIMIT / reach,

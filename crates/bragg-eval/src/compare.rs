@@ -1351,4 +1351,138 @@ mod tests {
             );
         }
     }
+
+    fn suite(cases: &[&str]) -> Suite {
+        let cases: Vec<String> = cases.iter().map(|c| (*c).to_owned()).collect();
+        Suite::new(&cases, 2, &[1.0], &[10.0], 2, 0).expect("a valid suite")
+    }
+
+    #[test]
+    fn the_suite_checks_its_values_and_fills_defaults() {
+        let s = Suite::new(&[], 3, &[], &[], 4, 7).expect("valid");
+        assert_eq!(
+            (s.noise_pm.clone(), s.temperature_k.clone()),
+            (vec![1.0], vec![10.0])
+        );
+        let reference = load(include_str!("../../../sensors/reference-cdm.yaml"));
+        let needle = load(include_str!("../../../sensors/needle-three-fiber.yaml"));
+        assert_eq!(s.clone().for_layouts(&[&reference]).cases, DEFAULT_CASES);
+        assert_eq!(
+            s.for_layouts(&[&reference, &needle]).cases.len(),
+            DEFAULT_CASES.len() + bragg_sim::SPATIAL_SHAPES.len()
+        );
+        let twice = ["constant".to_owned(), "constant".to_owned()];
+        assert_eq!(
+            Suite::new(&twice, 1, &[], &[], 1, 0).map(|s| s.cases),
+            Ok(vec!["constant".to_owned()])
+        );
+        let bad = ["no-such-case".to_owned()];
+        assert_eq!(
+            Suite::new(&bad, 1, &[], &[], 1, 0),
+            Err(SuiteError::UnknownCase("no-such-case".to_owned()))
+        );
+        assert!(matches!(
+            Suite::new(&[], 1, &[f64::NAN], &[], 1, 0),
+            Err(SuiteError::BadNoise(v)) if v.is_nan()
+        ));
+        assert!(matches!(
+            Suite::new(&[], 1, &[-1.0], &[], 1, 0),
+            Err(SuiteError::BadNoise(v)) if v == -1.0
+        ));
+        assert_eq!(
+            Suite::new(&[], 1, &[], &[0.0], 1, 0),
+            Err(SuiteError::BadTemperature(0.0))
+        );
+        assert_eq!(
+            Suite::new(&[], 0, &[], &[], 1, 0),
+            Err(SuiteError::NoTrialsOrSteps)
+        );
+    }
+
+    /// A planar shipped layout on a planar and a spatial case: the case list in order, the
+    /// planar case carried with figures, the spatial one refused for being out of plane,
+    /// and the report's JSON the words `bragg compare` prints.
+    #[test]
+    fn a_shipped_planar_layout_carries_the_planar_case_and_not_the_helix() {
+        let sensor = load(include_str!("../../../sensors/reference-cdm.yaml"));
+        let mut steps = Vec::new();
+        let report = compare(
+            &[("reference-cdm.yaml".to_owned(), sensor)],
+            &suite(&["constant", "helix"]),
+            &mut |name, step| steps.push(format!("{name}: {step:?}")),
+        );
+        assert_eq!(report.settings.cases, ["constant", "helix"]);
+        // Each case and the temperature test, started and done.
+        assert_eq!(
+            steps,
+            [
+                "reference-cdm: Starting(\"constant\")",
+                "reference-cdm: Done",
+                "reference-cdm: Starting(\"helix\")",
+                "reference-cdm: Done",
+                "reference-cdm: Starting(\"temperature\")",
+                "reference-cdm: Done",
+            ]
+        );
+        let layout = &report.layouts[0];
+        assert_eq!((layout.nodes, layout.cores, layout.spatial), (3, 6, false));
+        let names: Vec<&str> = layout.cases.iter().map(|c| c.case.as_str()).collect();
+        assert_eq!(names, ["constant", "helix"]);
+        let (constant, helix) = (&layout.cases[0], &layout.cases[1]);
+        assert_eq!(constant.status, CaseStatus::Carried);
+        assert_eq!((constant.frames, constant.trials), (2, 2));
+        assert!(constant.tip_mean_mm.is_some_and(|v| v > 0.0));
+        assert_eq!(
+            helix.status,
+            CaseStatus::CannotCarry(CannotCarry::OutOfPlane {
+                case: "helix".to_owned()
+            })
+        );
+        assert!(helix.tip_mean_mm.is_none());
+        assert_eq!(layout.cases_carried, 1);
+        assert_eq!(layout.worst_bias_tip_case.as_deref(), Some("constant"));
+        let json = serde_json::to_value(&report).expect("serialises");
+        assert_eq!(json["layouts"][0]["cases"][0]["status"], "ok");
+        assert_eq!(
+            json["layouts"][0]["cases"][1]["status"],
+            "cannot carry: `helix` bends out of the plane and the layout is planar (manipulator kind: planar)"
+        );
+    }
+
+    /// With a strain limit of 0.01 % the ±90° constant bend strains a core past it: the
+    /// case is refused at its first frame with the strain and the limit as values.
+    #[test]
+    fn a_layout_over_its_strain_limit_says_which_frame_and_core() {
+        let yaml = include_str!("../../../sensors/reference-cdm.yaml")
+            .replace("strain_limit_percent: 1.5", "strain_limit_percent: 0.01");
+        let sensor = load(&yaml);
+        let out = compare_layout("x", &sensor, &suite(&["constant"]), &mut |_| {});
+        match &out.cases[0].status {
+            CaseStatus::CannotCarry(CannotCarry::TrueStrain {
+                frame,
+                column,
+                strain,
+                limit,
+                ..
+            }) => {
+                assert_eq!(*frame, 0);
+                assert!((limit - 1e-4).abs() < 1e-18, "{limit}");
+                assert!(strain > limit, "{strain}");
+                assert!(
+                    column.ends_with(".aa1")
+                        || column.ends_with(".aa2")
+                        || column.ends_with(".aa3")
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(!out.cases[0].ok());
+        assert_eq!(out.cases_carried, 0);
+        assert!(
+            out.cases[0]
+                .status
+                .to_string()
+                .starts_with("cannot carry: frame 0 (tip -90°) strains `")
+        );
+    }
 }

@@ -627,3 +627,56 @@ pub fn calibration(settings: &Settings) -> Result<CalibrationReport, DemoError> 
         gains_notes: gains.notes.clone(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_working_noise_level_is_the_largest_capped_at_one_pm() {
+        assert_eq!(working_noise_pm(&[0.0, 1.0, 5.0]), (1.0, true));
+        assert_eq!(working_noise_pm(&[0.5, 0.25]), (0.5, false));
+        assert_eq!(working_noise_pm(&[1.0]), (1.0, false));
+        assert_eq!(working_noise_pm(&[]), (0.0, false));
+    }
+
+    /// Noise-free jig frames of the calibrated sensor: eq. (22) gives back the paper's
+    /// Table III gains (the truth of this simulation), and in-plane grooves fix two of the
+    /// four lever-arm parameters of each node (docs/reference-model.md, §IV-C).
+    #[test]
+    fn the_noise_free_calibration_recovers_table_iii() {
+        let report = calibration(&Settings {
+            noise_pm: vec![0.0],
+            trials: 1,
+            seed: 0,
+        })
+        .expect("runs");
+        assert_eq!((report.sigma_pm, report.sigma_capped), (0.0, false));
+        assert_eq!(report.arc_mm, paper::JIG_ARC_MM);
+        assert_eq!(report.gains.len(), paper::TABLE_III.len());
+        for (row, table) in report.gains.iter().zip(&paper::TABLE_III) {
+            assert_eq!(row.node, format!("aa{}", table.node));
+            assert_eq!(
+                (row.true_positive, row.true_negative),
+                (table.positive, table.negative)
+            );
+            assert!(
+                (row.fitted_positive - table.positive).abs() < 5e-5,
+                "{row:?}"
+            );
+            assert!(
+                (row.fitted_negative - table.negative).abs() < 5e-5,
+                "{row:?}"
+            );
+        }
+        assert_eq!(report.geometry.len(), 6);
+        assert!(
+            report
+                .geometry
+                .iter()
+                .all(|r| (r.structural_rank, r.parameters) == (2, 4))
+        );
+        let json = serde_json::to_value(&report).expect("serialises");
+        assert_eq!(json["gains"][2]["true_negative"], 0.655);
+    }
+}
