@@ -104,9 +104,11 @@ proptest! {
         let rejected = records.iter().filter(|r| r.get("error").is_some()).count();
         // 3 exactly when something was rejected.
         prop_assert_eq!(out.code == 3, rejected > 0, "status {} with {} rejected", out.code, rejected);
-        // Every rejected row has a line on stderr, plus the summary.
+        // Every rejected row has a line on stderr, plus the summary (`--samples 3` also
+        // draws the coarse-grid warning, which is not about a row).
         if rejected > 0 {
-            prop_assert_eq!(out.stderr.lines().count(), rejected + 1, "stderr: {}", out.stderr);
+            let about_rows = out.stderr.lines().filter(|l| !l.starts_with("warning:")).count();
+            prop_assert_eq!(about_rows, rejected + 1, "stderr: {}", out.stderr);
         }
         // Quoted fields may join lines, but never more records than lines.
         prop_assert!(records.len() <= input.lines().count().saturating_sub(1));
