@@ -35,6 +35,7 @@ const EXPECTED_MCF4: &str = include_str!("fixtures/numpy/expected-mcf4.json");
 const FRAMES_MCF4_OPTICS: &str = include_str!("fixtures/numpy/frames-mcf4-core-optics.csv");
 const FRAMES_MCF7: &str = include_str!("fixtures/numpy/frames-mcf7-helical.csv");
 const EXPECTED_MCF7: &str = include_str!("fixtures/numpy/expected-mcf7-helical.json");
+const EXPECTED_MCF7_ZERO: &str = include_str!("fixtures/numpy/expected-mcf7-twist-zero.json");
 
 /// The planar variants: (fixture, base sensor, its frames, text replacements, expected).
 /// The replacements are the ones `VARIANTS` in benches/numpy/pipeline.py applies (the
@@ -161,6 +162,7 @@ fn variant_yaml(text: &str, changes: &[(&str, &str)]) -> String {
                 "- core: c0\n",
                 format!("- core: c0\n        optics: {value}\n"),
             ),
+            "twist" => ("samples: 801 }", format!("samples: 801, twist: {value} }}")),
             other => panic!("no variant key {other}"),
         };
         assert_eq!(text.matches(old).count(), 1, "{old} occurs once");
@@ -172,6 +174,12 @@ fn variant_yaml(text: &str, changes: &[(&str, &str)]) -> String {
 /// Relative tolerance of curvatures (1/mm), with an absolute floor for values at zero.
 const CURVATURE_REL: f64 = 1e-12;
 const CURVATURE_FLOOR: f64 = 1e-16;
+/// Absolute floor of the twist rate's tolerance, rad/mm: τ is read through a column
+/// ~4·10⁻⁴ of the bending columns' scale (K_ε·r²ω/(1 + r²ω²) for r = 35 µm on a 15 mm
+/// pitch), so the solve's row for τ has entries ~400 and an ulp of the wavelength ratios
+/// (~1.5·10⁻¹⁶) becomes ~10⁻¹³ rad/mm of round-off in a τ that is zero; the two
+/// implementations sum it in different orders.
+const TWIST_FLOOR: f64 = 1e-14;
 /// Absolute tolerance of angles, rad.
 const ANGLE_ABS: f64 = 1e-12;
 /// Absolute tolerance of arc positions, mm.
@@ -491,6 +499,29 @@ fn cross_check(name: &str, yaml: &str, csv: &str, json: &str, tol: ShapeToleranc
                     b3,
                 );
             }
+            // τ and the accumulated twist ψ (0 where the twist is not estimated)
+            if let Some(tau) = want.get("twist_rate_rad_per_mm").and_then(Value::as_f64) {
+                let got = got.twist_rate_rad_per_mm;
+                let tol = CURVATURE_REL * tau.abs().max(TWIST_FLOOR / CURVATURE_REL);
+                t.check(
+                    "twist rate τ (rad/mm)",
+                    &ctx,
+                    got,
+                    tau,
+                    (got - tau).abs(),
+                    tol,
+                );
+            }
+            if let Some(psi) = want.get("twist_angle_rad").and_then(Value::as_f64) {
+                t.check(
+                    "twist angle ψ (rad)",
+                    &ctx,
+                    got.twist_angle_rad,
+                    psi,
+                    (got.twist_angle_rad - psi).abs(),
+                    ANGLE_ABS,
+                );
+            }
         }
 
         let ctx = format!("{name} / {fname}");
@@ -618,13 +649,29 @@ fn multicore_catheter_agrees_with_numpy() {
 
 #[test]
 fn helical_multicore_agrees_with_numpy() {
-    // The NumPy pipeline does not estimate twist yet: compare the untwisted reading.
-    let yaml = MCF7.replace("samples: 801 }", "samples: 801, twist: zero }");
+    // The shipped sensor estimates the twist at every node (`twist: auto`); among the
+    // frames, three of a twisting fiber.
     assert_agrees(
         "mcf-7core-helical",
-        &yaml,
+        MCF7,
         FRAMES_MCF7,
         EXPECTED_MCF7,
+        SPATIAL,
+    );
+}
+
+#[test]
+fn helical_multicore_read_without_twist_agrees_with_numpy() {
+    // The same frames with the twist assumed zero: both implementations misread the
+    // twisting frames alike (and `expected-mcf7-twist-zero.json` records the change).
+    let v: Value = serde_json::from_str(EXPECTED_MCF7_ZERO).expect("JSON");
+    assert_eq!(v["variant"]["changes"]["twist"].as_str(), Some("zero"));
+    let yaml = variant_yaml(MCF7, &[("twist", "zero")]);
+    assert_agrees(
+        "mcf7-twist-zero",
+        &yaml,
+        FRAMES_MCF7,
+        EXPECTED_MCF7_ZERO,
         SPATIAL,
     );
 }

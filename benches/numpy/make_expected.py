@@ -31,7 +31,7 @@ ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE))
 
 import yaml  # noqa: E402
-from pipeline import MCF_VARIANTS, VARIANTS, Pipeline, cdm_bend, forward_wavelengths, in_plane_raw, spatial_bend, variant_yaml  # noqa: E402
+from pipeline import MCF7_VARIANTS, MCF_VARIANTS, VARIANTS, Pipeline, cdm_bend, forward_wavelengths, in_plane_raw, spatial_bend, twisted_bend, variant_yaml  # noqa: E402
 
 OUT = ROOT / "tests" / "fixtures" / "numpy"
 
@@ -167,6 +167,14 @@ def mcf_frames(pipe):
     )
     # an S shape in space: direction turning by 180 deg from tip to base
     frames.append(("S shape in space", forward_wavelengths(pipe, sc * 0.004, np.radians(10.0 + 180.0 * j / (nn - 1)), 4.0)))
+    # a helically wound fiber that twists: uniformly, and at a rate that grows toward the
+    # tip (the helix chirps under each grating, which the reconstruction does not model:
+    # both implementations must read it alike), the bend constant or turning
+    if any(ch["helix"] is not None for n in pipe.nodes for ch in n["channels"]) and pipe.bonded and pipe.offset == 0.0:
+        frames.append(("twisting 0.005 rad/mm, bend 0.004/mm at +20 deg", twisted_bend(pipe, (0.004 * sc * math.cos(0.35), 0.004 * sc * math.sin(0.35)), 0.005)))
+        frames.append(("twisting -0.004 rad/mm, bend 0.001/mm at -60 deg, +7 K", twisted_bend(pipe, (0.001 * sc * math.cos(-1.047), 0.001 * sc * math.sin(-1.047)), -0.004, 0.0, 7.0)))
+        turning = np.column_stack([sc * 0.0035 * np.cos(np.radians(-40.0 + 150.0 * j / (nn - 1))), sc * 0.0035 * np.sin(np.radians(-40.0 + 150.0 * j / (nn - 1)))])
+        frames.append(("twist 0.002 + 2e-5 s' rad/mm, a turning bend, -3 K", twisted_bend(pipe, turning, 0.002, 2e-5, -3.0)))
     return frames
 
 
@@ -195,6 +203,8 @@ def expected_frame(pipe, index, name, lam):
                 "kappa_cm_per_mm": float(r["kappa_cm"][j]),
                 "cdm_curvature_vector_per_mm": [float(v) for v in r["kappa_cm_vec"][j]],
                 "temperature_term": st["temperature_term"],
+                "twist_rate_rad_per_mm": st["twist_rate"],
+                "twist_angle_rad": float(r["twist_angle"][j]) if "twist_angle" in r else 0.0,
             }
         )
     # every node stays on the flexible segment (the engine's slide-off rule is not modelled)
@@ -220,7 +230,7 @@ def write(sensor_rel, frames_fn, csv_name, json_name, variant=None, own_frames=F
     base sensor's frames, or a variant with `own_frames`, whose physics differs: its
     frames are synthesised with its own optics) and the expected JSON."""
     text = (ROOT / sensor_rel).read_text(encoding="utf-8")
-    all_variants = {**VARIANTS, **MCF_VARIANTS}
+    all_variants = {**VARIANTS, **MCF_VARIANTS, **MCF7_VARIANTS}
     if variant is not None:
         text = variant_yaml(text, **all_variants[variant])
     pipe = Pipeline(yaml.safe_load(text))
@@ -300,6 +310,7 @@ def main():
         own_frames=True,
     )
     write("sensors/mcf-7core-helical.yaml", mcf_frames, "frames-mcf7-helical.csv", "expected-mcf7-helical.json")
+    write("sensors/mcf-7core-helical.yaml", mcf_frames, "frames-mcf7-helical.csv", "expected-mcf7-twist-zero.json", variant="mcf7-twist-zero")
 
 
 if __name__ == "__main__":

@@ -19,6 +19,10 @@ two-fiber-five-node.yaml use):
   cross_section (core centre minus the modulus-weighted centroid; a helical core's
   position averaged over its grating, sinc(omega l/2) r (cos theta(s_j), sin theta(s_j)));
 - friction: per_sign | none; twist offsets;
+- twist of helically wound fibers (reconstruction.twist auto | zero | estimate): a
+  column K_eps r^2 w/(1 + r^2 w^2) per helical core about the neutral axis, the exact
+  helix inversion, the bend corrected for the helix wound at w + tau under a grating,
+  the nodes' CDM curvature vectors turned back by psi_j = -int_0^{s'_j} tau;
 - manipulator: planar | spatial, mount tip_fixed_sliding | bonded;
 - reconstruction: not_a_knot | natural | linear interpolation, extend | constant
   extrapolation, any sample count.
@@ -247,22 +251,49 @@ def _node_map(a_mat, reference, compensation):
 
     common_mode / none: the Moore-Penrose pseudo-inverse of A_j. reference_core: the
     temperature term from the reference cores R alone, B3 = sum_R w_r L_r / sum_R w_r^2
-    (w their temperature-column entries), and the bending from the other cores O,
-    (B1, B2) = pinv(A_O[:, :2]) (L_O - w_O B3). Written as one 3 x n matrix.
+    (w their temperature-column entries), and the other unknowns U (the bending, and the
+    twist where estimated: every column but the temperature's) from the other cores O,
+    B_U = pinv(A_O[:, U]) (L_O - w_O B3). Written as one matrix.
     """
     if compensation != "reference_core":
         return np.linalg.pinv(a_mat)
     ref = np.flatnonzero(reference)
     oth = np.flatnonzero(~reference)
+    unknowns = [c for c in range(a_mat.shape[1]) if c != 2]
     w_r = a_mat[ref, 2]
     w_o = a_mat[oth, 2]
     t_row = w_r / np.dot(w_r, w_r)
-    p = np.linalg.pinv(a_mat[oth, :2])  # (2, |O|)
-    m = np.zeros((3, a_mat.shape[0]))
+    p = np.linalg.pinv(a_mat[np.ix_(oth, unknowns)])  # (|U|, |O|)
+    m = np.zeros((a_mat.shape[1], a_mat.shape[0]))
     m[2, ref] = t_row
-    m[:2, oth] = p
-    m[:2, ref] = -np.outer(p @ w_o, t_row)
+    m[np.ix_(unknowns, oth)] = p
+    m[np.ix_(unknowns, ref)] = -np.outer(p @ w_o, t_row)
     return m
+
+
+def helix_twist_coefficient(k_eps, radius, rate):
+    """The twist column entry of a helical core about the neutral axis: a twist tau winds
+    it at w + tau and stretches it by sqrt(1 + r^2 (w + tau)^2)/sqrt(1 + r^2 w^2) - 1,
+    whose derivative at tau = 0 is r^2 w/(1 + r^2 w^2); times K_eps."""
+    rw = radius * rate
+    return k_eps * radius * rw / (1.0 + rw * rw)
+
+
+def helix_twist_exact(linear, radius, rate):
+    """The twist rate whose helix stretch the linear column reads as `linear`: the solve
+    gives the stretch e = linear r^2 w/(1 + r^2 w^2), and (w + tau)^2 =
+    ((1 + e)^2 (1 + r^2 w^2) - 1)/r^2; tau = sgn(w) (|w + tau| - |w|) written as a
+    quotient so that a small tau keeps its digits."""
+    r2 = radius * radius
+    a = r2 * rate * rate
+    e = linear * r2 * rate / (1.0 + a)
+    q = ((1.0 + e) ** 2 * (1.0 + a) - 1.0) / r2
+    # |w + tau| - |w| = (q - w^2)/(sqrt(q) + |w|), q - w^2 = (2e + e^2)(1 + a)/r^2
+    return math.copysign(1.0, rate) * (2.0 * e + e * e) * (1.0 + a) / (r2 * (math.sqrt(q) + abs(rate)))
+
+
+def _sinc(x):
+    return 1.0 if x == 0.0 else math.sin(x) / x
 
 
 
@@ -317,6 +348,9 @@ class Pipeline:
         if self.extrapolation not in ("extend", "constant"):
             raise NotImplementedError(f"extrapolation {self.extrapolation!r}")
         self.samples = int(rec.get("samples", 351))
+        self.twist_mode = rec.get("twist", "auto")
+        if self.twist_mode not in ("auto", "zero", "estimate"):
+            raise NotImplementedError(f"twist {self.twist_mode!r}")
 
         fibers = sensor["fibers"]
         self.nodes = []
@@ -360,6 +394,29 @@ class Pipeline:
                 if self.common_mode:
                     row.append(ch["k_t"] / self.k_t)
                 rows.append(row)
+            # the twist column: helical cores wound about the neutral axis
+            xc, zc = self.centroid
+            twist_col = []
+            helices = set()
+            for ch in channels:
+                c = 0.0
+                if ch["helix"] is not None and not ch["reference"] and math.hypot(ch["centre"][0] - xc, ch["centre"][1] - zc) <= 1e-9:
+                    w = helix_rate(ch["helix"])
+                    c = helix_twist_coefficient(ch["k_eps"], ch["radius"], w)
+                    helices.add((ch["radius"], w, ch["length"]))
+                twist_col.append(c)
+            estimates_twist = False
+            if any(c != 0.0 for c in twist_col) and self.twist_mode != "zero" and self.spatial and self.offset == 0.0:
+                trial = np.column_stack([np.array(rows, dtype=float), twist_col])
+                keep = [i for i, ch in enumerate(channels) if not (comp == "reference_core" and ch["reference"])]
+                cols = [c for c in range(trial.shape[1]) if not (comp == "reference_core" and c == 2)]
+                sub = trial[np.ix_(keep, cols)]
+                estimates_twist = np.linalg.matrix_rank(sub) == sub.shape[1]
+            if self.twist_mode == "estimate" and not estimates_twist:
+                raise ValueError(f"node {nid}: twist: estimate, but the twist cannot be estimated there")
+            if estimates_twist:
+                assert len(helices) == 1, f"node {nid}: helical cores of different helices"
+                rows = [r + [c] for r, c in zip(rows, twist_col)]
             a_mat = np.array(rows, dtype=float)
             fr = node["compensation"]["friction"]
             if fr["kind"] == "per_sign":
@@ -382,6 +439,8 @@ class Pipeline:
                     "c_p": c_p,
                     "c_n": c_n,
                     "twist": math.radians(float(node["compensation"].get("twist_offset_deg", 0.0))),
+                    "estimates_twist": estimates_twist,
+                    "helix": next(iter(helices)) if estimates_twist else None,
                     "cols": list(range(len(self.columns), len(self.columns) + len(channels))),
                 }
             )
@@ -390,6 +449,7 @@ class Pipeline:
                 lam0.append(ch["lam0"])
         self.lam0 = np.array(lam0)
         self.s = np.array([n["s"] for n in self.nodes])
+        self.twist = any(n["estimates_twist"] for n in self.nodes)
         self.grid = self.length * np.arange(self.samples) / (self.samples - 1)
 
         # batched closed form (three nodes, the reference model's choices): integral
@@ -412,6 +472,15 @@ class Pipeline:
         out = []
         for n in self.nodes:
             b = n["pinv"] @ ratio[n["cols"]]  # steps 2-3
+            tau = 0.0
+            if n["estimates_twist"]:
+                # the exact rate of the helix stretch read by the last column, and the
+                # bend the gratings averaged over the helix wound at w + tau
+                r, w, length = n["helix"]
+                tau = helix_twist_exact(float(b[-1]), r, w)
+                f = _sinc(0.5 * w * length) / _sinc(0.5 * (w + tau) * length)
+                b = np.array(b, dtype=float)
+                b[:2] *= f
             kappa_raw = math.hypot(b[0], b[1])  # step 4
             phi_raw = math.atan2(b[0], b[1])
             phi = float(wrap_pi(phi_raw - n["twist"]))  # step 5
@@ -433,7 +502,8 @@ class Pipeline:
                     "k": k,
                     "out_of_plane": k2,
                     # B3 = K_T dT (global K_T); 0 without the temperature column
-                    "temperature_term": float(b[2]) if len(b) > 2 else 0.0,
+                    "temperature_term": float(b[2]) if self.common_mode else 0.0,
+                    "twist_rate": tau,
                 }
             )
         return out
@@ -499,6 +569,15 @@ class Pipeline:
         order = np.argsort(s_prime, kind="stable")
         if self.spatial:
             kcm = np.column_stack([k / den, k2 / den])
+            psi = np.zeros(len(self.nodes))
+            if self.twist:
+                # the nodes read their bends in the fiber's own frame, turned by
+                # psi_j = -int_0^{s'_j} tau from the base; turn them back
+                tau = np.array([st["twist_rate"] for st in states])
+                pt = self._profile(s_prime[order], tau[order], 0.0, self.length)
+                psi = np.array([-float(pt.integrate(0.0, sp, extrapolate=True)) for sp in s_prime])
+                c, sn = np.cos(psi), np.sin(psi)
+                kcm = np.column_stack([kcm[:, 0] * c + kcm[:, 1] * sn, kcm[:, 1] * c - kcm[:, 0] * sn])
             p1 = self._profile(s_prime[order], kcm[order, 0], 0.0, self.length)  # step 11
             p2 = self._profile(s_prime[order], kcm[order, 1], 0.0, self.length)
             w = self.bishop_walk(p1, p2, np.union1d(p1.x, p2.x))  # step 12
@@ -512,6 +591,7 @@ class Pipeline:
                 "s_prime": s_prime,
                 "kappa_cm": kcm[:, 0],
                 "kappa_cm_vec": kcm,
+                "twist_angle": psi,
                 "s_grid": self.grid,
                 "x": w["P"][:, 0],
                 "y": w["P"][:, 1],
@@ -843,6 +923,73 @@ def spatial_bend(pipe, kcm_vec, delta_t=0.0):
     return forward_wavelengths(pipe, kr, pr, delta_t)
 
 
+def twisted_bend(pipe, kcm_vec, tau0, tau1=0.0, delta_t=0.0):
+    """Wavelengths for a bonded manipulator without channel offset (s' = L - s) bent
+    with the CDM curvature vector kcm_vec (one, or one per node) while its fiber twists
+    at tau(s') = tau0 + tau1 s' (rad/mm, d psi/ds = tau).
+
+    The section at sensor arc s has turned by psi(s) = -int_0^{L - s} tau (held at the
+    base), so a helical core sits at theta(s) = theta_design(s) + psi(s), wound at
+    w + tau(s); every core's position is followed through its grating by 48-point
+    Gauss-Legendre quadrature (no sinc), and a helical core about the neutral axis is
+    stretched by the mean over its grating of sqrt(1 + r^2 (w + tau)^2)/sqrt(1 + r^2 w^2)
+    - 1. Strain = K_eps (lx k1 - lz k2 + stretch) + K_T dT with k = kcm / gain along
+    the bend (per-sign friction gains by the sign of k1; no twist offsets).
+    """
+    assert pipe.bonded and pipe.offset == 0.0
+    nn = len(pipe.nodes)
+    kv = np.broadcast_to(np.asarray(kcm_vec, dtype=float), (nn, 2))
+    delta_t = np.broadcast_to(np.asarray(delta_t, dtype=float), (nn,))
+    xc, zc = pipe.centroid
+    lam = np.empty(len(pipe.columns))
+
+    def psi(s):
+        sp = pipe.length - s
+        return -(tau0 * sp + 0.5 * tau1 * sp * sp)
+
+    def tau(s):
+        return tau0 + tau1 * (pipe.length - s)
+
+    for j, n in enumerate(pipe.nodes):
+        assert n["twist"] == 0.0
+        k1, k2 = kv[j]
+        g = n["c_p"] if k1 >= 0.0 else n["c_n"]
+        k1, k2 = k1 / g, k2 / g
+        half = 0.5
+        for col, ch, arm in zip(n["cols"], n["channels"], n["lever"]):
+            if ch["reference"]:
+                strain = 0.0
+            else:
+                s = n["s"] + 0.5 * ch["length"] * _GL48_X
+                # the design position minus the centroid along the grating, turned by psi
+                if ch["helix"] is not None:
+                    th = np.array([helix_angle(ch, v) for v in s])
+                    ox, oz = ch["radius"] * np.cos(th), ch["radius"] * np.sin(th)
+                elif ch["offset"] is not None:
+                    ox, oz = np.full_like(s, ch["offset"][0]), np.full_like(s, ch["offset"][1])
+                else:
+                    ox = np.full_like(s, ch["radius"] * math.cos(ch["theta0"]))
+                    oz = np.full_like(s, ch["radius"] * math.sin(ch["theta0"]))
+                dx, dz = ch["centre"][0] + ox - xc, ch["centre"][1] + oz - zc
+                ps = psi(s)
+                px = dx * np.cos(ps) - dz * np.sin(ps)
+                pz = dx * np.sin(ps) + dz * np.cos(ps)
+                lx = half * float(_GL48_W @ px)
+                lz = half * float(_GL48_W @ pz)
+                r = ch["radius"]
+                stretch = 0.0
+                if ch["helix"] is not None and math.hypot(ch["centre"][0] - xc, ch["centre"][1] - zc) <= 1e-9:
+                    w = helix_rate(ch["helix"])
+                    # sqrt(A)/sqrt(B) - 1 = (A - B)/(sqrt(B)(sqrt(A) + sqrt(B))), A - B = r^2 t (2w + t)
+                    t = tau(s)
+                    a_, b_ = np.sqrt(1.0 + (r * (w + t)) ** 2), math.sqrt(1.0 + (r * w) ** 2)
+                    st = r * r * t * (2.0 * w + t) / (b_ * (a_ + b_))
+                    stretch = half * float(_GL48_W @ st)
+                strain = ch["k_eps"] * (lx * k1 - lz * k2 + stretch)
+            lam[col] = pipe.lam0[col] * (1.0 + strain + ch["k_t"] * delta_t[j])
+    return lam
+
+
 def variant_yaml(text, **changes):
     """A sensor description changed by text replacement (the fixture variants).
 
@@ -861,6 +1008,7 @@ def variant_yaml(text, **changes):
         "temperature": ("temperature_compensation: common_mode", "temperature_compensation: {}"),
         "reference_temperature": ("temperature_compensation: reference_core", "temperature_compensation: {}"),
         "c0_optics": ("- core: c0\n", "- core: c0\n        optics: {}\n"),
+        "twist": ("samples: 801 }", "samples: 801, twist: {} }}"),
     }
     for key, value in changes.items():
         old, new = keys[key]
@@ -874,6 +1022,12 @@ def variant_yaml(text, **changes):
 # frames with common-mode temperature compensation instead of the reference core, and
 # with the centre (reference) core's own optics. Its K_T matters (B3 = K_T dT is read
 # from it); its K_eps enters no row (a reference core's row is [0, 0, K_T,k/K_T]).
+# The helical sensor (sensors/mcf-7core-helical.yaml) read with the twist assumed zero:
+# the same frames, the twisting ones misread alike by both implementations.
+MCF7_VARIANTS = {
+    "mcf7-twist-zero": {"twist": "zero"},
+}
+
 MCF_VARIANTS = {
     "mcf4-common-mode": {"reference_temperature": "common_mode"},
     "mcf4-core-optics": {"c0_optics": "{ strain_coefficient: 0.8, temperature_coefficient_per_k: 8.1e-6 }"},
@@ -1146,7 +1300,10 @@ def self_check_multicore(root, verbose=True):
         for n in pipe.nodes:
             m, a = n["pinv"], n["A"]
             # the node map is a left inverse of A_j (3 unknowns, >= 3 independent rows)
-            note(f"{comp}: |M A - I|", np.max(np.abs(m @ a - np.eye(3))))
+            # with the twist column (entries ~1e-3 of the bending columns') the map's twist
+            # row is ~1e3 larger: its round-off is checked apart
+            key = f"{comp}{' with twist' if n['estimates_twist'] else ''}: |M A - I|"
+            note(key, np.max(np.abs(m @ a - np.eye(a.shape[1]))))
             if comp == "reference_core":
                 # B3 from the reference cores alone: M has no weight of the others in row 3
                 note("reference_core: row 3 of M on non-reference cores", np.max(np.abs(m[2, ~n["reference"]])))
@@ -1160,7 +1317,8 @@ def self_check_multicore(root, verbose=True):
             u = np.array([math.cos(psi), 0.0, math.sin(psi)])
             circle = np.outer((1.0 - np.cos(kap * s)) / kap, u) + np.outer(np.sin(kap * s) / kap, [0.0, 1.0, 0.0])
             p = np.column_stack([r["x"], r["y"], r["z"]])
-            note("multicore: heated constant bend in, circle out (mm)", np.max(np.linalg.norm(p - circle, axis=1)))
+            key = "multicore (twist estimated)" if pipe.twist else "multicore"
+            note(f"{key}: heated constant bend in, circle out (mm)", np.max(np.linalg.norm(p - circle, axis=1)))
             note("multicore: temperature B3/K_T vs dT (K)", max(abs(st["temperature_term"] / pipe.k_t - dt) for st in r["nodes"]))
             note("multicore: tip angle vs kappa L (rad)", abs(r["tip_angle"] - kap * pipe.length))
 
@@ -1201,6 +1359,37 @@ def self_check_multicore(root, verbose=True):
                 # the arm points along theta(s_j) = theta0 + 2 pi s_j / 15
                 th = ch["theta0"] + 2.0 * math.pi * n["s"] / 15.0
                 note("helix: lever arm direction vs theta(s_j) (rad)", abs(wrap_pi(math.atan2(lz, lx) - th)))
+
+    # twist: a fiber twisting uniformly at tau reads tau at every node, and the bend comes
+    # back as the circle it is, whatever the handedness
+    for name in ("mcf-7core-helical", "mcf-7core-helical, left-handed, phase 25 deg"):
+        pipe = Pipeline(sensors[name])
+        assert pipe.twist and all(n["estimates_twist"] for n in pipe.nodes)
+        s = pipe.grid
+        for kap, psi_deg, tau0, dt in ((0.004, 0.0, 0.005, 0.0), (0.003, 37.0, -0.003, 12.0), (0.0025, -120.0, 0.01, -8.0), (0.0, 0.0, 0.004, 5.0)):
+            psi = math.radians(psi_deg)
+            kv = (kap * math.cos(psi), kap * math.sin(psi))
+            r = pipe.reconstruct(twisted_bend(pipe, kv, tau0, 0.0, dt))
+            note("twist: tau per node vs tau (relative)", max(abs(st["twist_rate"] - tau0) for st in r["nodes"]) / abs(tau0))
+            note("twist: node psi vs -tau s' (rad)", float(np.max(np.abs(r["twist_angle"] + tau0 * r["s_prime"]))))
+            note("twist: temperature B3/K_T vs dT (K)", max(abs(st["temperature_term"] / pipe.k_t - dt) for st in r["nodes"]))
+            p = np.column_stack([r["x"], r["y"], r["z"]])
+            if kap == 0.0:
+                circle = np.outer(s, [0.0, 1.0, 0.0])
+            else:
+                u = np.array([math.cos(psi), 0.0, math.sin(psi)])
+                circle = np.outer((1.0 - np.cos(kap * s)) / kap, u) + np.outer(np.sin(kap * s) / kap, [0.0, 1.0, 0.0])
+            note("twist: constant bend in a twisting fiber, circle out (mm)", np.max(np.linalg.norm(p - circle, axis=1)))
+            # the same frames read with the twist assumed zero miss by far
+            if name == "mcf-7core-helical" and kap > 0.0:
+                zero = dict(sensors[name])
+                zero["reconstruction"] = {**zero["reconstruction"], "twist": "zero"}
+                rz = Pipeline(zero).reconstruct(twisted_bend(pipe, kv, tau0, 0.0, dt))
+                pz = np.column_stack([rz["x"], rz["y"], rz["z"]])
+                worst["twist: zero reading of a twisting fiber, smallest tip miss (mm)"] = min(
+                    worst.get("twist: zero reading of a twisting fiber, smallest tip miss (mm)", np.inf),
+                    float(np.linalg.norm(pz[-1] - circle[-1])),
+                )
 
     # per-core optics: the centre core's K_T sets the temperature column entry
     opt = Pipeline(sensors["mcf4-core-optics"])
@@ -1252,6 +1441,10 @@ if __name__ == "__main__":
         # ulp of the wavelength is ~1e-12 of kappa, times kappa L^2/2 = 80-240 mm
         "multicore: heated constant bend in, circle out (mm)": 2e-9,
         "multicore: temperature B3/K_T vs dT (K)": 1e-9,
+        # the twist's round-off (an ulp of the wavelength against helix stretches ~1e-6:
+        # ~1e-10 of tau) turns the bends by psi ~ 1e-10 rad, ~1e-9 of the 400 mm tip
+        "multicore (twist estimated): heated constant bend in, circle out (mm)": 1e-8,
+        "reference_core with twist: |M A - I|": 1e-11,
         "multicore: tip angle vs kappa L (rad)": 1e-11,
         # arms of 0.01-0.05 mm at angles theta(s) of up to ~1000 rad: round-off of theta
         "helix: sinc mean vs 48-point Gauss-Legendre mean (mm)": 1e-15,
@@ -1259,9 +1452,17 @@ if __name__ == "__main__":
         "helix: |lever arm| vs 0.035 sinc(pi/3) (mm)": 1e-17,
         "helix: lever arm direction vs theta(s_j) (rad)": 1e-12,
         "core optics: reference row vs [0, 0, 8.1e-6/6.45e-6]": 0.0,
+        # wavelength round-off (~1e-16 relative) against helix stretches of ~1e-6
+        "twist: tau per node vs tau (relative)": 1e-8,
+        "twist: node psi vs -tau s' (rad)": 1e-8,
+        "twist: temperature B3/K_T vs dT (K)": 1e-8,
+        "twist: constant bend in a twisting fiber, circle out (mm)": 1e-8,
     }
     limits.update({k: 1e-13 for k in worst if k.startswith("profile integral vs quad")})
     bad = [k for k, lim in limits.items() if worst.get(k, 0.0) > lim]
+    # a twisting fiber read as untwisted must miss: the estimate is needed
+    if worst.get("twist: zero reading of a twisting fiber, smallest tip miss (mm)", 0.0) < 1.0:
+        bad.append("twist: zero reading of a twisting fiber, smallest tip miss (mm)")
     if bad:
         print("FAILED:", bad)
         sys.exit(1)
