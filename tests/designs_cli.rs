@@ -137,3 +137,71 @@ fn helical_cores_are_averaged_over_each_grating() {
         "point strains: {point:?}"
     );
 }
+
+/// `simulate --twist-rate-rad-per-mm`: the spun seven-core fiber twisting at 0.004 rad/mm
+/// while it bends (constant bends in four directions, 8 K) comes back as the circle it is
+/// through `reconstruct`'s twist estimate; the same frames read by the sensor with the
+/// twist assumed zero miss by tens of millimetres (the section has turned by
+/// 0.004·400 mm = 1.6 rad at the tip). A planar family cannot carry a twist.
+#[test]
+fn a_twisting_helical_fiber_is_read_with_its_twist() {
+    let sensor = "sensors/mcf-7core-helical.yaml";
+    let twist = ["--grating-average", "--twist-rate-rad-per-mm", "0.004"];
+    for e in tip_errors_with(sensor, "bend-direction", "8", &twist) {
+        assert!(e < 1e-8, "twist estimated: tip error {e} mm");
+    }
+    // The same simulation, evaluated by a copy that assumes no twist.
+    let text = std::fs::read_to_string(format!("{}/{sensor}", env!("CARGO_MANIFEST_DIR")))
+        .expect("sensor");
+    let zero = scratch("mcf7-twist-zero.yaml");
+    std::fs::write(
+        &zero,
+        text.replace("samples: 801 }", "samples: 801, twist: zero }"),
+    )
+    .expect("write");
+    let stem = format!(
+        "{}-bend-direction-{}",
+        sensor.replace(['/', '.'], "_"),
+        twist.len()
+    );
+    let (frames, truth) = (
+        scratch(&format!("{stem}.csv")),
+        scratch(&format!("{stem}.json")),
+    );
+    let (code, out, err) = bragg(&[
+        "evaluate",
+        zero.to_str().expect("path"),
+        frames.to_str().expect("path"),
+        "--truth",
+        truth.to_str().expect("path"),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 0, "evaluate: {err}");
+    let report: serde_json::Value = serde_json::from_str(&out).expect("JSON report");
+    let misses: Vec<f64> = report["frames"]
+        .as_array()
+        .expect("frames")
+        .iter()
+        .map(|f| f["tip_error_mm"].as_f64().expect("tip error"))
+        .collect();
+    assert!(misses.iter().all(|e| *e > 10.0), "twist: zero: {misses:?}");
+    // The truth records the twist; a planar family refuses it.
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&truth).expect("truth")).expect("JSON");
+    assert_eq!(t["twist_rate_rad_per_mm"].as_f64(), Some(0.004));
+    let (code, _, err) = bragg(&[
+        "simulate",
+        &format!("{}/{sensor}", env!("CARGO_MANIFEST_DIR")),
+        "--shape",
+        "constant",
+        "--steps",
+        "2",
+        "--twist-rate-rad-per-mm",
+        "0.004",
+        "-o",
+        scratch("planar-twist.csv").to_str().expect("path"),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("needs a spatial shape family"), "{err}");
+}

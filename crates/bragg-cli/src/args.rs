@@ -99,6 +99,11 @@ pub enum Command {
         /// Average each grating's strain over its length (default: the value at its centre).
         #[arg(long)]
         grating_average: bool,
+        /// The fiber twists at this constant rate, rad per mm (spatial families on a
+        /// spatial sensor): every core turns with the section, and helically wound cores
+        /// wind tighter (positive: with a right-handed helix) and stretch.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = parse_finite)]
+        twist_rate_rad_per_mm: f64,
         /// The sensor that makes the wavelengths (miscalibrated geometry, gains, twist);
         /// default: SENSOR itself.
         #[arg(long)]

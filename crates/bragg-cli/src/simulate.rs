@@ -37,6 +37,8 @@ pub struct Request {
     pub temperature_k: f64,
     /// Average the strain over each grating's length.
     pub grating_average: bool,
+    /// Twist rate of the fiber, rad/mm (spatial shapes only).
+    pub twist_rate_rad_per_mm: f64,
     /// The sensor that makes the wavelengths, if not `sensor`.
     pub truth_sensor: Option<PathBuf>,
     /// Seed of the noise and the random shapes.
@@ -57,7 +59,7 @@ pub struct Request {
 ///   "columns": ["f1.aa1", …],          // its grating columns (`bragg evaluate`
 ///                                      // refuses a truth of other gratings)
 ///   "shape": "constant", "steps": 19, "seed": 0, "noise_pm": 0.0,
-///   "temperature_k": 0.0, "grating_average": false,
+///   "temperature_k": 0.0, "grating_average": false, "twist_rate_rad_per_mm": 0.0,
 ///   "length_mm": 35.0, "samples": 351,
 ///   "frames": [
 ///     {
@@ -100,6 +102,8 @@ pub struct TruthFile {
     pub temperature_k: f64,
     /// Strain averaged over the gratings?
     pub grating_average: bool,
+    /// The fiber's twist rate, rad/mm.
+    pub twist_rate_rad_per_mm: f64,
     /// Flexible length L, mm.
     pub length_mm: f64,
     /// Centreline points per frame.
@@ -257,7 +261,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let options = ForwardOptions {
         temperature: Temperature::Uniform(request.temperature_k),
         grating_average: request.grating_average,
-        ..ForwardOptions::default()
+        twist_rate_rad_per_mm: request.twist_rate_rad_per_mm,
     };
     let mut noise = Noise::new(request.noise_pm, request.seed, bragg_sim::FRAME_STREAM)
         .map_err(|e| Fatal(e.to_string()))?;
@@ -321,6 +325,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             noise_pm: request.noise_pm,
             temperature_k: request.temperature_k,
             grating_average: request.grating_average,
+            twist_rate_rad_per_mm: request.twist_rate_rad_per_mm,
             length_mm: length,
             samples: truth_sensor.reconstruction.samples,
             frames: truth_frames,

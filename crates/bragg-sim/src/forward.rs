@@ -133,6 +133,11 @@ pub enum ForwardError {
     },
     /// A temperature change is not a finite number.
     NonFiniteTemperature,
+    /// A twist rate with a planar profile: the twist turns the section out of the
+    /// bending plane, so it needs a spatial shape (and a spatial sensor).
+    TwistNeedsSpatialShape,
+    /// The twist rate is not a finite number.
+    NonFiniteTwist,
 }
 
 impl fmt::Display for ForwardError {
@@ -155,6 +160,11 @@ impl fmt::Display for ForwardError {
             ForwardError::NonFiniteTemperature => {
                 write!(f, "a temperature change is not a finite number")
             }
+            ForwardError::TwistNeedsSpatialShape => write!(
+                f,
+                "a twist rate needs a spatial shape family (bend-direction, bend-twisting, helix, s-curve-3d, random-smooth-3d) on a spatial sensor"
+            ),
+            ForwardError::NonFiniteTwist => write!(f, "the twist rate is not a finite number"),
         }
     }
 }
@@ -605,6 +615,13 @@ pub fn simulate(
     options: &ForwardOptions,
 ) -> Result<Simulated, ForwardError> {
     let n = sensor.nodes.len();
+    if options.twist_rate_rad_per_mm != 0.0 {
+        return Err(if options.twist_rate_rad_per_mm.is_finite() {
+            ForwardError::TwistNeedsSpatialShape
+        } else {
+            ForwardError::NonFiniteTwist
+        });
+    }
     let temperatures = temperatures(sensor, &options.temperature)?;
     let along = |s: f64| profile.curvature(s);
     let map = ArcMap::new(&along, profile.breaks(), sensor)?;
@@ -718,6 +735,9 @@ pub fn simulate_spatial(
     let mut wavelengths = Vec::with_capacity(columns(sensor).len());
     let mut nodes = Vec::with_capacity(n);
     let tau = options.twist_rate_rad_per_mm;
+    if !tau.is_finite() {
+        return Err(ForwardError::NonFiniteTwist);
+    }
     let s_base = map.sensor_arc(0.0);
     let psi = |s: f64| -tau * (s_base - s);
     for (node, &dt) in sensor.nodes.iter().zip(&temperatures) {
