@@ -302,3 +302,146 @@ fn unusable_input_exits_1_and_writes_nothing() {
     let run = bragg(&[os("calibrate"), os("gains"), os(&input), os(&jig)]);
     assert_eq!(run.code, 2);
 }
+
+/// `bragg simulate --jig` records what a lab's jig gives: a sensor with the design
+/// geometry (symmetric cores: B = A⁺Λ reads an in-plane bend exactly) and the paper's
+/// Table III gains, in its manipulator, laid noise-free into grooves from −90° to +90°,
+/// yields jig data from which `calibrate gains` on the design sensor recovers Table III
+/// (the gains the forward model applied); the sensor alone in grooves in two directions
+/// feeds `calibrate matrix`, and an out-of-plane groove with a planar manipulator in it
+/// is refused.
+#[test]
+fn simulated_jigs_calibrate_back_to_table_iii() {
+    // The truth: the design sensor with Table III's gains, node by node.
+    let mut text =
+        std::fs::read_to_string(repo("sensors/reference-cdm-design.yaml")).expect("read");
+    for (cp, cn) in table_iii() {
+        text = text.replacen(
+            "friction: { kind: none }",
+            &format!("friction: {{ kind: per_sign, positive: {cp}, negative: {cn} }}"),
+            1,
+        );
+    }
+    assert!(!text.contains("kind: none }"));
+    let truth = scratch("sim-jig-truth.yaml");
+    std::fs::write(&truth, text).expect("write");
+    let jig = scratch("sim-jig.csv");
+    let run = bragg(&[
+        os("simulate"),
+        truth.as_os_str(),
+        os("--jig"),
+        os("--grooves=-90:90:10"),
+        os("-o"),
+        jig.as_os_str(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let text = std::fs::read_to_string(&jig).expect("jig written");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some(
+            "groove_deg,arc_length_mm,direction_deg,trial,f1.aa1,f2.aa1,f1.aa2,f2.aa2,f1.aa3,f2.aa3"
+        )
+    );
+    assert_eq!(lines.count(), 19);
+    let out = scratch("sim-jig-calibrated.yaml");
+    let run = bragg(&[
+        os("calibrate"),
+        os("gains"),
+        repo("sensors/reference-cdm-design.yaml").as_os_str(),
+        jig.as_os_str(),
+        os("-o"),
+        out.as_os_str(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let calibrated = bragg_model::load(&std::fs::read(&out).expect("written"))
+        .expect("valid")
+        .sensor;
+    for (node, (cp, cn)) in calibrated.nodes.iter().zip(table_iii()) {
+        let g = node.friction;
+        assert!(
+            (g.positive - cp).abs() < 1e-9,
+            "{}: C_p {} vs {cp}",
+            node.id,
+            g.positive
+        );
+        assert!(
+            (g.negative - cn).abs() < 1e-9,
+            "{}: C_n {} vs {cn}",
+            node.id,
+            g.negative
+        );
+    }
+    // The sensor alone, two directions: a jig `calibrate matrix` takes.
+    let alone = scratch("sim-jig-alone.csv");
+    let run = bragg(&[
+        os("simulate"),
+        repo("sensors/reference-cdm.yaml").as_os_str(),
+        os("--jig"),
+        os("--alone"),
+        os("--directions"),
+        os("0,90"),
+        os("--trials"),
+        os("2"),
+        os("--noise-pm"),
+        os("1"),
+        os("-o"),
+        alone.as_os_str(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let rows = std::fs::read_to_string(&alone).expect("written");
+    assert_eq!(rows.lines().count(), 1 + 19 * 2 * 2);
+    assert!(
+        rows.lines()
+            .nth(1)
+            .expect("a row")
+            .starts_with("-90,35,0,0,")
+    );
+    let run = bragg(&[
+        os("calibrate"),
+        os("matrix"),
+        repo("sensors/reference-cdm-design.yaml").as_os_str(),
+        alone.as_os_str(),
+        os("-o"),
+        scratch("sim-jig-matrix.yaml").as_os_str(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    // Out of the plane with the planar manipulator in the groove: refused, nothing written.
+    let refused = scratch("sim-jig-refused.csv");
+    let run = bragg(&[
+        os("simulate"),
+        repo("sensors/reference-cdm.yaml").as_os_str(),
+        os("--jig"),
+        os("--directions"),
+        os("0,90"),
+        os("-o"),
+        refused.as_os_str(),
+    ]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("bends in its plane only"),
+        "{}",
+        run.stderr
+    );
+    assert!(!refused.exists());
+}
+
+/// The shipped example jig pair (`examples/jig-gains*.csv`, from `bragg simulate --jig`
+/// with 1 pm of noise) is what the README's calibration example reads.
+#[test]
+fn the_shipped_example_jigs_calibrate() {
+    let out = scratch("example-calibrated.yaml");
+    let run = bragg(&[
+        os("calibrate"),
+        os("gains"),
+        repo("sensors/reference-cdm-design.yaml").as_os_str(),
+        repo("examples/jig-gains.csv").as_os_str(),
+        os("--validate"),
+        repo("examples/jig-gains-validate.csv").as_os_str(),
+        os("-o"),
+        out.as_os_str(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(run.stdout.contains("validation"), "{}", run.stdout);
+    bragg_model::load(&std::fs::read(&out).expect("written")).expect("valid");
+}

@@ -75,7 +75,8 @@ pub enum Command {
         noise_pm: Option<f64>,
     },
     /// Simulate frames of wavelengths for a named family of manipulator shapes (the
-    /// forward model), in the input format of `bragg reconstruct`.
+    /// forward model), in the input format of `bragg reconstruct` — or, with `--jig`, a
+    /// calibration jig's recordings in the input format of `bragg calibrate`.
     ///
     /// Exit status: 0 written; 1 unusable input, a shape the sensor cannot follow or an
     /// output that is an input; 2 usage; 4 an output could not be written.
@@ -85,8 +86,32 @@ pub enum Command {
         /// Shape family: a planar one, or (for a spatial manipulator only) one of the
         /// spatial families bend-direction, bend-twisting, helix, s-curve-3d,
         /// random-smooth-3d.
-        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(bragg_sim::ALL_SHAPES))]
-        shape: String,
+        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(bragg_sim::ALL_SHAPES),
+              required_unless_present = "jig", conflicts_with = "jig")]
+        shape: Option<String>,
+        /// Record a calibration jig instead of shapes: every groove of `--grooves` (bent
+        /// over `--arc-length-mm`) in every direction of `--directions`, `--trials` times,
+        /// as `groove_deg,arc_length_mm,direction_deg,trial,<gratings>` for `bragg
+        /// calibrate`. The manipulator lies in the grooves with the sensor in its channel
+        /// (the jig of `calibrate gains`), or with `--alone` the sensor by itself (the jig
+        /// of `calibrate geometry | matrix | twist`).
+        #[arg(long, conflicts_with_all = ["truth", "grating_average", "twist_rate_rad_per_mm"])]
+        jig: bool,
+        /// Jig grooves: `FROM:TO:STEP` in degrees (ends included) or a list `-30,0,30`.
+        #[arg(long, default_value = "-90:90:10", allow_hyphen_values = true, requires = "jig", value_parser = parse_grooves)]
+        grooves: Grooves,
+        /// Jig bending directions in the sensor frame, degrees (0 in-plane, 90 toward +z).
+        #[arg(long, value_delimiter = ',', default_value = "0", allow_negative_numbers = true, requires = "jig", value_parser = parse_finite)]
+        directions: Vec<f64>,
+        /// Recordings per jig groove.
+        #[arg(long, default_value_t = 1, requires = "jig", value_parser = parse_steps)]
+        trials: usize,
+        /// The sensor alone in the jig's grooves (no channel offset, no friction).
+        #[arg(long, requires = "jig")]
+        alone: bool,
+        /// The arc length each jig groove bends, mm [default: the flexible length].
+        #[arg(long, requires = "jig", value_parser = parse_finite)]
+        arc_length_mm: Option<f64>,
         /// Frames (the family's sweep is spread over them, ends included).
         #[arg(long, default_value_t = 19, value_parser = parse_steps)]
         steps: usize,
@@ -270,6 +295,35 @@ pub enum ReportFormat {
     Md,
     /// One JSON object `{"frames": [...], "overall": {...}}`.
     Json,
+}
+
+/// `--grooves`: a range or a list of groove angles, degrees.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grooves(pub Vec<f64>);
+
+fn parse_grooves(text: &str) -> Result<Grooves, String> {
+    let parts: Vec<&str> = text.split(':').collect();
+    if parts.len() == 3 {
+        let v: Vec<f64> = parts
+            .iter()
+            .map(|p| parse_finite(p.trim()))
+            .collect::<Result<_, _>>()?;
+        return bragg_eval::jig::groove_range(v[0], v[1], v[2])
+            .map(Grooves)
+            .ok_or_else(|| {
+                format!(
+                    "FROM:TO:STEP needs FROM ≤ TO and a positive STEP, with at most {} grooves",
+                    bragg_eval::jig::MAX_ROWS
+                )
+            });
+    }
+    if parts.len() != 1 {
+        return Err("a range FROM:TO:STEP or a list of angles such as -30,0,30".to_owned());
+    }
+    text.split(',')
+        .map(|p| parse_finite(p.trim()))
+        .collect::<Result<Vec<_>, _>>()
+        .map(Grooves)
 }
 
 /// `--steps`: an integer ≥ 1.

@@ -239,15 +239,38 @@ pub fn run(cli: Cli) -> u8 {
             temperature_k,
             grating_average,
             twist_rate_rad_per_mm,
+            jig,
+            grooves,
+            directions,
+            trials,
+            alone,
+            arc_length_mm,
             truth_sensor,
             seed,
             output,
             truth,
             reference_out,
         } => {
+            let what = match (jig, shape) {
+                (true, _) => simulate::What::Jig(bragg_eval::jig::JigSpec {
+                    grooves_deg: grooves.0,
+                    directions_deg: directions,
+                    arc_length_mm,
+                    trials,
+                    noise_pm,
+                    seed,
+                    setup: if alone {
+                        bragg_calibrate::Setup::SensorAlone
+                    } else {
+                        bragg_calibrate::Setup::InManipulator
+                    },
+                }),
+                // clap requires one of the two
+                (false, shape) => simulate::What::Shapes(shape.unwrap_or_default()),
+            };
             let request = simulate::Request {
                 sensor,
-                shape,
+                what,
                 steps,
                 noise_pm,
                 temperature_k,

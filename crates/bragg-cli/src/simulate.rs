@@ -26,9 +26,8 @@ use crate::reconstruct::Fatal;
 pub struct Request {
     /// The sensor description (its columns name the output).
     pub sensor: PathBuf,
-    /// Shape family, one of [`bragg_sim::ALL_SHAPES`] (the spatial ones need spatial
-    /// sensors).
-    pub shape: String,
+    /// Shapes or a jig.
+    pub what: What,
     /// Frames.
     pub steps: usize,
     /// Interrogator noise σ, pm.
@@ -187,6 +186,40 @@ fn row(out: &mut impl Write, id: Option<usize>, values: &[f64]) -> std::io::Resu
     out.write_all(line.as_bytes())
 }
 
+/// What to simulate.
+#[derive(Debug, Clone)]
+pub enum What {
+    /// A shape family, one of [`bragg_sim::ALL_SHAPES`] (the spatial ones need spatial
+    /// sensors).
+    Shapes(String),
+    /// A calibration jig.
+    Jig(bragg_eval::jig::JigSpec),
+}
+
+/// The jig CSV: `groove_deg,arc_length_mm,direction_deg,trial` and the gratings.
+fn write_jig(out: &mut impl Write, table: &bragg_eval::jig::JigTable) -> std::io::Result<()> {
+    out.write_all(
+        format!(
+            "groove_deg,arc_length_mm,direction_deg,trial,{}\n",
+            table.columns.join(",")
+        )
+        .as_bytes(),
+    )?;
+    for r in &table.rows {
+        let mut line = format!(
+            "{},{},{},{}",
+            r.groove_deg, r.arc_length_mm, r.direction_deg, r.trial
+        );
+        for v in &r.wavelengths_nm {
+            line.push(',');
+            line.push_str(&v.to_string());
+        }
+        line.push('\n');
+        out.write_all(line.as_bytes())?;
+    }
+    Ok(())
+}
+
 /// Run the command; returns the exit status.
 pub fn run(request: &Request) -> Result<u8, Failure> {
     // Outputs that are inputs, or each other, are refused before anything is written.
@@ -229,14 +262,41 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             return Err(Fatal(format!("{what} {value}: not a finite number")).into());
         }
     }
+    let family = match &request.what {
+        What::Shapes(family) => family,
+        What::Jig(spec) => {
+            let table = bragg_eval::jig::record(&truth_sensor, spec)
+                .map_err(|e| Fatal(format!("the jig: {e}")))?;
+            let mut out = create(&request.output)?;
+            let werr = Failure::write(request.output.display());
+            write_jig(&mut out, &table).map_err(&werr)?;
+            let mut reference_out = request.reference_out.as_deref().map(create).transpose()?;
+            if let (Some(path), Some(out)) = (&request.reference_out, reference_out.as_mut()) {
+                let mut reference = bragg_sim::straight_reference(&truth_sensor);
+                let mut noise =
+                    Noise::new(request.noise_pm, request.seed, bragg_sim::REFERENCE_STREAM)
+                        .map_err(|e| Fatal(e.to_string()))?;
+                noise.apply(&mut reference);
+                let werr = Failure::write(path.display());
+                out.write_all(format!("{}\n", columns.join(",")).as_bytes())
+                    .map_err(&werr)?;
+                row(out, None, &reference).map_err(&werr)?;
+            }
+            out.commit().map_err(&werr)?;
+            if let (Some(path), Some(out)) = (&request.reference_out, reference_out) {
+                out.commit().map_err(Failure::write(path.display()))?;
+            }
+            return Ok(crate::EXIT_OK);
+        }
+    };
     let length = truth_sensor.manipulator.flexible_length_mm;
     let is_spatial = |s: &Sensor| matches!(s.manipulator.kind, ManipulatorKind::Spatial { .. });
-    let shapes: Vec<(Option<String>, Shape)> = if bragg_sim::is_spatial_shape(&request.shape) {
+    let shapes: Vec<(Option<String>, Shape)> = if bragg_sim::is_spatial_shape(family) {
         for (which, s) in [("sensor", &sensor), ("truth sensor", &truth_sensor)] {
             if !is_spatial(s) {
                 return Err(Failure::Fatal(Fatal(format!(
                     "shape `{}` bends out of the plane and needs a spatial manipulator, but the {which} `{}` is planar (manipulator kind: planar); use a planar shape ({}) or a sensor with `kind: spatial`",
-                    request.shape,
+                    family,
                     s.name,
                     bragg_sim::SHAPES.join(", ")
                 ))));
@@ -244,7 +304,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         }
         let bound = (std::f64::consts::FRAC_PI_2 / length)
             .min(bragg_sim::strain_bound_any_direction(&truth_sensor));
-        bragg_sim::spatial_family_with(&request.shape, request.steps, length, request.seed, bound)
+        bragg_sim::spatial_family_with(family, request.steps, length, request.seed, bound)
             .map_err(|e| Fatal(e.to_string()))?
             .into_iter()
             .map(|f| (Some(f.label), Shape::Spatial(f.profile)))
@@ -252,7 +312,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     } else {
         let bound =
             (std::f64::consts::FRAC_PI_2 / length).min(bragg_sim::strain_bound(&truth_sensor));
-        bragg_sim::family_with(&request.shape, request.steps, length, request.seed, bound)
+        bragg_sim::family_with(family, request.steps, length, request.seed, bound)
             .map_err(|e| Fatal(e.to_string()))?
             .into_iter()
             .map(|p| (None, Shape::Planar(p)))
@@ -285,7 +345,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let mut truth_frames = Vec::with_capacity(shapes.len());
     for (i, (label, shape)) in shapes.into_iter().enumerate() {
         let mut sim = bragg_sim::simulate_shape(&truth_sensor, &shape, &options)
-            .map_err(|e| Fatal(format!("shape `{}`, frame {i}: {e}", request.shape)))?;
+            .map_err(|e| Fatal(format!("shape `{family}`, frame {i}: {e}")))?;
         noise.apply(&mut sim.wavelengths_nm);
         row(&mut frames_out, Some(i), &sim.wavelengths_nm).map_err(&werr)?;
         if request.truth.is_some() {
@@ -319,7 +379,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         let file = TruthFile {
             sensor: truth_sensor.name.clone(),
             columns: columns.clone(),
-            shape: request.shape.clone(),
+            shape: family.clone(),
             steps: request.steps,
             seed: request.seed,
             noise_pm: request.noise_pm,

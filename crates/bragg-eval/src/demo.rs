@@ -39,10 +39,11 @@ use std::fmt;
 
 use bragg_calibrate::{Calibration, Fitted, Groove, Jig};
 use bragg_engine::Engine;
-use bragg_model::{FrictionGains, Sensor};
+use bragg_model::Sensor;
 use bragg_sim::{ForwardOptions, FrameMetrics, Noise, Overall, Profile};
 use serde::Serialize;
 
+use crate::jig::alone;
 use crate::paper;
 
 /// The largest σ of the calibration and obstacle experiments, pm ([`working_noise_pm`]).
@@ -508,19 +509,6 @@ impl From<&bragg_calibrate::ErrorStats> for Validation {
 /// Groove angles from `from` to `to` every 10°.
 fn grooves(from: i32, to: i32) -> Vec<f64> {
     (from..=to).step_by(10).map(f64::from).collect()
-}
-
-/// The truth sensor lying alone in a groove: no channel offset, no friction.
-fn alone(truth: &Sensor) -> Sensor {
-    let mut s = truth.clone();
-    s.manipulator.channel_offset_mm = 0.0;
-    for n in &mut s.nodes {
-        n.friction = FrictionGains {
-            positive: 1.0,
-            negative: 1.0,
-        };
-    }
-    s
 }
 
 /// A jig of `trials` noisy frames per groove: `truth` bent to constant curvature

@@ -12,6 +12,7 @@
 //!   calibration protocol (Tables II and III), free bending (Table IV), obstacles and
 //!   contacts (Table V);
 //! - [`frames`]: synthetic frames from the forward model for timing;
+//! - [`jig`]: calibration-jig recordings from the forward model (`bragg simulate --jig`);
 //! - [`writeback`]: a calibration's fitted values put back into the description;
 //! - [`paper`]: the paper's published data (Tables II–V, §II-B, §IV-C), cited.
 //!
@@ -24,6 +25,7 @@ pub mod compare;
 pub mod demo;
 mod describe;
 pub mod frames;
+pub mod jig;
 pub mod paper;
 pub mod writeback;
 
