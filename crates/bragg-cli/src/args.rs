@@ -47,6 +47,9 @@ pub enum Command {
     /// record and on stderr, the rest written); 1 unusable input; 2 usage; 4 the output
     /// could not be written; 141 stdout closed by its reader. Lines are at most 1 MiB; a
     /// quote never spans lines; a last line without its newline is an error record.
+    ///
+    /// Environment: `BRAGG_SIMD=avx512|avx2|baseline` picks the build of the planar walk
+    /// (default: the fastest the processor has); every build gives the same bits.
     Reconstruct {
         /// Sensor description (YAML).
         sensor: PathBuf,
@@ -235,6 +238,10 @@ pub enum Command {
         no_svg: bool,
     },
     /// Time the compiled pipeline in memory on synthetic frames (no file I/O).
+    ///
+    /// Environment: `BRAGG_SIMD=avx512|avx2|baseline` picks the build of the planar walk
+    /// (default: the fastest the processor has; the report names the one that ran); every
+    /// build gives the same bits.
     Bench {
         /// Sensor description (YAML).
         sensor: PathBuf,
@@ -248,8 +255,8 @@ pub enum Command {
         #[arg(long, default_value_t = 7)]
         runs: usize,
         /// Output format.
-        #[arg(long, value_enum, default_value_t = Format::Text)]
-        format: Format,
+        #[arg(long, value_enum, default_value_t = BenchFormat::Text)]
+        format: BenchFormat,
     },
     /// Write the JSON schema of the description language.
     Schema {
@@ -265,6 +272,15 @@ pub enum Format {
     /// Human-readable text.
     Text,
     /// One JSON object per file (JSON Lines for several files).
+    Json,
+}
+
+/// Report format of `bragg bench`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BenchFormat {
+    /// Human-readable text.
+    Text,
+    /// One JSON object.
     Json,
 }
 

@@ -289,7 +289,13 @@ impl Checked {
                         fmt_sci(n.noise.curvature_per_mm_per_pm),
                         fmt_num(sys.scaled_condition_number, 4),
                     );
-                    write_matrix(&mut out, "A", &sys.matrix, &row_labels(s, n));
+                    write_matrix(
+                        &mut out,
+                        "A",
+                        &sys.matrix,
+                        &row_labels(s, n),
+                        &column_labels(s, n),
+                    );
                     write_matrix(
                         &mut out,
                         // With `reference_core` the solve map is not the pseudo-inverse.
@@ -300,6 +306,7 @@ impl Checked {
                         },
                         &sys.pseudo_inverse,
                         &column_labels(s, n),
+                        &row_labels(s, n),
                     );
                 }
                 if let Some(g) = layout_noise(s) {
@@ -402,8 +409,22 @@ fn column_labels(s: &Sensor, n: &bragg_model::Node) -> Vec<String> {
     labels
 }
 
-fn write_matrix(out: &mut String, name: &str, m: &bragg_model::math::DMat, labels: &[String]) {
+/// A matrix with its rows and columns labelled: a header line of column names, then
+/// `name row │ values`.
+fn write_matrix(
+    out: &mut String,
+    name: &str,
+    m: &bragg_model::math::DMat,
+    labels: &[String],
+    columns: &[String],
+) {
     let width = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    let _ = write!(out, "    {:<3} {:<width$} │", "", "");
+    for c in columns.iter().take(m.ncols()) {
+        let pad = 13usize.saturating_sub(c.chars().count());
+        let _ = write!(out, " {}{c}", " ".repeat(pad));
+    }
+    out.push('\n');
     for i in 0..m.nrows() {
         let head = if i == 0 { name } else { "" };
         let _ = write!(out, "    {head:<3} {:<width$} │", labels[i]);

@@ -385,9 +385,9 @@ pub fn run(cli: Cli) -> u8 {
                 load_sensor(&sensor, samples).and_then(|model| bench::run(&model, frames, runs));
             report(result.map_err(Failure::from).and_then(|report| {
                     let text = match format {
-                        Format::Json => serde_json::to_string(&report)
+                        args::BenchFormat::Json => serde_json::to_string(&report)
                             .unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}")),
-                        Format::Text => format!(
+                        args::BenchFormat::Text => format!(
                             "{}: {} frames × {} runs, {} samples: {:.3} µs per frame, {:.0} frames/s (median run, {} build)",
                             report.sensor,
                             report.frames,

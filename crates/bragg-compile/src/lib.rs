@@ -202,9 +202,17 @@ impl Plan {
         );
         let _ = writeln!(
             out,
-            "  profile: {:?} interpolation, {:?} extrapolation; output {} samples every {:.6} mm",
-            self.interpolation,
-            self.extrapolation,
+            "  profile: {} interpolation, {} extrapolation; output {} samples every {:.6} mm",
+            // as the description spells them
+            match self.interpolation {
+                SplineKind::NotAKnot => "not_a_knot",
+                SplineKind::Natural => "natural",
+                SplineKind::Linear => "linear",
+            },
+            match self.extrapolation {
+                Extrapolation::Extend => "extend",
+                Extrapolation::Constant => "constant",
+            },
             self.samples,
             self.step_mm()
         );

@@ -1,9 +1,11 @@
 //! The paper's published data, in one place.
 //!
 //! The paper is the reference configuration's source, cited as docs/reference-model.md
-//! does: *FBG-based shape sensing of a CDM with a sliding sensing unit* (the two-fiber,
-//! three-node sensor in a cable-driven continuum manipulator); §, equation and table
-//! numbers are the paper's. The values are transcribed from its text and tables as
+//! does: G. Amirkhani, A. Goodridge, M. Esfandiari, H. Phalen, J. H. Ma, I. Iordachita and
+//! M. Armand, *Design and Fabrication of a Fiber Bragg Grating Shape Sensor for Shape
+//! Reconstruction of a Continuum Manipulator* (2023, arXiv:2303.03613,
+//! doi:10.48550/arXiv.2303.03613): the two-fiber, three-node sensor in a cable-driven
+//! continuum manipulator; §, equation and table numbers are the paper's. The values are transcribed from its text and tables as
 //! docs/reference-model.md quotes them ("The reference sensor", "Calibration (§IV-C)",
 //! "Error metrics (Tables IV–V)"); the shipped `sensors/reference-cdm.yaml` carries the
 //! same Table II and III values, traced line by line.
