@@ -189,58 +189,167 @@ fn pm(o: &Errors, shape: bool) -> String {
     }
 }
 
-/// Write the SVG of reconstructed (dashed) against true (solid) centrelines.
+/// A colour-blind-safe palette (Okabe and Ito), black last.
+const PALETTE: [(u8, u8, u8); 8] = [
+    (0, 114, 178),   // blue
+    (213, 94, 0),    // vermillion
+    (0, 158, 115),   // bluish green
+    (204, 121, 167), // reddish purple
+    (230, 159, 0),   // orange
+    (86, 180, 233),  // sky blue
+    (240, 228, 66),  // yellow
+    (0, 0, 0),       // black
+];
+
+/// |angle| of a label such as `+36°`, in hundredths of a degree (0 when it has none).
+fn magnitude(label: &str) -> u64 {
+    label
+        .trim_end_matches('°')
+        .trim_start_matches(['+', '-', '−'])
+        .parse::<f64>()
+        .map_or(0, |v| (v * 100.0).round() as u64)
+}
+
+/// x and y ranges around `points` (padded) with equal scales for a plotting area of
+/// `width` × `height` pixels: the shorter side is widened about its centre.
+fn equal_ranges(
+    points: impl Iterator<Item = (f64, f64)>,
+    width: f64,
+    height: f64,
+) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let (mut x0, mut x1, mut y0, mut y1) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (x, y) in points.filter(|(x, y)| x.is_finite() && y.is_finite()) {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    let pad = 0.1 * (x1 - x0).max(y1 - y0).max(1.0);
+    let (mut x0, mut x1, mut y0, mut y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    let (mm_x, mm_y) = ((x1 - x0) / width, (y1 - y0) / height);
+    if mm_x < mm_y {
+        let extra = 0.5 * (mm_y * width - (x1 - x0));
+        (x0, x1) = (x0 - extra, x1 + extra);
+    } else {
+        let extra = 0.5 * (mm_x * height - (y1 - y0));
+        (y0, y1) = (y0 - extra, y1 + extra);
+    }
+    (x0..x1, y0..y1)
+}
+
+/// Write the SVG of reconstructed (dashed) against true (solid) centrelines: free bending
+/// in one panel, the obstacles and contacts in another with their tip errors; every
+/// reconstruction in its shape's colour, equal axis scales, labels beside the tips.
 pub fn plot(path: &std::path::Path, drawn: &[Drawn]) -> Result<(), Fatal> {
+    use bragg_eval::demo::DrawnGroup;
     use plotters::prelude::*;
     let fail = |e: &dyn std::fmt::Display| Fatal(format!("cannot draw {}: {e}", path.display()));
-    let root = SVGBackend::new(path, (900, 700)).into_drawing_area();
+    let (panel_w, panel_h) = (620u32, 700u32);
+    let root = SVGBackend::new(path, (2 * panel_w, panel_h)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Bragg demo: true (solid) and reconstructed (dashed) centrelines",
-            ("sans-serif", 20),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(-30.0..30.0, -2.0..37.0)
-        .map_err(|e| fail(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("x (mm), toward the sensor channel")
-        .y_desc("y (mm), along the straight manipulator")
-        .draw()
-        .map_err(|e| fail(&e))?;
-    for (i, d) in drawn.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
+    let panels = root.split_evenly((1, 2));
+    let groups = [
+        (DrawnGroup::FreeBending, "Free bending (Table IV)"),
+        (DrawnGroup::Obstacles, "Obstacles and contacts (Table V)"),
+    ];
+    // Plotting area: the panel less its margins, caption and label areas.
+    let (area_w, area_h) = (
+        f64::from(panel_w) - 20.0 - 55.0,
+        f64::from(panel_h) - 20.0 - 60.0 - 45.0,
+    );
+    for (panel, (group, title)) in panels.iter().zip(groups) {
+        let shapes: Vec<&Drawn> = drawn.iter().filter(|d| d.group == group).collect();
+        let sigma = shapes.first().map_or(0.0, |d| d.noise_pm);
+        let (xr, yr) = equal_ranges(
+            shapes
+                .iter()
+                .flat_map(|d| d.truth.iter().chain(&d.reconstructed).copied()),
+            area_w,
+            area_h,
+        );
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!("{title}, σ = {sigma} pm wavelength noise"),
+                ("sans-serif", 17),
+            )
+            .margin(10)
+            .x_label_area_size(45)
+            .y_label_area_size(55)
+            .build_cartesian_2d(xr.clone(), yr.clone())
+            .map_err(|e| fail(&e))?;
         chart
-            .draw_series(LineSeries::new(
-                d.truth.iter().copied(),
-                color.stroke_width(2),
-            ))
-            .map_err(|e| fail(&e))?
-            .label(d.label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        for pair in d.reconstructed.chunks(6) {
-            if pair.len() >= 3 {
+            .configure_mesh()
+            .x_desc("x (mm), toward the sensor channel")
+            .y_desc("y (mm), along the straight manipulator")
+            .draw()
+            .map_err(|e| fail(&e))?;
+        let offset = 0.015 * (xr.end - xr.start);
+        let line = 0.04 * (yr.end - yr.start);
+        chart
+            .draw_series(std::iter::once(Text::new(
+                "solid: true centreline; dashed: reconstructed",
+                (xr.start + offset, yr.start + line),
+                ("sans-serif", 13).into_font(),
+            )))
+            .map_err(|e| fail(&e))?;
+        // Free bending: one colour per bend angle, ± on either side of the axis.
+        let mut magnitudes: Vec<u64> = shapes.iter().map(|d| magnitude(&d.label)).collect();
+        magnitudes.sort_unstable();
+        magnitudes.dedup();
+        for (i, d) in shapes.iter().enumerate() {
+            let k = match group {
+                DrawnGroup::FreeBending => magnitudes
+                    .iter()
+                    .position(|&m| m == magnitude(&d.label))
+                    .unwrap_or(i),
+                DrawnGroup::Obstacles => i,
+            };
+            let (r, g, b) = PALETTE[k % PALETTE.len()];
+            let color = RGBColor(r, g, b);
+            chart
+                .draw_series(LineSeries::new(
+                    d.truth.iter().copied(),
+                    color.stroke_width(2),
+                ))
+                .map_err(|e| fail(&e))?;
+            chart
+                .draw_series(DashedLineSeries::new(
+                    d.reconstructed.iter().copied(),
+                    6,
+                    4,
+                    color.stroke_width(2),
+                ))
+                .map_err(|e| fail(&e))?;
+            // Obstacles: a list in the upper left (the +90° shapes bend to +x), with
+            // the tip errors; free bending: the angle beside each true tip.
+            if group == DrawnGroup::Obstacles {
+                let at = (xr.start + offset, yr.end - line * (i as f64 + 1.0));
+                let text = format!("{}: tip error {:.2} mm", d.label, d.tip_error_mm);
+                let style = ("sans-serif", 13).into_font().color(&color);
                 chart
-                    .draw_series(LineSeries::new(
-                        pair[..3].iter().copied(),
-                        BLACK.stroke_width(1),
-                    ))
+                    .draw_series(std::iter::once(Text::new(text, at, style)))
+                    .map_err(|e| fail(&e))?;
+            } else if let Some(&(x, y)) = d.truth.last() {
+                let text = d.label.clone();
+                let right = x >= 0.0;
+                let anchor = if right {
+                    (x + offset, y)
+                } else {
+                    (x - offset, y)
+                };
+                let style = ("sans-serif", 13).into_font().color(&color).pos(
+                    plotters::style::text_anchor::Pos::new(
+                        if right {
+                            plotters::style::text_anchor::HPos::Left
+                        } else {
+                            plotters::style::text_anchor::HPos::Right
+                        },
+                        plotters::style::text_anchor::VPos::Center,
+                    ),
+                );
+                chart
+                    .draw_series(std::iter::once(Text::new(text, anchor, style)))
                     .map_err(|e| fail(&e))?;
             }
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|e| fail(&e))?;
     root.present().map_err(|e| fail(&e))?;
     Ok(())
 }

@@ -179,12 +179,27 @@ fn errors(frames: &[FrameMetrics]) -> Errors {
 /// One reconstructed frame kept for a plot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Drawn {
-    /// Legend label.
+    /// Which experiment it comes from (the figure draws each in a panel of its own).
+    pub group: DrawnGroup,
+    /// Label: the shape (`+36°`, `obstacle-proximal, +90°`).
     pub label: String,
+    /// The wavelength noise σ it was reconstructed under, pm.
+    pub noise_pm: f64,
+    /// Its tip error, mm.
+    pub tip_error_mm: f64,
     /// The true centreline (x, y), mm.
     pub truth: Vec<(f64, f64)>,
     /// The reconstructed centreline (x, y), mm.
     pub reconstructed: Vec<(f64, f64)>,
+}
+
+/// The experiment a drawn shape comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum DrawnGroup {
+    /// Free bending (Table IV).
+    FreeBending,
+    /// Obstacles and contacts (Table V).
+    Obstacles,
 }
 
 /// The whole demo.
@@ -313,7 +328,10 @@ fn free_bending(
                         && row.cycle == paper::Cycle::Bending
                     {
                         drawn.push(Drawn {
-                            label: format!("{:+}° at {sigma} pm", sign * angle_deg),
+                            group: DrawnGroup::FreeBending,
+                            label: format!("{:+}°", sign * angle_deg),
+                            noise_pm: sigma,
+                            tip_error_mm: m.tip_mm,
                             truth: xy(&t),
                             reconstructed: xy(&r),
                         });
@@ -391,7 +409,10 @@ fn obstacles(
             let side = usize::from(t.last().is_some_and(|p| p[0] < 0.0));
             if i + 1 == profiles.len() && matches!(c, 0 | 3) {
                 drawn.push(Drawn {
+                    group: DrawnGroup::Obstacles,
                     label: format!("{case}, +90°"),
+                    noise_pm: sigma,
+                    tip_error_mm: m.tip_mm,
                     truth: xy(&t),
                     reconstructed: xy(&r),
                 });
