@@ -153,7 +153,7 @@ fn check(path: &Path, folder: &str) -> Result<(), String> {
         Err(diagnostics) if folder != "invalid" => {
             return Err(format!("failed to load:\n{}", show(&diagnostics)));
         }
-        Err(diagnostics) => diagnostics,
+        Err(diagnostics) => diagnostics.into_vec(),
     };
     let mut problems = String::new();
     // A located diagnostic's byte index must be on its stated line (the CLI's snippet

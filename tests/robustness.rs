@@ -11,7 +11,7 @@ const BASE: &str = include_str!("fixtures/valid/two-core-rod.yaml");
 /// Load `bytes`, turning a panic into a test failure that names the input.
 fn load(name: &str, bytes: &[u8]) -> Result<bragg_model::Validated, Vec<Diagnostic>> {
     match catch_unwind(AssertUnwindSafe(|| bragg_model::load(bytes))) {
-        Ok(result) => result,
+        Ok(result) => result.map_err(Vec::from),
         Err(_) => panic!("bragg_model::load panicked on input `{name}`"),
     }
 }
@@ -154,12 +154,13 @@ fn laughs(indent: &str) -> String {
 
 #[test]
 fn alias_bombs_are_cut_short() {
-    // At the top level: rejected at the first unknown key, nothing expanded.
+    // At the top level: the located tree counts each node's expanded size as it is
+    // built and stops at the first that passes the bound, before anything is expanded.
     let d = only_error("billion laughs", laughs("").as_bytes());
-    assert_contains("billion laughs", &d, "unknown field `a`");
+    assert_contains("billion laughs", &d, "expand to more than 1000000 nodes");
+    assert_eq!(d.location.map(|l| l.line), Some(7), "{d}"); // `g:` (9⁷ > 10⁶)
     // Inside a `kind`-tagged element, under a known field whose value is read as a whole
-    // before its type is checked: serde_yaml_ng's repetition limit must stop the
-    // expansion of `*i`. (An unknown key is rejected at once, before its value is read.)
+    // before its type is checked: the same bound stops the expansion of `*i`.
     let mut text =
         String::from("name: x\ncross_section:\n  elements:\n    - kind: solid\n      center:\n");
     text.push_str(&laughs("        "));
@@ -171,8 +172,7 @@ fn alias_bombs_are_cut_short() {
         "alias expansion is not bounded: {:?}",
         started.elapsed()
     );
-    // serde_yaml_ng reports its limits without a field path.
-    assert_contains("bomb inside an element", &d, "repetition limit exceeded");
+    assert_contains("bomb inside an element", &d, "expand to more than");
     assert!(
         d.hint.as_deref().is_some_and(|h| h.contains("aliases")),
         "{d}"
@@ -190,7 +190,10 @@ fn repeated_aliases_inside_an_element_hit_the_repetition_limit() {
         s.push_str(&format!("        l{i}: &l{i} [*l{}, *l{}]\n", i - 1, i - 1));
     }
     let d = &load("doubling aliases", s.as_bytes()).expect_err("invalid")[0];
-    assert_eq!(d.message, "repetition limit exceeded", "{d}");
+    assert!(
+        d.message.contains("expand to more than 1000000 nodes"),
+        "{d}"
+    );
 }
 
 #[test]
@@ -230,7 +233,7 @@ fn deep_nesting_does_not_overflow_the_stack() {
         assert!(diagnostics.iter().all(Diagnostic::is_error), "{name}");
         assert!(!diagnostics[0].message.is_empty(), "{name}");
     }
-    // The element case is caught by the recursion limit, located on the element's line.
+    // The element case is caught by the depth limit, located on the element's line.
     let text = BASE.replace(
         "center: { x_mm: 0.0, z_mm: 0.0 }, youngs_modulus_gpa: 70.0 }",
         &format!(
@@ -240,7 +243,7 @@ fn deep_nesting_does_not_overflow_the_stack() {
         ),
     );
     let d = only_error("nested in an element", text.as_bytes());
-    assert_contains("nested in an element", &d, "recursion limit exceeded");
+    assert_contains("nested in an element", &d, "nests more than 64 levels");
     let rod_line = BASE
         .lines()
         .position(|l| l.contains("id: rod,"))
@@ -262,7 +265,9 @@ fn huge_numbers_are_errors_not_infinities() {
         );
         let d = only_error(name, text.as_bytes());
         assert_eq!(d.path, "sensor_length_mm", "{d}");
-        assert_contains(name, &d, "expected f64");
+        assert_contains(name, &d, "is out of range");
+        // The message quotes at most 40 characters of the number.
+        assert!(d.message.len() < 80, "{d}");
     }
     let d = only_error(
         "samples beyond u32",

@@ -18,7 +18,9 @@ const R: f64 = 0.035;
 const OMEGA: f64 = std::f64::consts::TAU / 15.0;
 
 fn load(yaml: &str) -> Result<(Sensor, Vec<Diagnostic>), Vec<Diagnostic>> {
-    bragg_model::load(yaml.as_bytes()).map(|v| (v.sensor, v.warnings))
+    bragg_model::load(yaml.as_bytes())
+        .map(|v| (v.sensor, v.warnings))
+        .map_err(Vec::from)
 }
 
 fn seven(twist: &str) -> Sensor {

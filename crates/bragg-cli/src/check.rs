@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use bragg_model::{Diagnostic, Sensor, Severity, Validated};
+use bragg_model::{Diagnostic, Diagnostics, Sensor, Severity, Validated};
 use serde::Serialize;
 
 use crate::render::render;
@@ -155,21 +155,19 @@ pub struct Checked {
     /// The file's text, when it was UTF-8 (for rendering snippets).
     pub text: Option<String>,
     /// The validated model, or every problem found.
-    pub result: Result<Validated, Vec<Diagnostic>>,
+    pub result: Result<Validated, Diagnostics>,
 }
 
-/// Read and validate one file. An unreadable file is reported as an error diagnostic.
+/// Read and validate one file. An unreadable file, or one larger than
+/// [`bragg_desc::MAX_FILE_BYTES`] (refused before it is read), is reported as an error
+/// diagnostic.
 pub fn check_file(path: &Path) -> Checked {
     let file = path.display().to_string();
-    match std::fs::read(path) {
-        Err(err) => Checked {
+    match bragg_desc::read_file(path) {
+        Err(diagnostics) => Checked {
             file,
             text: None,
-            result: Err(vec![Diagnostic::error(
-                "",
-                format!("cannot read the file: {err}"),
-                Some("check the path"),
-            )]),
+            result: Err(diagnostics),
         },
         Ok(bytes) => {
             let result = bragg_model::load(&bytes);

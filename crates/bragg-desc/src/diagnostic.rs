@@ -1,7 +1,8 @@
-//! Located problems in a description: the one error type every stage up to compilation
-//! reports with.
+//! Located problems in a description: [`Diagnostic`], one problem, and [`Diagnostics`],
+//! the error type of loading a file: every problem found, with the text they refer to.
 
 use std::fmt;
+use std::sync::Arc;
 
 /// How bad a problem is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -44,8 +45,9 @@ impl Location {
 /// One problem found in a description.
 ///
 /// `path` is the field path in the description (`nodes[1].arc_position_mm`), empty for
-/// the whole document; `location` is set when the parser knows where in the text the
-/// problem is (syntax and type errors).
+/// the whole document; `location` is where in the text the problem is: every problem
+/// found in a file has one (a field the file leaves out is placed at the mapping that
+/// lacks it); only problems about no text (an empty or unreadable file) have none.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Diagnostic {
     /// Error or warning.
@@ -100,6 +102,31 @@ impl Diagnostic {
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
     }
+
+    /// The field path (`nodes[1].arc_position_mm`), empty for the whole document.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// What is wrong.
+    pub fn message(&self) -> &str {
+        &self.message
+    }
+
+    /// What to do about it, when there is advice.
+    pub fn hint(&self) -> Option<&str> {
+        self.hint.as_deref()
+    }
+
+    /// 1-based line in the file, when the problem has a place.
+    pub fn line(&self) -> Option<usize> {
+        self.location.map(|l| l.line)
+    }
+
+    /// 1-based column (in characters) in the file, when the problem has a place.
+    pub fn column(&self) -> Option<usize> {
+        self.location.map(|l| l.column)
+    }
 }
 
 impl fmt::Display for Diagnostic {
@@ -126,105 +153,183 @@ impl fmt::Display for Diagnostic {
 
 impl std::error::Error for Diagnostic {}
 
-/// Turn a YAML error into a diagnostic: split serde_yaml's `path: message at line L
-/// column C` into its parts and add a hint for the common mistakes.
-pub(crate) fn from_yaml_error(err: &serde_yaml_ng::Error) -> Diagnostic {
-    let location = err.location().map(|loc| Location {
-        line: loc.line(),
-        column: loc.column(),
-        index: loc.index(),
-    });
-    let mut text = err.to_string();
-    if let Some(loc) = location {
-        // The position is reported separately. libyaml's scanner messages carry it in the
-        // middle (`… at line 9 column 1, while scanning …`), not only at the end.
-        let at = format!(" at line {} column {}", loc.line, loc.column);
-        text = text.replacen(&at, "", 1);
-    }
-    let (path, message) = split_path(&text);
-    let hint = hint_for(message);
-    let mut diagnostic = Diagnostic::error(path, message, hint);
-    diagnostic.location = location;
-    diagnostic
+/// Every problem found in one file (errors first, then warnings), with the file's text:
+/// the error type of [`crate::parse`] and of `bragg_model::load`.
+///
+/// It dereferences to the slice of diagnostics; [`Diagnostics::source_line`] gives the
+/// line a diagnostic points at and [`Diagnostics::render`] a plain-text report with
+/// `file:line:column`, the source line and a caret. With the `miette` feature it is a
+/// `miette::Diagnostic` whose related diagnostics carry the source and a label each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnostics {
+    items: Vec<Diagnostic>,
+    text: Option<Arc<str>>,
 }
 
-/// serde_yaml prefixes a message with the field path (`nodes[0].id: …`) when it has one.
-fn split_path(text: &str) -> (&str, &str) {
-    if let Some((head, tail)) = text.split_once(": ") {
-        let path_like = !head.is_empty()
-            && head
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '[' | ']'));
-        if path_like && head.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
-            return (head, tail);
+impl Diagnostics {
+    /// The problems `items` about the text `text` (`None` when there is no text: an
+    /// unreadable or non-UTF-8 file).
+    pub fn new(items: Vec<Diagnostic>, text: Option<Arc<str>>) -> Self {
+        Diagnostics { items, text }
+    }
+
+    /// One problem.
+    pub fn single(item: Diagnostic, text: Option<Arc<str>>) -> Self {
+        Diagnostics::new(vec![item], text)
+    }
+
+    /// The diagnostics.
+    pub fn as_slice(&self) -> &[Diagnostic] {
+        &self.items
+    }
+
+    /// The diagnostics, owned.
+    pub fn into_vec(self) -> Vec<Diagnostic> {
+        self.items
+    }
+
+    /// The errors (not the warnings).
+    pub fn errors(&self) -> impl Iterator<Item = &Diagnostic> {
+        self.items.iter().filter(|d| d.is_error())
+    }
+
+    /// The text of the file, when it was text.
+    pub fn source_text(&self) -> Option<&str> {
+        self.text.as_deref()
+    }
+
+    /// The source line `d` points at, without its line break.
+    pub fn source_line(&self, d: &Diagnostic) -> Option<&str> {
+        let line = d.location?.line;
+        self.text
+            .as_deref()?
+            .split('\n')
+            .nth(line - 1)
+            .map(|l| l.trim_end_matches('\r'))
+    }
+
+    /// A plain-text report for people: per diagnostic `file:line:column: severity: path:
+    /// message`, then the source line with a caret under the column, then the hint.
+    pub fn render(&self, file: &str) -> String {
+        use fmt::Write as _;
+        let mut out = String::new();
+        for d in &self.items {
+            let label = if d.is_error() { "error" } else { "warning" };
+            let _ = match d.location {
+                Some(l) => write!(out, "{file}:{}:{}: {label}: ", l.line, l.column),
+                None => write!(out, "{file}: {label}: "),
+            };
+            if !d.path.is_empty() {
+                let _ = write!(out, "{}: ", d.path);
+            }
+            let _ = writeln!(out, "{}", d.message);
+            if let (Some(l), Some(line)) = (d.location, self.source_line(d)) {
+                let number = l.line.to_string();
+                let pad = " ".repeat(number.len());
+                let caret: String = line
+                    .chars()
+                    .take(l.column.saturating_sub(1))
+                    .map(|c| if c == '\t' { '\t' } else { ' ' })
+                    .collect();
+                let _ = writeln!(out, "{pad} |\n{number} | {line}\n{pad} | {caret}^");
+            }
+            if let Some(hint) = &d.hint {
+                let _ = writeln!(out, "  = hint: {hint}");
+            }
         }
+        out
     }
-    ("", text)
 }
 
-fn hint_for(message: &str) -> Option<&'static str> {
-    let expects_number = [
-        "expected f64",
-        "expected u32",
-        "expected u64",
-        "expected i64",
-    ]
-    .iter()
-    .any(|e| message.ends_with(e));
-    if message.starts_with("invalid type") && message.ends_with("expected struct SensorDescription")
-    {
-        Some(
-            "a sensor description is a mapping of `key: value` lines: `name`, `sensor_length_mm`, `optics`, `cross_section`, `fibers`, `nodes`, `manipulator`",
-        )
-    } else if expects_number && out_of_range_number(message) {
-        Some("this number is too large for a 64-bit float (about ±1.8e308)")
-    } else if message.starts_with("invalid type: floating point")
-        && message.ends_with("expected u32")
-    {
-        Some("a whole number is expected here")
-    } else if message.starts_with("invalid type") && expects_number {
-        Some("numbers are plain decimals without units (the unit is in the key name)")
-    } else if message.ends_with("expected a string")
-        && ["integer", "floating point", "boolean", "unit value"]
+impl std::ops::Deref for Diagnostics {
+    type Target = [Diagnostic];
+
+    fn deref(&self) -> &[Diagnostic] {
+        &self.items
+    }
+}
+
+impl<'a> IntoIterator for &'a Diagnostics {
+    type Item = &'a Diagnostic;
+    type IntoIter = std::slice::Iter<'a, Diagnostic>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.items.iter()
+    }
+}
+
+impl IntoIterator for Diagnostics {
+    type Item = Diagnostic;
+    type IntoIter = std::vec::IntoIter<Diagnostic>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.items.into_iter()
+    }
+}
+
+impl From<Diagnostics> for Vec<Diagnostic> {
+    fn from(d: Diagnostics) -> Self {
+        d.items
+    }
+}
+
+impl fmt::Display for Diagnostics {
+    /// One line per diagnostic, as [`Diagnostic`]'s `Display`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, d) in self.items.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{d}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for Diagnostics {}
+
+/// `miette::Diagnostic`: the file's text as source, one label per located diagnostic
+/// (`path: message`), the hints as help; the severity is the worst one.
+#[cfg(feature = "miette")]
+impl miette::Diagnostic for Diagnostics {
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(if self.items.iter().any(Diagnostic::is_error) {
+            miette::Severity::Error
+        } else {
+            miette::Severity::Warning
+        })
+    }
+
+    fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        let hints: Vec<&str> = self
+            .items
             .iter()
-            .any(|found| message.starts_with(&format!("invalid type: {found}")))
-    {
-        Some("quote text that YAML would read as a number, a boolean or null: `\"123\"`")
-    } else if message.starts_with("invalid type")
-        && (message.contains("expected a mapping") || message.contains("expected struct"))
-    {
-        Some("expected `key: value` pairs here (a block of indented lines or `{ key: value }`)")
-    } else if message.contains("tab character") {
-        Some("indent with spaces: YAML does not allow tabs for indentation")
-    } else if message.contains("more than one document") {
-        Some("a file holds one sensor description: remove the `---` separator and what follows")
-    } else if message.contains("takes no other fields") {
-        Some("remove it, or choose the `kind` that has this field")
-    } else if message.starts_with("unknown field") {
-        Some(
-            "check the spelling; units are part of key names (`diameter_mm`, `youngs_modulus_gpa`, `angle_deg`)",
-        )
-    } else if message.starts_with("missing field") {
-        Some("this field has no default: physical quantities are never assumed")
-    } else if message.starts_with("unknown variant") {
-        Some("alternatives are tagged by `kind`; use one of the listed names")
-    } else if message.contains("recursion limit") || message.contains("repetition limit") {
-        Some("the document nests or repeats aliases far deeper than any sensor needs")
-    } else if message.starts_with("duplicate") {
-        Some("each key may appear once in a mapping")
-    } else {
-        None
+            .filter_map(|d| d.hint.as_deref())
+            .collect();
+        (!hints.is_empty()).then(|| Box::new(hints.join("\n")) as Box<dyn fmt::Display>)
     }
-}
 
-/// Is this `invalid type: string "…"` error about a number beyond the f64 range (which
-/// YAML then reads as a string)?
-fn out_of_range_number(message: &str) -> bool {
-    message
-        .strip_prefix("invalid type: string \"")
-        .and_then(|rest| rest.split_once('"'))
-        .and_then(|(s, _)| s.parse::<f64>().ok())
-        .is_some_and(f64::is_infinite)
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        self.text.as_ref().map(|t| t as &dyn miette::SourceCode)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        let text = self.text.as_deref()?;
+        Some(Box::new(self.items.iter().filter_map(move |d| {
+            let loc = d.location?;
+            let index = loc.index.min(text.len());
+            let len = text[index..].chars().next().map_or(0, char::len_utf8);
+            let label = if d.path.is_empty() {
+                d.message.clone()
+            } else {
+                format!("{}: {}", d.path, d.message)
+            };
+            Some(miette::LabeledSpan::new_with_span(
+                Some(label),
+                miette::SourceSpan::from((index, len)),
+            ))
+        })))
+    }
 }
 
 #[cfg(test)]
@@ -244,45 +349,5 @@ mod tests {
         );
         assert_eq!(Location::from_index(text, 0).line, 1);
         assert_eq!(Location::from_index(text, 99).index, text.len());
-    }
-
-    #[test]
-    fn hints_match_what_was_found_and_expected() {
-        let hint = |m| hint_for(m).unwrap_or_default();
-        assert!(hint("invalid type: string \"40 mm\", expected f64").contains("without units"));
-        assert!(hint("invalid type: string \"1e400\", expected f64").contains("too large"));
-        assert!(hint("invalid type: string \"1e40\", expected f64").contains("without units"));
-        assert!(hint("invalid type: floating point `3.5`, expected u32").contains("whole"));
-        assert!(
-            hint("invalid type: sequence, expected struct SensorDescription").contains("mapping")
-        );
-        assert!(hint("invalid type: boolean `true`, expected a string").contains("quote"));
-        // Not the number or quoting hints for a list where text belongs.
-        assert_eq!(hint_for("invalid type: sequence, expected a string"), None);
-        assert!(hint("found a tab character that violates indentation").contains("spaces"));
-    }
-
-    #[test]
-    fn the_location_is_removed_from_inside_the_message() {
-        let err = serde_yaml_ng::from_str::<serde_yaml_ng::Value>("x:\n  a: 1\n\tb: 2\n")
-            .expect_err("a tab");
-        // libyaml puts the position mid-message: `… at line 3 column 1, while scanning …`.
-        assert!(err.to_string().contains(" at line 3 column 1,"), "{err}");
-        let d = from_yaml_error(&err);
-        assert_eq!(d.location.map(|l| (l.line, l.column)), Some((3, 1)));
-        assert!(!d.message.contains(" at line 3 column 1"), "{}", d.message);
-        assert!(d.message.contains("while scanning"), "{}", d.message);
-    }
-
-    #[test]
-    fn split_path_only_takes_path_like_prefixes() {
-        assert_eq!(
-            split_path("nodes[0].id: invalid type"),
-            ("nodes[0].id", "invalid type")
-        );
-        assert_eq!(
-            split_path("did not find expected key: x"),
-            ("", "did not find expected key: x")
-        );
     }
 }

@@ -1,23 +1,20 @@
 //! Deserializing the `kind`-tagged enums so that their errors keep their place.
 //!
 //! serde reads an internally tagged enum into a buffer and picks the variant only after the
-//! whole mapping has been read. An error in a variant's fields (an unknown or mistyped
-//! field, an unknown `kind` value inside) is then raised outside the mapping, and
-//! serde_yaml_ng can only attach the path and line of whatever encloses it: for the fifth
-//! element of `cross_section.elements`, the path of the list and the first element's line;
-//! for `manipulator.mount`, the document itself at line 1. serde also silently ignores
-//! extra keys next to a variant that has no fields (`lever_arms: { kind: cross_section,
-//! cores: … }`), `deny_unknown_fields` notwithstanding.
-//!
-//! [`tagged`] and [`tagged_seq`] read the tagged mapping as a YAML value while the
-//! deserializer is still inside it, and deserialize the variant from that value there, so
-//! an error carries the mapping's own path and line; they also reject extra keys next to
-//! field-less variants. The YAML format and the schema are unchanged.
+//! whole mapping has been read; serde also silently ignores extra keys next to a variant
+//! that has no fields (`lever_arms: { kind: cross_section, cores: … }`),
+//! `deny_unknown_fields` notwithstanding. [`tagged`] and [`tagged_seq`] tell the located
+//! deserializer (`de.rs`) which fields each `kind` has, so that it checks every key of
+//! the tagged mapping against them while it is at that mapping, and reports an unknown
+//! one at the key itself. Errors from inside the buffered variant are placed by the
+//! deserializer too (it searches the mapping for what the error names). The YAML format
+//! and the schema are unchanged.
 
+use std::cell::Cell;
 use std::fmt;
 use std::marker::PhantomData;
 
-use serde::de::{self, DeserializeOwned, DeserializeSeed, Deserializer, MapAccess, SeqAccess};
+use serde::de::{self, DeserializeOwned, DeserializeSeed, Deserializer, SeqAccess};
 
 /// An enum tagged with `kind`.
 pub(crate) trait Tagged: DeserializeOwned {
@@ -29,13 +26,30 @@ pub(crate) trait Tagged: DeserializeOwned {
     fn fields(kind: &str) -> Option<&'static [&'static str]>;
 }
 
-/// Deserialize one `kind`-tagged mapping in place.
+/// The field lists of a tagged enum, as the deserializer receives them.
+pub(crate) type FieldsOf = fn(&str) -> Option<&'static [&'static str]>;
+
+thread_local! {
+    /// Set by [`tagged`] for the one `deserialize_*` call that reads the tagged mapping.
+    static FIELDS: Cell<Option<FieldsOf>> = const { Cell::new(None) };
+}
+
+/// The field lists for the node being deserialized, if it is a tagged mapping (taken:
+/// a node's first `deserialize_*` call consumes them).
+pub(crate) fn take_fields() -> Option<FieldsOf> {
+    FIELDS.with(Cell::take)
+}
+
+/// Deserialize one `kind`-tagged mapping, its keys checked in place.
 pub(crate) fn tagged<'de, D, T>(deserializer: D) -> Result<T, D::Error>
 where
     D: Deserializer<'de>,
     T: Tagged,
 {
-    deserializer.deserialize_map(TaggedVisitor(PhantomData))
+    FIELDS.with(|f| f.set(Some(T::fields)));
+    let result = T::deserialize(deserializer);
+    FIELDS.with(|f| f.set(None));
+    result
 }
 
 /// Deserialize a sequence of `kind`-tagged mappings, each in place.
@@ -45,123 +59,6 @@ where
     T: Tagged,
 {
     deserializer.deserialize_seq(SeqVisitor(PhantomData))
-}
-
-struct TaggedVisitor<T>(PhantomData<T>);
-
-impl<'de, T: Tagged> de::Visitor<'de> for TaggedVisitor<T> {
-    type Value = T;
-
-    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(T::EXPECTING)
-    }
-
-    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<T, A::Error> {
-        // Read entry by entry so that an unknown key is reported while the parser is
-        // still at it: serde_yaml_ng then locates the error at that key, not at the
-        // mapping (the `kind:` line).
-        let mut mapping = serde_yaml_ng::Mapping::new();
-        let mut fields: Option<&'static [&'static str]> = None;
-        let mut before_kind: Vec<String> = Vec::new();
-        while let Some(key) = map.next_key_seed(KeySeed(fields))? {
-            let name = key.as_str().map(str::to_owned);
-            if mapping.contains_key(&key) {
-                return Err(de::Error::custom(format_args!(
-                    "duplicate field `{}`",
-                    name.as_deref().unwrap_or("?")
-                )));
-            }
-            if let (Some(other), None) = (name.as_deref(), fields)
-                && other != "kind"
-            {
-                before_kind.push(other.to_owned());
-            }
-            let value = map.next_value::<serde_yaml_ng::Value>()?;
-            if name.as_deref() == Some("kind") {
-                fields = value.as_str().and_then(T::fields);
-                if let Some(allowed) = fields
-                    && let Some(bad) = before_kind.iter().find(|k| !allowed.contains(&k.as_str()))
-                {
-                    return Err(unknown_field(bad, allowed));
-                }
-            }
-            mapping.insert(key, value);
-        }
-        let parsed: T = serde_yaml_ng::from_value(serde_yaml_ng::Value::Mapping(mapping))
-            .map_err(de::Error::custom)?;
-        Ok(parsed)
-    }
-}
-
-/// Reads one key of a tagged mapping and rejects it, located at the key itself, when the
-/// variant is known and has no such field.
-struct KeySeed(Option<&'static [&'static str]>);
-
-impl<'de> DeserializeSeed<'de> for KeySeed {
-    type Value = serde_yaml_ng::Value;
-
-    fn deserialize<D: Deserializer<'de>>(self, deserializer: D) -> Result<Self::Value, D::Error> {
-        // The check runs inside the key's own `deserialize_*` call: serde_yaml_ng locates
-        // an error raised there at the key's scalar.
-        deserializer.deserialize_any(KeyVisitor(self.0))
-    }
-}
-
-struct KeyVisitor(Option<&'static [&'static str]>);
-
-impl<'de> de::Visitor<'de> for KeyVisitor {
-    type Value = serde_yaml_ng::Value;
-
-    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("a field name")
-    }
-
-    fn visit_str<E: de::Error>(self, name: &str) -> Result<Self::Value, E> {
-        if let Some(allowed) = self.0
-            && name != "kind"
-            && !allowed.contains(&name)
-        {
-            return Err(unknown_field(name, allowed));
-        }
-        Ok(serde_yaml_ng::Value::String(name.to_owned()))
-    }
-
-    fn visit_bool<E: de::Error>(self, v: bool) -> Result<Self::Value, E> {
-        Ok(serde_yaml_ng::Value::Bool(v))
-    }
-
-    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
-        Ok(serde_yaml_ng::Value::Number(v.into()))
-    }
-
-    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
-        Ok(serde_yaml_ng::Value::Number(v.into()))
-    }
-
-    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
-        Ok(serde_yaml_ng::Value::Number(v.into()))
-    }
-
-    fn visit_unit<E: de::Error>(self) -> Result<Self::Value, E> {
-        Ok(serde_yaml_ng::Value::Null)
-    }
-}
-
-/// serde's message for an unknown field, with our note for variants without fields.
-fn unknown_field<E: de::Error>(key: &str, allowed: &[&str]) -> E {
-    if allowed.is_empty() {
-        E::custom(format_args!(
-            "unknown field `{key}`: this `kind` takes no other fields"
-        ))
-    } else {
-        let list: Vec<String> = allowed.iter().map(|f| format!("`{f}`")).collect();
-        let expected = match list.len() {
-            1 => format!("expected {}", list[0]),
-            2 => format!("expected {} or {}", list[0], list[1]),
-            _ => format!("expected one of {}", list.join(", ")),
-        };
-        E::custom(format_args!("unknown field `{key}`, {expected}"))
-    }
 }
 
 struct SeqVisitor<T>(PhantomData<T>);

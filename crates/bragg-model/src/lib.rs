@@ -17,7 +17,7 @@ pub mod section;
 mod sensor;
 mod validate;
 
-pub use bragg_desc::{Diagnostic, Location, Severity};
+pub use bragg_desc::{Diagnostic, Diagnostics, Location, Severity};
 pub use node_matrix::NodeSystem;
 pub use sensor::*;
 pub use validate::{Validated, load, max_curvature, validate};

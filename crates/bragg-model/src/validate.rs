@@ -7,7 +7,7 @@
 use std::collections::HashMap;
 
 use bragg_desc as desc;
-use bragg_desc::Diagnostic;
+use bragg_desc::{Diagnostic, Diagnostics};
 
 use crate::math::{
     GEOMETRY_TOLERANCE_MM, ILL_CONDITIONED, ILL_CONDITIONED_SCALED, N_PER_MM2_PER_GPA, Vec2,
@@ -46,9 +46,25 @@ pub fn validate(d: &desc::SensorDescription) -> Result<Validated, Vec<Diagnostic
 }
 
 /// Parse and validate the bytes of a YAML description.
-pub fn load(bytes: &[u8]) -> Result<Validated, Vec<Diagnostic>> {
-    let description = desc::parse(bytes).map_err(|d| vec![d])?;
-    validate(&description)
+///
+/// On failure [`Diagnostics`] holds every problem found, each placed at its line and
+/// column (the validator's field paths are looked up in the parsed file's source map);
+/// the warnings of a valid sensor are placed the same way.
+pub fn load(bytes: &[u8]) -> Result<Validated, Diagnostics> {
+    let parsed = desc::parse_located(bytes)?;
+    match validate(&parsed.description) {
+        Ok(mut validated) => {
+            parsed.source.locate_all(&mut validated.warnings);
+            Ok(validated)
+        }
+        Err(mut diagnostics) => {
+            parsed.source.locate_all(&mut diagnostics);
+            Err(Diagnostics::new(
+                diagnostics,
+                Some(parsed.source.text().clone()),
+            ))
+        }
+    }
 }
 
 #[derive(Default)]
