@@ -156,6 +156,7 @@ fn segments(path: &str) -> impl Iterator<Item = Segment<'_>> {
 pub(crate) struct Locator<'t> {
     text: &'t str,
     ascii: bool,
+    /// Byte offset of each line's start (at least one: line 1 at 0).
     line_starts: Vec<usize>,
 }
 
@@ -170,26 +171,27 @@ impl<'t> Locator<'t> {
         }
     }
 
+    /// The location of a mark; a mark past the last line (the parser's end of input) is
+    /// put at the end of the last line, so that every location is inside the file.
     pub fn location(&self, mark: Mark) -> Location {
-        let line = mark.line.max(1);
-        let index = if self.ascii {
-            mark.char_index.min(self.text.len())
+        let lines = self.line_starts.len();
+        let (line, col) = if mark.line > lines {
+            let last = self.line_text(lines).unwrap_or_default();
+            (lines, last.chars().count())
         } else {
-            let start = self
-                .line_starts
-                .get(line - 1)
-                .copied()
-                .unwrap_or(self.text.len());
-            let rest = &self.text[start..];
-            start
-                + rest
-                    .char_indices()
-                    .nth(mark.col)
-                    .map_or(rest.len(), |(i, _)| i)
+            (mark.line.max(1), mark.col)
+        };
+        let start = self.line_starts[line - 1];
+        let text = self.line_text(line).unwrap_or_default();
+        let col = col.min(text.chars().count());
+        let index = if self.ascii {
+            start + col
+        } else {
+            start + text.char_indices().nth(col).map_or(text.len(), |(i, _)| i)
         };
         Location {
             line,
-            column: mark.col + 1,
+            column: col + 1,
             index,
         }
     }
