@@ -3,9 +3,10 @@
 //! Third stage of the data flow. [`compile`] takes a [`bragg_model::Sensor`] and
 //! precomputes everything a frame does not change: the column layout of a frame, each
 //! node's pseudo-inverse (already taken by SVD in the model) laid out flat, the
-//! compensation constants, the linear map from node curvatures to the sensor-arc
-//! integrals of reference-model step 9 (the spline over the *fixed* sensor arc positions is
-//! linear in its values, so its integrals are a matrix), and the output grid. The result,
+//! compensation constants and the output grid. Everything it holds is O(n) in the number
+//! of nodes n (each node's solve map is its own cores' block); the sensor-arc integrals of
+//! reference-model step 9 are a dense n×n map ([`Plan::arc_weights`]) that the engine does
+//! not store but evaluates per frame by one spline fit, O(n). The result,
 //! a [`Plan`], is immutable and can be shared between threads; the per-frame work and its
 //! scratch space belong to `bragg-engine`.
 //!
@@ -103,14 +104,6 @@ pub struct Plan {
     pub plausible_relative_shift: f64,
     /// Nodes in order of increasing sensor arc position.
     pub nodes: Vec<NodePlan>,
-    /// Row-major n×n: ∫₀^{s_j} k_ss(s) ds = Σ_i `arc_weights[j·n + i]`·k_i (reference-model
-    /// step 9, for the chosen interpolation and extrapolation).
-    pub arc_weights: Vec<f64>,
-    /// The same weights for the spline through only the first m nodes, m = 1..=n
-    /// (`prefix_weights[m − 1]`, row-major m×m): on a sliding mount the proximal nodes can
-    /// slide past the flexible segment onto the straight shaft, and then only the nodes
-    /// still on the segment describe it.
-    pub prefix_weights: Vec<Vec<f64>>,
     /// Planar or spatial.
     pub geometry: Geometry,
     /// Mount of the sensor.
@@ -160,6 +153,16 @@ impl Plan {
     /// Output grid spacing, mm.
     pub fn step_mm(&self) -> f64 {
         self.length_mm / (self.samples - 1) as f64
+    }
+
+    /// Row-major n×n: ∫₀^{s_j} k_ss(s) ds = Σ_i `W[j·n + i]`·k_i (reference-model step 9,
+    /// for the plan's interpolation and extrapolation, all nodes on the segment): the
+    /// spline over the fixed sensor arc positions is linear in its values, so its
+    /// integrals are a matrix. For reports: the engine fits the spline per frame instead
+    /// (O(n), where this is O(n²) in time and memory).
+    pub fn arc_weights(&self) -> Vec<f64> {
+        let arcs: Vec<f64> = self.nodes.iter().map(|n| n.arc_position_mm).collect();
+        arc_weights(&arcs, self.interpolation, self.extrapolation)
     }
 
     /// A human-readable description of the plan (`bragg compile`).
@@ -237,8 +240,9 @@ impl Plan {
         }
         let n = self.nodes.len();
         let _ = writeln!(out, "  sensor-arc integrals ∫₀^s_j k_ss ds = W·k:");
+        let weights = self.arc_weights();
         for j in 0..n {
-            let row: Vec<String> = self.arc_weights[j * n..(j + 1) * n]
+            let row: Vec<String> = weights[j * n..(j + 1) * n]
                 .iter()
                 .map(|&v| format!("{:>14.9}", tidy(v)))
                 .collect();
@@ -335,11 +339,6 @@ pub fn compile(sensor: &Sensor) -> Plan {
         ModelExtrapolation::Extend => Extrapolation::Extend,
         ModelExtrapolation::Constant => Extrapolation::Constant,
     };
-    let arcs: Vec<f64> = nodes.iter().map(|n| n.arc_position_mm).collect();
-    let prefix_weights: Vec<Vec<f64>> = (1..=arcs.len())
-        .map(|m| arc_weights(&arcs[..m], interpolation, extrapolation))
-        .collect();
-    let arc_weights = prefix_weights.last().cloned().unwrap_or_default();
     let m = &sensor.manipulator;
     let geometry = match m.kind {
         ManipulatorKind::Planar => Geometry::Planar,
@@ -356,8 +355,6 @@ pub fn compile(sensor: &Sensor) -> Plan {
         reference_nm,
         plausible_relative_shift: plausible_relative_shift(sensor),
         nodes,
-        arc_weights,
-        prefix_weights,
         geometry,
         mount: m.mount,
         length_mm: m.flexible_length_mm,

@@ -27,6 +27,11 @@ pub struct Engine {
     order: Vec<usize>,
     /// Nodes still on the flexible segment this frame (a prefix of the node list).
     active: usize,
+    /// The nodes' sensor arc positions s_j, mm (the knots of `sensor_profile`).
+    sensor_arcs: Vec<f64>,
+    /// The curvature along the channel over the sensor arc, through the nodes on the
+    /// segment (step 9: its integrals give how far each node slides).
+    sensor_profile: PiecewiseCubic,
     knots: Vec<f64>,
     values: Vec<f64>,
     values_z: Vec<f64>,
@@ -60,6 +65,8 @@ impl Engine {
             along: vec![0.0; n],
             order: (0..n).collect(),
             active: n,
+            sensor_arcs: plan.nodes.iter().map(|node| node.arc_position_mm).collect(),
+            sensor_profile: PiecewiseCubic::with_capacity(n),
             knots: vec![0.0; n],
             values: vec![0.0; n],
             values_z: vec![0.0; n],
@@ -297,21 +304,39 @@ impl Engine {
             };
             self.frame.nodes[j].in_segment = true;
         }
-        // s_cm,j = ∫₀^{s_j} (1 + d·k_ss) ds = s_j + d·Σᵢ W_ji·kᵢ (D3), with the spline
-        // through the nodes still on the flexible segment: on a sliding mount a bend
-        // toward the channel pulls the proximal nodes past it onto the straight shaft,
-        // where they read nothing of the segment's shape.
+        // s_cm,j = ∫₀^{s_j} (1 + d·k_ss) ds = s_j + d·∫₀^{s_j} S[k] (D3), S[k] the spline
+        // over the sensor arc through the nodes still on the flexible segment: on a
+        // sliding mount a bend toward the channel pulls the proximal nodes past it onto
+        // the straight shaft, where they read nothing of the segment's shape. One fit of
+        // the nodes on the segment per pass, O(n).
+        let sliding = plan.mount == Mount::TipFixedSliding;
         let mut active = n;
         loop {
-            let w = &plan.prefix_weights[active - 1];
+            if sliding {
+                let fitted = self.sensor_profile.fit(
+                    plan.interpolation,
+                    plan.extrapolation,
+                    &self.sensor_arcs[..active],
+                    &self.along[..active],
+                );
+                if fitted.is_err() {
+                    // Validated arcs are finite and strictly increasing and the curvatures
+                    // finite: only an overflow of the coefficients can get here.
+                    return Err(FrameError::ArcOrder { node: 0 });
+                }
+            }
+            let mut hint = 0;
+            let base = if sliding {
+                self.sensor_profile.antiderivative_hinted(0.0, &mut hint)
+            } else {
+                0.0
+            };
             for j in 0..active {
-                let s = plan.nodes[j].arc_position_mm;
-                let s_cm = match plan.mount {
-                    Mount::TipFixedSliding => {
-                        let row = &w[j * active..(j + 1) * active];
-                        s + d * row.iter().zip(&self.along).map(|(w, k)| w * k).sum::<f64>()
-                    }
-                    Mount::Bonded => s,
+                let s = self.sensor_arcs[j];
+                let s_cm = if sliding {
+                    s + d * (self.sensor_profile.antiderivative_hinted(s, &mut hint) - base)
+                } else {
+                    s
                 };
                 self.frame.nodes[j].cdm_arc_mm = plan.length_mm - s_cm;
             }

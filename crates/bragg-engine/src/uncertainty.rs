@@ -277,6 +277,10 @@ struct Work<const N: usize> {
     curvature: Vec<[Dual<N>; 2]>,
     along: Vec<Dual<N>>,
     arc: Vec<Dual<N>>,
+    /// The nodes' sensor arc positions (constants) and the spline of the channel
+    /// curvature over them (`Engine::manipulator_nodes`).
+    sensor_arcs: Vec<Dual<N>>,
+    sensor_profile: GenericCubic<Dual<N>>,
     order: Vec<usize>,
     knots: Vec<Dual<N>>,
     values: Vec<Dual<N>>,
@@ -309,6 +313,12 @@ impl<const N: usize> Work<N> {
             curvature: vec![[zero; 2]; n],
             along: vec![zero; n],
             arc: vec![zero; n],
+            sensor_arcs: plan
+                .nodes
+                .iter()
+                .map(|node| Dual::<N>::constant(node.arc_position_mm))
+                .collect(),
+            sensor_profile: GenericCubic::with_capacity(n),
             order: (0..n).collect(),
             knots: vec![zero; n],
             values: vec![zero; n],
@@ -426,20 +436,32 @@ impl<const N: usize> Work<N> {
         }
         // Steps 9–10, over the nodes `reconstruct` found on the flexible segment.
         let d = plan.offset_mm;
-        let w = &plan.prefix_weights[active - 1];
+        let sliding = plan.mount == Mount::TipFixedSliding;
+        let mut hint = 0;
+        let base = if sliding {
+            let fitted = self.sensor_profile.fit(
+                plan.interpolation,
+                plan.extrapolation,
+                &self.sensor_arcs[..active],
+                &self.along[..active],
+            );
+            if fitted.is_err() {
+                // `reconstruct` fitted the same values; only an overflowing derivative
+                // can get here.
+                return Err(FrameError::ArcOrder { node: 0 });
+            }
+            self.sensor_profile.jet(0.0, &mut hint).integral
+        } else {
+            Dual::<N>::constant(0.0)
+        };
         for j in 0..active {
             let stretch = 1.0 + d * self.along[j];
             let s = plan.nodes[j].arc_position_mm;
-            let s_cm = match plan.mount {
-                Mount::TipFixedSliding => {
-                    let row = &w[j * active..(j + 1) * active];
-                    let mut sum = Dual::<N>::constant(0.0);
-                    for (w, k) in row.iter().zip(&self.along) {
-                        sum += *w * *k;
-                    }
-                    s + d * sum
-                }
-                Mount::Bonded => Dual::<N>::constant(s),
+            let s_cm = if sliding {
+                let integral = self.sensor_profile.jet(s, &mut hint).integral - base;
+                s + d * integral
+            } else {
+                Dual::<N>::constant(s)
             };
             self.arc[j] = plan.length_mm - s_cm;
             let k = self.curvature[j];
