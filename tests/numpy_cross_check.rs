@@ -349,7 +349,7 @@ fn cross_check(name: &str, yaml: &str, csv: &str, json: &str, tol: ShapeToleranc
         .map(|n| (n.gain_positive, n.gain_negative))
         .collect();
     let node_ids: Vec<String> = plan.nodes.iter().map(|n| n.id.clone()).collect();
-    let samples = plan.samples;
+    let samples = plan.samples.get();
     let mut engine = bragg_engine::Engine::new(plan);
 
     let frames = parse_csv(csv);

@@ -87,7 +87,7 @@ fn frames() -> PathBuf {
 
 fn engine(samples: usize) -> Engine {
     let mut s = load_sensor();
-    s.reconstruction.samples = samples;
+    s = s.with_samples(bragg_model::Samples::new(samples).expect("a valid sample count"));
     Engine::new(bragg::compile::compile(&s))
 }
 

@@ -247,13 +247,13 @@ pub enum OutputFormat {
     Csv,
 }
 
-/// `--samples`: an integer ≥ 2 (both ends of the centreline).
+/// `--samples`: a whole number from 2 (both ends of the centreline) to
+/// [`bragg_model::MAX_SAMPLES`], by the model's own rule.
 fn parse_samples(text: &str) -> Result<usize, String> {
     match text.parse::<usize>() {
-        Ok(n) if n >= 2 => Ok(n),
-        Ok(n) => Err(format!(
-            "at least 2 output samples are needed (both ends), got {n}"
-        )),
+        Ok(n) => bragg_model::Samples::new(n)
+            .map(bragg_model::Samples::get)
+            .map_err(|e| e.to_string()),
         Err(e) => Err(format!("not a whole number: {e}")),
     }
 }
@@ -267,11 +267,15 @@ pub enum ReportFormat {
     Json,
 }
 
-/// `--steps`: an integer ≥ 1.
+/// `--steps` (and `--trials`): a whole number from 1 to [`bragg_sim::MAX_STEPS`].
 fn parse_steps(text: &str) -> Result<usize, String> {
     match text.parse::<usize>() {
-        Ok(n) if n >= 1 => Ok(n),
-        Ok(_) => Err("at least one frame is needed".to_owned()),
+        Ok(n) if (1..=bragg_sim::MAX_STEPS).contains(&n) => Ok(n),
+        Ok(0) => Err("at least one frame is needed".to_owned()),
+        Ok(n) => Err(format!(
+            "at most {} are allowed, got {n}",
+            bragg_sim::MAX_STEPS
+        )),
         Err(e) => Err(format!("not a whole number: {e}")),
     }
 }

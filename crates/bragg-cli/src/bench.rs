@@ -65,7 +65,7 @@ pub fn run(sensor: &Sensor, count: usize, runs: usize) -> Result<BenchReport, Fa
     Ok(BenchReport {
         sensor: sensor.name.clone(),
         frames: frames.len(),
-        samples: sensor.reconstruction.samples,
+        samples: sensor.reconstruction.samples.get(),
         runs: per_frame.len(),
         frames_per_s: 1.0 / median,
         us_per_frame: median * 1e6,

@@ -118,12 +118,9 @@ pub fn load_sensor(
         Ok(validated) => {
             let mut sensor = validated.sensor;
             if let Some(n) = samples {
-                if n < 2 {
-                    return Err(reconstruct::Fatal(format!(
-                        "--samples {n}: at least 2 output samples are needed (both ends)"
-                    )));
-                }
-                sensor.reconstruction.samples = n;
+                let count = bragg_model::Samples::new(n)
+                    .map_err(|e| reconstruct::Fatal(format!("--samples {n}: {e}")))?;
+                sensor = sensor.with_samples(count);
                 let kappa = sensor
                     .nodes
                     .iter()

@@ -322,7 +322,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             temperature_k: request.temperature_k,
             grating_average: request.grating_average,
             length_mm: length,
-            samples: truth_sensor.reconstruction.samples,
+            samples: truth_sensor.reconstruction.samples.get(),
             frames: truth_frames,
         };
         serde_json::to_writer(&mut *out, &file)

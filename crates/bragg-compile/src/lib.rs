@@ -17,7 +17,9 @@ use std::fmt::Write as _;
 use std::ops::Range;
 
 pub use bragg_model::Mount;
-use bragg_model::{Extrapolation as ModelExtrapolation, Interpolation, ManipulatorKind, Sensor};
+use bragg_model::{
+    Extrapolation as ModelExtrapolation, Interpolation, ManipulatorKind, Samples, Sensor,
+};
 use bragg_numeric::spline::{Extrapolation, PiecewiseCubic, SplineKind};
 
 /// How far (relative shift |Δλ/λ₀|) a wavelength may move before it is implausible: twice
@@ -116,8 +118,9 @@ pub struct Plan {
     pub interpolation: SplineKind,
     /// Extrapolation past the end nodes.
     pub extrapolation: Extrapolation,
-    /// Output samples on [0, L], ends included.
-    pub samples: usize,
+    /// Output samples on [0, L], ends included (2 to [`bragg_model::MAX_SAMPLES`] by
+    /// construction of [`Samples`]).
+    pub samples: Samples,
     /// K_ε.
     pub strain_coefficient: f64,
     /// K_T, 1/K.
@@ -152,7 +155,7 @@ impl Plan {
 
     /// Output grid spacing, mm.
     pub fn step_mm(&self) -> f64 {
-        self.length_mm / (self.samples - 1) as f64
+        self.length_mm / self.samples.steps() as f64
     }
 
     /// Row-major n×n: ∫₀^{s_j} k_ss(s) ds = Σ_i `W[j·n + i]`·k_i (reference-model step 9,

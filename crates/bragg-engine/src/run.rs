@@ -51,7 +51,7 @@ impl Engine {
     pub fn new(plan: Plan) -> Engine {
         let n = plan.nodes.len();
         let columns = plan.columns.len();
-        let points = 2 * plan.samples - 1;
+        let points = 2 * plan.samples.get() - 1;
         let half_step = 0.5 * plan.step_mm();
         let mut half_grid: Vec<f64> = (0..points).map(|i| i as f64 * half_step).collect();
         half_grid[points - 1] = plan.length_mm;
@@ -77,7 +77,7 @@ impl Engine {
             spatial: SpatialScratch::new(&grid),
             frame: Frame {
                 nodes: vec![NodeState::default(); n],
-                centerline: vec![[0.0; 3]; plan.samples],
+                centerline: vec![[0.0; 3]; plan.samples.get()],
                 ..Frame::default()
             },
             plan,

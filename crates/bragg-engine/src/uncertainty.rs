@@ -96,14 +96,17 @@ pub struct Jacobian {
 }
 
 impl Jacobian {
-    fn zeros(columns: usize, samples: usize) -> Self {
+    /// Zeros; with `points` false the centreline rows are left empty (a spread needs only
+    /// their squares, summed as the chunks come: O(columns + samples) where the rows are
+    /// O(columns × samples)).
+    fn zeros(columns: usize, samples: usize, points: bool) -> Self {
         let row = || vec![0.0; columns];
         Jacobian {
             columns,
             tip_mm_per_nm: [row(), row(), row()],
             tip_tangent_per_nm: [row(), row(), row()],
             tip_angle_rad_per_nm: row(),
-            centerline_mm_per_nm: vec![[0.0; 3]; columns * samples],
+            centerline_mm_per_nm: vec![[0.0; 3]; if points { columns * samples } else { 0 }],
         }
     }
 
@@ -115,6 +118,16 @@ impl Jacobian {
     /// The spread for noise σ (nm) on every column: σ²·J·Jᵀ for the tip, √trace per point.
     pub fn spread(&self, sigma_nm: f64) -> Spread {
         let m = self.columns;
+        let squares: Vec<f64> = self
+            .centerline_mm_per_nm
+            .chunks(m.max(1))
+            .map(|point| point.iter().flat_map(|p| p.iter()).map(|g| g * g).sum())
+            .collect();
+        self.spread_with(sigma_nm, &squares)
+    }
+
+    /// [`spread`](Self::spread) with each point's Σ_c |∂p_i/∂λ_c|² given.
+    fn spread_with(&self, sigma_nm: f64, point_squares: &[f64]) -> Spread {
         let var = sigma_nm * sigma_nm;
         let mut tip = [[0.0; 3]; 3];
         for (a, row) in tip.iter_mut().enumerate() {
@@ -130,14 +143,7 @@ impl Jacobian {
         let squares = |rows: &[Vec<f64>; 3]| -> f64 {
             rows.iter().flat_map(|r| r.iter()).map(|g| g * g).sum()
         };
-        let point_std_mm = self
-            .centerline_mm_per_nm
-            .chunks(m.max(1))
-            .map(|point| {
-                let s: f64 = point.iter().flat_map(|p| p.iter()).map(|g| g * g).sum();
-                sigma_nm * s.sqrt()
-            })
-            .collect();
+        let point_std_mm = point_squares.iter().map(|s| sigma_nm * s.sqrt()).collect();
         Spread {
             tip_covariance_mm2: tip,
             tip_std_mm: (tip[0][0] + tip[1][1] + tip[2][2]).sqrt(),
@@ -201,6 +207,7 @@ impl Engine {
             wavelengths_nm,
             GainSlope::Branch,
             self.frame().active_nodes,
+            None,
         )
     }
 
@@ -223,14 +230,16 @@ impl Engine {
         }
         let sigma_nm = sigma_pm * 1e-3;
         self.reconstruct(wavelengths_nm)?;
+        let mut squares = Vec::new();
         let jacobian = linearise(
             self.plan(),
             self.reference_nm(),
             wavelengths_nm,
             GainSlope::NoiseAveraged(sigma_nm),
             self.frame().active_nodes,
+            Some(&mut squares),
         )?;
-        Ok(jacobian.spread(sigma_nm))
+        Ok(jacobian.spread_with(sigma_nm, &squares))
     }
 }
 
@@ -243,14 +252,15 @@ fn linearise(
     wavelengths_nm: &[f64],
     slope: GainSlope,
     active: usize,
+    squares: Option<&mut Vec<f64>>,
 ) -> Result<Jacobian, FrameError> {
     // Gradient width: the column count rounded up to an even number (whole SIMD pairs),
     // chunks of eight beyond that.
     match plan.columns.len() {
-        0..=2 => linearise_in::<2>(plan, reference_nm, wavelengths_nm, slope, active),
-        3..=4 => linearise_in::<4>(plan, reference_nm, wavelengths_nm, slope, active),
-        5..=6 => linearise_in::<6>(plan, reference_nm, wavelengths_nm, slope, active),
-        _ => linearise_in::<8>(plan, reference_nm, wavelengths_nm, slope, active),
+        0..=2 => linearise_in::<2>(plan, reference_nm, wavelengths_nm, slope, active, squares),
+        3..=4 => linearise_in::<4>(plan, reference_nm, wavelengths_nm, slope, active, squares),
+        5..=6 => linearise_in::<6>(plan, reference_nm, wavelengths_nm, slope, active, squares),
+        _ => linearise_in::<8>(plan, reference_nm, wavelengths_nm, slope, active, squares),
     }
 }
 
@@ -260,13 +270,19 @@ fn linearise_in<const N: usize>(
     wavelengths_nm: &[f64],
     slope: GainSlope,
     active: usize,
+    squares: Option<&mut Vec<f64>>,
 ) -> Result<Jacobian, FrameError> {
     let m = plan.columns.len();
-    let mut jacobian = Jacobian::zeros(m, plan.samples);
+    let mut jacobian = Jacobian::zeros(m, plan.samples.get(), squares.is_none());
     let mut work = Work::<N>::new(plan);
+    let mut squares = squares;
+    if let Some(sq) = squares.as_deref_mut() {
+        sq.clear();
+        sq.resize(plan.samples.get(), 0.0);
+    }
     for start in (0..m).step_by(N) {
         work.run(plan, reference_nm, wavelengths_nm, start, slope, active)?;
-        work.store(start, m, &mut jacobian);
+        work.store(start, m, &mut jacobian, squares.as_deref_mut());
     }
     Ok(jacobian)
 }
@@ -302,7 +318,7 @@ struct Work<const N: usize> {
 impl<const N: usize> Work<N> {
     fn new(plan: &Plan) -> Self {
         let n = plan.nodes.len();
-        let points = 2 * plan.samples - 1;
+        let points = 2 * plan.samples.get() - 1;
         let half_step = 0.5 * plan.step_mm();
         let mut half_grid: Vec<f64> = (0..points).map(|i| i as f64 * half_step).collect();
         half_grid[points - 1] = plan.length_mm;
@@ -329,7 +345,7 @@ impl<const N: usize> Work<N> {
             profile_twist: GenericCubic::with_capacity(n),
             grid,
             half_grid,
-            points: vec![[zero; 3]; plan.samples],
+            points: vec![[zero; 3]; plan.samples.get()],
             tip_tangent: [zero; 3],
             tip_angle: zero,
         }
@@ -733,7 +749,13 @@ impl<const N: usize> Work<N> {
     }
 
     /// Copy the derivatives of lanes `start …` into the Jacobian.
-    fn store(&self, start: usize, m: usize, jacobian: &mut Jacobian) {
+    fn store(
+        &self,
+        start: usize,
+        m: usize,
+        jacobian: &mut Jacobian,
+        squares: Option<&mut Vec<f64>>,
+    ) {
         let lanes = (m - start).min(N);
         let tip = self.points[self.points.len() - 1];
         for lane in 0..lanes {
@@ -743,6 +765,17 @@ impl<const N: usize> Work<N> {
                 jacobian.tip_tangent_per_nm[k][c] = t.grad[lane];
             }
             jacobian.tip_angle_rad_per_nm[c] = self.tip_angle.grad[lane];
+        }
+        if let Some(squares) = squares {
+            for (point, sum) in self.points.iter().zip(squares.iter_mut()) {
+                // In the order of `spread`'s sum over the stored rows: the same bits.
+                for lane in 0..lanes {
+                    for p in point {
+                        *sum += p.grad[lane] * p.grad[lane];
+                    }
+                }
+            }
+            return;
         }
         // Point by point, so both sides are read and written in order.
         for (point, out) in self

@@ -11,6 +11,7 @@
 //! formatting (the CLI's). The YAML types stay in `bragg-desc`; nothing of serde leaks out
 //! of this crate's API except through [`validate`]'s input.
 
+pub mod limits;
 pub mod math;
 pub mod node_matrix;
 pub mod section;
@@ -18,6 +19,7 @@ mod sensor;
 mod validate;
 
 pub use bragg_desc::{Diagnostic, Location, Severity};
+pub use limits::{MAX_COLUMNS, MAX_NODES, MAX_SAMPLES, MIN_SAMPLES, Samples, SamplesError};
 pub use node_matrix::NodeSystem;
 pub use sensor::*;
 pub use validate::{Validated, load, max_curvature, validate};

@@ -1,6 +1,7 @@
 //! The validated sensor model: names resolved to indices, quantities in engine units,
 //! derived mechanics and node matrices computed.
 
+use crate::limits::Samples;
 use crate::math::{DMat, Vec2};
 use crate::node_matrix::NodeSystem;
 use crate::section::{SectionElement, SectionProperties};
@@ -31,6 +32,15 @@ pub struct Sensor {
     /// Strain-free temperature-reference gratings (`reference_grating` compensation), in
     /// fiber order; their columns follow the nodes' in a frame.
     pub reference_gratings: Vec<ReferenceGrating>,
+}
+
+impl Sensor {
+    /// The same sensor with `samples` output samples: the only part of a validated model
+    /// that a sample count changes.
+    pub fn with_samples(mut self, samples: Samples) -> Sensor {
+        self.reconstruction.samples = samples;
+        self
+    }
 }
 
 /// A strain-free grating that reads temperature only.
@@ -320,8 +330,9 @@ pub struct Reconstruction {
     pub interpolation: Interpolation,
     /// Extrapolation.
     pub extrapolation: Extrapolation,
-    /// Output samples along the flexible length, ends included (≥ 2).
-    pub samples: usize,
+    /// Output samples along the flexible length, ends included (2 to
+    /// [`MAX_SAMPLES`](crate::MAX_SAMPLES)).
+    pub samples: Samples,
     /// Whether the nodes estimate the fiber's twist rate.
     pub twist: TwistEstimate,
 }

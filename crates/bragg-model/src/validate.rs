@@ -9,6 +9,7 @@ use std::collections::HashMap;
 use bragg_desc as desc;
 use bragg_desc::Diagnostic;
 
+use crate::limits::{MAX_COLUMNS, MAX_NODES, Samples};
 use crate::math::{
     GEOMETRY_TOLERANCE_MM, ILL_CONDITIONED, ILL_CONDITIONED_SCALED, N_PER_MM2_PER_GPA, Vec2,
 };
@@ -131,8 +132,29 @@ impl Validator {
         let section = self.section(&d.cross_section);
         let manipulator = self.manipulator(&d.manipulator);
         let reconstruction = self.reconstruction(&d.reconstruction);
-        let node_ids = self.index_ids("nodes", d.nodes.iter().map(|n| n.id.as_str()));
+        // The resource limits, before anything per node or per column is built.
+        if d.nodes.len() > MAX_NODES {
+            self.error(
+                "nodes",
+                format!("{} nodes: at most {MAX_NODES} are allowed", d.nodes.len()),
+                "a description is one sensing unit; split a longer array into several sensors",
+            );
+            return None;
+        }
         let flat = flatten(d);
+        let columns: usize = flat
+            .iter()
+            .map(|f| f.gratings.len() + f.reference_gratings.len())
+            .sum();
+        if columns > MAX_COLUMNS {
+            self.error(
+                "fibers",
+                format!("{columns} gratings: at most {MAX_COLUMNS} frame columns are allowed"),
+                "a description is one sensing unit; split a longer array into several sensors",
+            );
+            return None;
+        }
+        let node_ids = self.index_ids("nodes", d.nodes.iter().map(|n| n.id.as_str()));
         let fibers = self.fibers(d, &flat, &node_ids, optics.as_ref());
         self.grating_layout(d, &flat);
         let reference_gratings = self.reference_gratings(d, &flat, &fibers, optics.as_ref());
@@ -835,6 +857,17 @@ impl Validator {
             .map(|(i, f)| (f.id.as_str(), i))
             .collect();
         let centroid = section.map(|s| s.properties.centroid);
+        // Per core, its first grating at each node id: O(gratings) once, not per node.
+        let by_node: Vec<HashMap<&str, &desc::Grating>> = flat
+            .iter()
+            .map(|f| {
+                let mut map = HashMap::with_capacity(f.gratings.len());
+                for g in f.gratings {
+                    map.entry(g.node.as_str()).or_insert(g);
+                }
+                map
+            })
+            .collect();
         let mut out = Vec::with_capacity(d.nodes.len());
         let mut twist_outcomes: Vec<Result<(), NoTwist>> = Vec::with_capacity(d.nodes.len());
         let mut previous: Option<(usize, f64)> = None;
@@ -885,12 +918,11 @@ impl Validator {
                 previous = Some((j, s));
             }
             // The rows: every fiber with a grating at this node, in fiber order.
-            let mut rows: Vec<(usize, &desc::Grating)> = Vec::new();
-            for (k, f) in flat.iter().enumerate() {
-                if let Some(g) = f.gratings.iter().find(|g| g.node == n.id) {
-                    rows.push((k, g));
-                }
-            }
+            let rows: Vec<(usize, &desc::Grating)> = by_node
+                .iter()
+                .enumerate()
+                .filter_map(|(k, map)| map.get(n.id.as_str()).map(|&g| (k, g)))
+                .collect();
             if rows.is_empty() {
                 self.error(
                     base.clone(),
@@ -1914,18 +1946,14 @@ impl Validator {
     }
 
     fn reconstruction(&mut self, r: &desc::Reconstruction) -> Option<Reconstruction> {
-        let samples = if r.samples >= 2 {
-            Some(r.samples as usize)
-        } else {
-            self.error(
-                "reconstruction.samples",
-                format!(
-                    "at least 2 samples are needed (both ends), got {}",
-                    r.samples
-                ),
-                "the reference uses 351: every 0.1 mm over 35 mm",
-            );
-            None
+        // The description's u32 always fits a usize on the targets Bragg builds for; a
+        // count beyond usize saturates and is rejected as too many.
+        let samples = match Samples::new(usize::try_from(r.samples).unwrap_or(usize::MAX)) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                self.error("reconstruction.samples", e.to_string(), e.hint());
+                None
+            }
         };
         Some(Reconstruction {
             interpolation: match r.interpolation {

@@ -665,7 +665,7 @@ pub fn simulate(
     reference_wavelengths(sensor, &options.temperature, &mut wavelengths);
     let curve = profile.centerline(
         sensor.manipulator.flexible_length_mm,
-        sensor.reconstruction.samples,
+        sensor.reconstruction.samples.get(),
     );
     Ok(Simulated {
         wavelengths_nm: wavelengths,
@@ -763,7 +763,7 @@ pub fn simulate_spatial(
     reference_wavelengths(sensor, &options.temperature, &mut wavelengths);
     let curve = profile.centerline(
         sensor.manipulator.flexible_length_mm,
-        sensor.reconstruction.samples,
+        sensor.reconstruction.samples.get(),
     );
     let tip_angle_rad = curve.tip_angle();
     let tip = curve.tip();

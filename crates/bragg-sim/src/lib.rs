@@ -55,7 +55,7 @@ pub use noise::{BadSigma, FRAME_STREAM, Noise, REFERENCE_STREAM};
 pub use profile::{PlanarCurve, Profile};
 pub use rod::{ContactRod, RodError};
 pub use shapes::{
-    ALL_SHAPES, SHAPES, SPATIAL_SHAPES, ShapeError, SpatialFrame, UnknownShape, family,
+    ALL_SHAPES, MAX_STEPS, SHAPES, SPATIAL_SHAPES, ShapeError, SpatialFrame, UnknownShape, family,
     family_with, is_spatial_shape, spatial_family, spatial_family_with,
 };
 pub use spatial::{SpatialCurve, SpatialProfile};

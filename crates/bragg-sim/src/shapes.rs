@@ -102,6 +102,11 @@ pub const SHAPES: [&str; 11] = [
     "random-smooth",
 ];
 
+/// The most frames (steps) of one family: 10 000. A family is held in memory whole, and
+/// `bragg simulate` keeps each frame's truth centreline (24 B per output sample) until
+/// it writes the truth file.
+pub const MAX_STEPS: usize = 10_000;
+
 /// Why a family could not be made.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -113,6 +118,8 @@ pub enum ShapeError {
     BadLength,
     /// A contact rod could not be solved.
     Rod(RodError),
+    /// More frames than [`MAX_STEPS`] (or none).
+    Steps(usize),
 }
 
 /// A shape name that is not one of [`SHAPES`].
@@ -145,6 +152,10 @@ impl fmt::Display for ShapeError {
                 "the flexible length must be a finite positive number and the curvature bound finite and non-negative"
             ),
             ShapeError::Rod(e) => e.fmt(f),
+            ShapeError::Steps(n) => write!(
+                f,
+                "{n} frames: a family has 1 to {MAX_STEPS} frames (steps)"
+            ),
         }
     }
 }
@@ -195,6 +206,9 @@ pub fn family_with(
     };
     if !SHAPES.contains(&name) {
         return Err(unknown());
+    }
+    if !(1..=MAX_STEPS).contains(&steps) {
+        return Err(ShapeError::Steps(steps));
     }
     let length = length_mm;
     let finite_length = length > 0.0 && length.is_finite();
@@ -298,6 +312,9 @@ pub fn spatial_family_with(
         return Err(ShapeError::Unknown(UnknownShape {
             name: name.to_owned(),
         }));
+    }
+    if !(1..=MAX_STEPS).contains(&steps) {
+        return Err(ShapeError::Steps(steps));
     }
     let length = length_mm;
     let finite_length = length > 0.0 && length.is_finite();

@@ -374,7 +374,7 @@ fn metrics_of_a_reconstruction_with_a_coarser_grid() {
     // Reconstruct a straight sensor on 11 samples; the truth on 351 lies on its segments.
     let mut sensor = load(&design_2x2());
     let sim = simulate(&sensor, &Profile::Constant(0.0), &ForwardOptions::default()).expect("sim");
-    sensor.reconstruction.samples = 11;
+    sensor = sensor.with_samples(bragg_model::Samples::new(11).expect("a valid sample count"));
     let mut engine = engine(&sensor);
     let frame = engine
         .reconstruct(&sim.wavelengths_nm)

@@ -152,7 +152,7 @@ struct Figures {
 fn round_trip(sensor: &Sensor, name: &'static str, frames: &[SpatialFrame]) -> Figures {
     let mut engine = Engine::new(bragg_compile::compile(sensor));
     let length = sensor.manipulator.flexible_length_mm;
-    let samples = sensor.reconstruction.samples;
+    let samples = sensor.reconstruction.samples.get();
     let bonded = sensor.manipulator.mount == bragg_model::Mount::Bonded;
     let mut figures = Figures {
         name,
@@ -243,7 +243,8 @@ fn engine_quadrature_error_on_a_turning_bend_shrinks_with_the_grid() {
     let mut errors = Vec::new();
     for samples in [351, 701] {
         let mut sensor = load_spatial(30.0, true);
-        sensor.reconstruction.samples = samples;
+        sensor =
+            sensor.with_samples(bragg_model::Samples::new(samples).expect("a valid sample count"));
         let profile = SpatialProfile::custom(
             |s| {
                 [
