@@ -387,7 +387,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             grating_average: request.grating_average,
             twist_rate_rad_per_mm: request.twist_rate_rad_per_mm,
             length_mm: length,
-            samples: truth_sensor.reconstruction.samples,
+            samples: truth_sensor.reconstruction.samples.get(),
             frames: truth_frames,
         };
         serde_json::to_writer(&mut *out, &file)
