@@ -73,6 +73,9 @@ pub enum Command {
         /// Interrogator noise σ per wavelength for `--uncertainty`, pm [default: 1].
         #[arg(long, value_parser = parse_noise, requires = "uncertainty")]
         noise_pm: Option<f64>,
+        /// Live OpenIGTLink output.
+        #[command(flatten)]
+        igtl: crate::live::IgtlArgs,
     },
     /// Simulate frames of wavelengths for a named family of manipulator shapes (the
     /// forward model), in the input format of `bragg reconstruct`.

@@ -13,6 +13,7 @@ pub mod demo;
 mod demo_calibration;
 pub mod evaluate;
 mod input;
+pub mod live;
 pub mod reconstruct;
 mod render;
 pub mod simulate;
@@ -216,6 +217,7 @@ pub fn run(cli: Cli) -> u8 {
             output,
             uncertainty,
             noise_pm,
+            igtl,
         } => {
             let request = reconstruct::Request {
                 sensor,
@@ -228,6 +230,7 @@ pub fn run(cli: Cli) -> u8 {
                 samples,
                 output,
                 uncertainty_pm: uncertainty.then(|| noise_pm.unwrap_or(1.0)),
+                igtl: igtl.config(),
             };
             report(reconstruct::run(&request))
         }

@@ -54,6 +54,8 @@ pub struct Request {
     pub output: Option<PathBuf>,
     /// Add the linearised spread for this wavelength noise σ, pm.
     pub uncertainty_pm: Option<f64>,
+    /// Live OpenIGTLink output (`--igtl`, `--igtl-listen`).
+    pub igtl: Option<bragg_igtl::Config>,
 }
 
 /// A failure that stops the command before or outside frame processing.
@@ -113,12 +115,18 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         frames_path.display().to_string()
     };
     let reader = BufReader::new(reader);
+    // Started once the inputs are known to be usable, so a listener is never opened for
+    // a run that cannot happen.
+    let mut live = match &request.igtl {
+        Some(config) => Some(crate::live::start(config.clone()).map_err(Fatal)?),
+        None => None,
+    };
     let output = Output {
         format: request.format,
         flush_each: from_stdin,
         uncertainty_pm: request.uncertainty_pm,
     };
-    match &request.output {
+    let status = match &request.output {
         None => stream(
             &mut engine,
             reader,
@@ -126,6 +134,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             &output,
             &source,
             "standard output",
+            live.as_mut(),
         ),
         Some(path) => {
             // Written under a temporary name, renamed into place when complete: an
@@ -133,11 +142,23 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             let mut file = AtomicFile::create(path)
                 .map_err(|e| Fatal(format!("cannot write {}: {e}", path.display())))?;
             let what = path.display().to_string();
-            let status = stream(&mut engine, reader, &mut file, &output, &source, &what)?;
+            let status = stream(
+                &mut engine,
+                reader,
+                &mut file,
+                &output,
+                &source,
+                &what,
+                live.as_mut(),
+            )?;
             file.commit().map_err(Failure::write(&what))?;
             Ok(status)
         }
+    };
+    if let (Some(live), Some(config)) = (live, &request.igtl) {
+        crate::live::summary(&live.finish(), config.rate.hz());
     }
+    status
 }
 
 /// How frames are written.
@@ -151,7 +172,8 @@ pub struct Output {
     pub uncertainty_pm: Option<f64>,
 }
 
-/// Stream frames from `reader` (named `source` in messages) to `writer` (named `what`).
+/// Stream frames from `reader` (named `source` in messages) to `writer` (named `what`),
+/// offering each good frame's shape to `live` (which never waits on the network).
 /// Returns the exit status.
 ///
 /// # Errors
@@ -163,6 +185,7 @@ pub fn stream(
     output: &Output,
     source: &str,
     what: &str,
+    mut live: Option<&mut bragg_igtl::Publisher>,
 ) -> Result<u8, Failure> {
     let Output {
         format,
@@ -206,6 +229,9 @@ pub fn stream(
         match outcome {
             Ok(spread) => {
                 let frame = engine.frame();
+                if let Some(live) = live.as_deref_mut() {
+                    live.publish(&frame.centerline, frame.tip, frame.tip_tangent);
+                }
                 let spread = spread.as_ref();
                 match format {
                     OutputFormat::Jsonl => {

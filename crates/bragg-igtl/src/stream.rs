@@ -438,8 +438,7 @@ fn serve(shared: &Arc<Shared>, stream: TcpStream) {
     };
     shared.clients.fetch_add(1, Ordering::AcqRel);
     shared.connections.fetch_add(1, Ordering::Relaxed);
-    (shared.events)(&Event::Connected(peer));
-    let outcome = send_loop(shared, &stream);
+    let outcome = send_loop(shared, &stream, peer);
     let _ = stream.shutdown(Shutdown::Both);
     shared.clients.fetch_sub(1, Ordering::AcqRel);
     if let Err(e) = outcome {
@@ -447,7 +446,7 @@ fn serve(shared: &Arc<Shared>, stream: TcpStream) {
     }
 }
 
-fn send_loop(shared: &Arc<Shared>, stream: &TcpStream) -> io::Result<()> {
+fn send_loop(shared: &Arc<Shared>, stream: &TcpStream, peer: SocketAddr) -> io::Result<()> {
     // The listener's socket is non-blocking; a served one blocks, with a bound.
     stream.set_nonblocking(false)?;
     stream.set_write_timeout(Some(WRITE_TIMEOUT))?;
@@ -467,6 +466,9 @@ fn send_loop(shared: &Arc<Shared>, stream: &TcpStream) -> io::Result<()> {
     let mut buffer = Vec::with_capacity(4096);
     // What was in the slot when this peer connected counts as unseen, not skipped.
     let mut last = shared.lock().generation.saturating_sub(1);
+    // Said once this peer is served: every shape published from now on reaches it or is
+    // counted as skipped.
+    (shared.events)(&Event::Connected(peer));
     let mut next_send = Instant::now();
     loop {
         let (generation, published_at, timestamp) = {
