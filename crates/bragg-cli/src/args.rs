@@ -207,6 +207,20 @@ pub enum Command {
         #[arg(long)]
         no_svg: bool,
     },
+    /// Show the shape live in a browser: serve a page on 127.0.0.1 that draws the
+    /// centreline, the tip trace, node curvatures against the strain limit, rejected
+    /// frames and the frame rate. The first stdout line is `listening on
+    /// http://HOST:PORT/`. Runs until interrupted.
+    View {
+        /// Sensor description (YAML).
+        sensor: PathBuf,
+        /// Frames CSV, replayed at its recorded rate (`time_s`; 100 frames/s without
+        /// it), or `-` for stdin as it comes.
+        source: PathBuf,
+        /// Port on 127.0.0.1 (0 picks a free one).
+        #[arg(long, default_value_t = 0)]
+        port: u16,
+    },
     /// Time the compiled pipeline in memory on synthetic frames (no file I/O).
     Bench {
         /// Sensor description (YAML).

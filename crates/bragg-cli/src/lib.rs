@@ -17,6 +17,7 @@ pub mod live;
 pub mod reconstruct;
 mod render;
 pub mod simulate;
+pub mod view;
 
 use std::io::{self, IsTerminal, Write};
 use std::process::ExitCode;
@@ -352,6 +353,15 @@ pub fn run(cli: Cli) -> u8 {
                 Ok(EXIT_OK)
             }))
         }
+        Command::View {
+            sensor,
+            source,
+            port,
+        } => report(view::run(&view::Request {
+            sensor,
+            source,
+            port,
+        })),
         Command::Bench {
             sensor,
             frames,
