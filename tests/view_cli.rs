@@ -174,10 +174,12 @@ fn the_page_draws_the_live_tip_of_the_json_output() {
     let drawn = &dom[dom.find("id=\"drawn\"").expect("the drawn element")..];
     // The shape updated as frames arrived: several distinct frames drawn, in order, the
     // last one last.
-    let seen: Vec<i64> = attribute(drawn, "data-seen")
+    let mut seen: Vec<i64> = attribute(drawn, "data-seen")
         .split(',')
         .map(|f| f.parse().expect("a frame id"))
         .collect();
+    // The source's end is one more update of the last frame.
+    seen.dedup();
     assert!(seen.len() >= 3, "frames drawn: {seen:?}");
     assert!(seen.windows(2).all(|w| w[0] < w[1]), "{seen:?}");
     assert_eq!(
@@ -211,4 +213,59 @@ fn the_page_draws_the_live_tip_of_the_json_output() {
         (px[1] - (CANVAS_PX * 0.92 - scale * tip[1])).abs() < 0.01,
         "{px:?}"
     );
+}
+
+/// `bragg report` on a simulated recording with its truth: one page, three plots, the
+/// error table; an output that is the input is refused.
+#[test]
+fn report_writes_one_self_contained_page() {
+    let sensor = repo("sensors/reference-cdm.yaml");
+    let frames = scratch("report-frames.csv");
+    let truth = scratch("report-truth.json");
+    let recording = scratch("report.jsonl");
+    let out = Command::new(BIN)
+        .args(["simulate", "--shape", "linear", "--steps", "5", "-o"])
+        .arg(&frames)
+        .arg("--truth")
+        .arg(&truth)
+        .arg(&sensor)
+        .output()
+        .expect("simulate");
+    assert!(out.status.success());
+    let out = Command::new(BIN)
+        .arg("reconstruct")
+        .arg(&sensor)
+        .arg(&frames)
+        .arg("-o")
+        .arg(&recording)
+        .output()
+        .expect("reconstruct");
+    assert!(out.status.success());
+    let html = scratch("report.html");
+    let out = Command::new(BIN)
+        .arg("report")
+        .arg(&recording)
+        .arg("--truth")
+        .arg(&truth)
+        .arg("-o")
+        .arg(&html)
+        .output()
+        .expect("report");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let page = std::fs::read_to_string(&html).expect("the page");
+    assert_eq!(page.matches("<svg").count(), 3);
+    assert!(page.contains("<td>5</td>"), "five frames matched");
+    assert!(!page.contains("http") && !page.contains("<script"));
+    let out = Command::new(BIN)
+        .arg("report")
+        .arg(&recording)
+        .arg("-o")
+        .arg(&recording)
+        .output()
+        .expect("report");
+    assert_eq!(out.status.code(), Some(1));
 }

@@ -221,6 +221,18 @@ pub enum Command {
         #[arg(long, default_value_t = 0)]
         port: u16,
     },
+    /// Write one self-contained HTML page of a recording: shape snapshots, the tip
+    /// trajectory, curvature per node over time, and error statistics against a truth.
+    Report {
+        /// JSON Lines from `bragg reconstruct`.
+        recording: PathBuf,
+        /// Truth JSON from `bragg simulate --truth`.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// The HTML file to write.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Time the compiled pipeline in memory on synthetic frames (no file I/O).
     Bench {
         /// Sensor description (YAML).

@@ -16,6 +16,7 @@ mod input;
 pub mod live;
 pub mod reconstruct;
 mod render;
+pub mod report_html;
 pub mod simulate;
 pub mod view;
 
@@ -353,6 +354,15 @@ pub fn run(cli: Cli) -> u8 {
                 Ok(EXIT_OK)
             }))
         }
+        Command::Report {
+            recording,
+            truth,
+            output,
+        } => report(report_html::run(&report_html::Request {
+            recording,
+            truth,
+            output,
+        })),
         Command::View {
             sensor,
             source,

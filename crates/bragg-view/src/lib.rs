@@ -19,8 +19,12 @@
 //! `Connection: close`, request heads bounded to [`MAX_REQUEST_BYTES`] and read with a
 //! timeout, at most [`MAX_CLIENTS`] connections at once.
 //!
+//! [`report`] renders a recording as one self-contained HTML page (`bragg report`).
+//!
 //! Not for: reconstruction (the engine's), reading frames or pacing a replay (the
 //! CLI's), or serving anything beyond loopback by default.
+
+pub mod report;
 
 use std::io::{self, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
