@@ -76,6 +76,9 @@ pub enum Command {
         /// Interrogator noise σ per wavelength for `--uncertainty`, pm [default: 1].
         #[arg(long, value_parser = parse_noise, requires = "uncertainty")]
         noise_pm: Option<f64>,
+        /// Live OpenIGTLink output.
+        #[command(flatten)]
+        igtl: crate::live::IgtlArgs,
     },
     /// Simulate frames of wavelengths for a named family of manipulator shapes (the
     /// forward model), in the input format of `bragg reconstruct` — or, with `--jig`, a
@@ -236,6 +239,32 @@ pub enum Command {
         /// Do not write the SVG.
         #[arg(long)]
         no_svg: bool,
+    },
+    /// Show the shape live in a browser: serve a page on 127.0.0.1 that draws the
+    /// centreline, the tip trace, node curvatures against the strain limit, rejected
+    /// frames and the frame rate. The first stdout line is `listening on
+    /// http://HOST:PORT/`. Runs until interrupted.
+    View {
+        /// Sensor description (YAML).
+        sensor: PathBuf,
+        /// Frames CSV, replayed at its recorded rate (`time_s`; 100 frames/s without
+        /// it), or `-` for stdin as it comes.
+        source: PathBuf,
+        /// Port on 127.0.0.1 (0 picks a free one).
+        #[arg(long, default_value_t = 0)]
+        port: u16,
+    },
+    /// Write one self-contained HTML page of a recording: shape snapshots, the tip
+    /// trajectory, curvature per node over time, and error statistics against a truth.
+    Report {
+        /// JSON Lines from `bragg reconstruct`.
+        recording: PathBuf,
+        /// Truth JSON from `bragg simulate --truth`.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// The HTML file to write.
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// Time the compiled pipeline in memory on synthetic frames (no file I/O).
     ///

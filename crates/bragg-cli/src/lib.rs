@@ -13,9 +13,12 @@ pub mod demo;
 mod demo_calibration;
 pub mod evaluate;
 mod input;
+pub mod live;
 pub mod reconstruct;
 mod render;
+pub mod report_html;
 pub mod simulate;
+pub mod view;
 
 use std::io::{self, IsTerminal, Write};
 use std::process::ExitCode;
@@ -213,6 +216,7 @@ pub fn run(cli: Cli) -> u8 {
             output,
             uncertainty,
             noise_pm,
+            igtl,
         } => {
             let request = reconstruct::Request {
                 sensor,
@@ -225,6 +229,7 @@ pub fn run(cli: Cli) -> u8 {
                 samples,
                 output,
                 uncertainty_pm: uncertainty.then(|| noise_pm.unwrap_or(1.0)),
+                igtl: igtl.config(),
             };
             report(reconstruct::run(&request))
         }
@@ -371,6 +376,24 @@ pub fn run(cli: Cli) -> u8 {
                 Ok(EXIT_OK)
             }))
         }
+        Command::Report {
+            recording,
+            truth,
+            output,
+        } => report(report_html::run(&report_html::Request {
+            recording,
+            truth,
+            output,
+        })),
+        Command::View {
+            sensor,
+            source,
+            port,
+        } => report(view::run(&view::Request {
+            sensor,
+            source,
+            port,
+        })),
         Command::Bench {
             sensor,
             frames,
