@@ -131,3 +131,11 @@ reconstruction:
   interpolation: not_a_knot      # MATLAB `spline` (RM step 8)
   extrapolation: extend          # end polynomial extended (RM step 8)
   samples: 351                   # every 0.1 mm over 35 mm (RM step 12)
+
+# Interrogator channels (a four-channel sm130 or a Hyperion): fiber 1 on channel 1, fiber
+# 2 on channel 2. Peak windows are the defaults: midpoints between a fiber's reference
+# wavelengths, so f1's gratings look in [1530, 1540), [1540, 1550), [1550, 1560) nm.
+acquisition:
+  channels:
+    - { fiber: f1, channel: 1 }
+    - { fiber: f2, channel: 2 }

@@ -10,10 +10,12 @@
 //! parses may still reference an undefined fiber or carry a negative diameter. Those are
 //! the model's job, and it reports them with the same [`Diagnostic`] type.
 
+mod acquisition;
 mod diagnostic;
 mod located;
 mod types;
 
+pub use acquisition::{Acquisition, ChannelAssignment, PeakWindow};
 pub use diagnostic::{Diagnostic, Location, Severity};
 pub use types::*;
 

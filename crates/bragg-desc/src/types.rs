@@ -49,6 +49,10 @@ pub struct SensorDescription {
     /// Reconstruction choices; each has a standard default.
     #[serde(default)]
     pub reconstruction: Reconstruction,
+    /// How the gratings reach an interrogator (channels and peak windows); needed to
+    /// read a live interrogator, optional otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acquisition: Option<crate::Acquisition>,
 }
 
 /// Optical response of the gratings (eq. 3: Δλ/λ₀ = K_ε·ε + K_T·ΔT).

@@ -11,6 +11,7 @@
 //! formatting (the CLI's). The YAML types stay in `bragg-desc`; nothing of serde leaks out
 //! of this crate's API except through [`validate`]'s input.
 
+pub mod acquisition;
 pub mod math;
 pub mod node_matrix;
 pub mod section;

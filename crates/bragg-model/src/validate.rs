@@ -32,6 +32,10 @@ pub struct Validated {
 pub fn validate(d: &desc::SensorDescription) -> Result<Validated, Vec<Diagnostic>> {
     let mut v = Validator::default();
     let sensor = v.run(d);
+    // The `acquisition` section (channels and peak windows), checked on its own.
+    if let Err(problems) = crate::acquisition::peak_map(d) {
+        v.diagnostics.extend(problems);
+    }
     match sensor {
         Some(sensor) if !v.has_errors() => Ok(Validated {
             sensor,
