@@ -80,6 +80,18 @@ impl TimeS {
         self.as_str().parse().unwrap_or(f64::NAN)
     }
 
+    /// A time from its value (written in the shortest text that reads back exactly);
+    /// `None` when not finite.
+    pub fn from_seconds(value: f64) -> Option<TimeS> {
+        if !value.is_finite() {
+            return None;
+        }
+        serde_json::to_string(&value)
+            .ok()
+            .and_then(|json| RawValue::from_string(json).ok())
+            .map(TimeS)
+    }
+
     fn parse(text: &str) -> Option<TimeS> {
         let value: f64 = text.parse().ok().filter(|v: &f64| v.is_finite())?;
         let json = if is_json_number(text) {
@@ -95,6 +107,26 @@ impl Serialize for TimeS {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         self.0.serialize(s)
     }
+}
+
+/// The columns of an interrogator's own fields, written by `bragg reconstruct --record`
+/// and passed through on replay: its timestamp (s), its serial number (text) and its
+/// acquisition counter (a non-negative integer). They come all three together.
+pub const STAMP_COLUMNS: [&str; 3] = [
+    "interrogator_timestamp_s",
+    "interrogator_serial",
+    "interrogator_counter",
+];
+
+/// An interrogator's own fields of one frame.
+#[derive(Debug, Clone)]
+pub struct Stamp {
+    /// The interrogator's timestamp, s.
+    pub timestamp_s: TimeS,
+    /// Its serial number, as it reports it.
+    pub serial: String,
+    /// Its acquisition counter (unwrapped: it never goes back).
+    pub counter: u64,
 }
 
 /// Why a row was rejected (its error record's message; input is quoted in bounded
@@ -127,11 +159,12 @@ pub struct Columns {
     names: Vec<String>,
     frame: Option<usize>,
     time: Option<usize>,
+    stamp: Option<[usize; 3]>,
 }
 
 impl Columns {
-    /// Check a header: every wanted column present once, only `frame` and `time_s`
-    /// besides.
+    /// Check a header: every wanted column present once, only `frame`, `time_s` and the
+    /// [`STAMP_COLUMNS`] besides.
     ///
     /// # Errors
     /// A duplicate, unknown or missing column, or a name that is not UTF-8.
@@ -144,6 +177,7 @@ impl Columns {
             .collect();
         let mut field_of_column = vec![usize::MAX; wanted.len()];
         let (mut frame, mut time) = (None, None);
+        let mut stamp = [None; 3];
         let mut names = Vec::with_capacity(fields.len());
         let mut seen: HashMap<String, usize> = HashMap::new();
         for (f, bytes) in fields.iter().enumerate() {
@@ -166,6 +200,10 @@ impl Columns {
             match name {
                 "frame" => frame = Some(f),
                 "time_s" => time = Some(f),
+                _ if STAMP_COLUMNS.contains(&name) => {
+                    let k = STAMP_COLUMNS.iter().position(|&c| c == name).unwrap_or(0);
+                    stamp[k] = Some(f);
+                }
                 _ => match index.get(name) {
                     Some(&c) => field_of_column[c] = f,
                     None => {
@@ -193,11 +231,22 @@ impl Columns {
                 missing.join(", ")
             ));
         }
+        let stamp = match stamp {
+            [Some(a), Some(b), Some(c)] => Some([a, b, c]),
+            [None, None, None] => None,
+            _ => {
+                return err(format!(
+                    "the interrogator columns {} come all three together or not at all",
+                    STAMP_COLUMNS.join(", ")
+                ));
+            }
+        };
         Ok(Columns {
             field_of_column,
             names,
             frame,
             time,
+            stamp,
         })
     }
 
@@ -228,6 +277,9 @@ pub struct Row {
     pub id: FrameId,
     /// `time_s`, when the file has one and the field is not empty.
     pub time: Option<TimeS>,
+    /// The interrogator's fields ([`STAMP_COLUMNS`]), when the file has them and they
+    /// are not empty.
+    pub stamp: Option<Stamp>,
     /// `Ok` when the wavelengths were written to the caller's slice.
     pub outcome: Result<(), RowError>,
 }
@@ -365,6 +417,7 @@ impl<R: BufRead> FrameReader<R> {
             index,
             id: self.no_id(index),
             time: None,
+            stamp: None,
             outcome: Err(message),
         }
     }
@@ -377,6 +430,7 @@ impl<R: BufRead> FrameReader<R> {
             index,
             id: self.no_id(index),
             time: None,
+            stamp: None,
             outcome: Ok(()),
         };
         let fail = |mut row: Row, message: String| {
@@ -450,6 +504,35 @@ impl<R: BufRead> FrameReader<R> {
                         return fail(row, message);
                     }
                 },
+            }
+        }
+        if let Some([t, s, c]) = self.columns.stamp {
+            let texts = (text_of(t), text_of(s), text_of(c));
+            match texts {
+                (Err(m), _, _) | (_, Err(m), _) | (_, _, Err(m)) => return fail(row, m),
+                (Ok(""), Ok(""), Ok("")) => {}
+                (Ok(t), Ok(s), Ok(c)) => {
+                    let timestamp = TimeS::parse(t);
+                    let counter = canonical_integer(c).and_then(|n| u64::try_from(n).ok());
+                    match (timestamp, counter) {
+                        (Some(timestamp_s), Some(counter)) => {
+                            row.stamp = Some(Stamp {
+                                timestamp_s,
+                                serial: s.to_owned(),
+                                counter,
+                            });
+                        }
+                        _ => {
+                            let message = format!(
+                                "columns {}: `{}`, `{}` are not a finite time and a non-negative integer",
+                                STAMP_COLUMNS.join(", "),
+                                excerpt(t.as_bytes()),
+                                excerpt(c.as_bytes())
+                            );
+                            return fail(row, message);
+                        }
+                    }
+                }
             }
         }
         for (c, &f) in self.columns.field_of_column.iter().enumerate() {

@@ -21,7 +21,10 @@ mod output;
 mod split;
 mod text;
 
-pub use frames::{Columns, FrameId, FrameReader, HeaderError, Row, RowError, TimeS, mean_rows};
+pub use frames::{
+    Columns, FrameId, FrameReader, HeaderError, Row, RowError, STAMP_COLUMNS, Stamp, TimeS,
+    mean_rows,
+};
 pub use grid::{COARSE_TURN_RAD, CoarseGrid, coarse_grid};
 pub use lines::{Line, LineReader, MAX_LINE_BYTES};
 pub use output::{AtomicFile, Clash, Inputs, distinct_outputs};
