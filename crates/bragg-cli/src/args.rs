@@ -50,12 +50,29 @@ pub enum Command {
     Reconstruct {
         /// Sensor description (YAML).
         sensor: PathBuf,
-        /// Frames CSV; `-` or absent reads stdin.
+        /// Frames CSV; `-` or absent reads stdin; or an interrogator:
+        /// `sm130://HOST[:PORT][?streaming=1]` (port 1852), `hyperion://HOST[:PORT]
+        /// [?stream_port=N]` (port 51971, the peak stream on the next port). An
+        /// interrogator needs the sensor's `acquisition` section.
         frames: Option<PathBuf>,
         /// Reference wavelengths CSV (same columns): the mean of its rows replaces the
         /// description's reference wavelengths.
         #[arg(long)]
         reference: Option<PathBuf>,
+        /// Interrogator: stop after N frames (good or rejected).
+        #[arg(long = "frames", id = "frame_count", value_name = "N")]
+        frame_count: Option<u64>,
+        /// Interrogator: stop after T seconds.
+        #[arg(long, value_name = "T")]
+        duration_s: Option<f64>,
+        /// Interrogator: no frame for T seconds is reported and the connection reopened
+        /// [default: 2].
+        #[arg(long, value_name = "T")]
+        timeout_s: Option<f64>,
+        /// Interrogator: write every raw frame, assigned to its columns, with the
+        /// interrogator's fields, as a frames CSV (replaying it reproduces the output).
+        #[arg(long, value_name = "RAW.csv")]
+        record: Option<PathBuf>,
         /// Output format.
         #[arg(long, value_enum, default_value_t = OutputFormat::Jsonl)]
         format: OutputFormat,
@@ -221,6 +238,45 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+    /// Serve the wavelengths of a frames file as an interrogator does, on loopback by
+    /// default (for tests, demos and benches). The first line on stdout is `listening on
+    /// HOST:PORT` (Hyperion: `listening on HOST:PORT (commands), HOST:PORT (peaks)`).
+    ///
+    /// Exit status: 1 unusable input or address; 2 usage. It serves until killed.
+    Serve {
+        /// The instrument to act as.
+        #[arg(value_enum)]
+        protocol: ServeProtocol,
+        /// Sensor description (YAML) with an `acquisition` section.
+        sensor: PathBuf,
+        /// Frames CSV (for example from `bragg simulate`).
+        frames: PathBuf,
+        /// Address to listen on (port 0: a free port).
+        #[arg(long, default_value = "127.0.0.1:0")]
+        bind: std::net::SocketAddr,
+        /// Release rows at R Hz (a poll gets the latest); without it each poll or
+        /// streamed frame is the next row.
+        #[arg(long, value_name = "R")]
+        rate_hz: Option<f64>,
+        /// Start again at the first row after the last.
+        #[arg(long = "loop")]
+        looping: bool,
+        /// Fault injection: drop a peak in every K-th frame.
+        #[arg(long, value_name = "K")]
+        drop_every: Option<u64>,
+        /// Fault injection: add a ghost peak outside every window in every K-th frame.
+        #[arg(long, value_name = "K")]
+        ghost_every: Option<u64>,
+        /// Fault injection: close each connection after N frames.
+        #[arg(long, value_name = "N")]
+        disconnect_after: Option<u64>,
+        /// Fault injection: stop answering after N frames.
+        #[arg(long, value_name = "N")]
+        stall_after: Option<u64>,
+        /// sm130 counts per nm [default: 1000000].
+        #[arg(long)]
+        granularity: Option<u32>,
+    },
     /// Write the JSON schema of the description language.
     Schema {
         /// Directory to write `sensor.schema.json` into; stdout if absent.
@@ -353,4 +409,13 @@ fn parse_temperature_change(text: &str) -> Result<f64, String> {
         )),
         Err(e) => Err(format!("not a number: {e}")),
     }
+}
+
+/// The instruments `bragg serve` acts as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ServeProtocol {
+    /// Micron Optics / Luna x30 core (sm130), polled or streaming.
+    Sm130,
+    /// Luna Hyperion x55: commands and a peak stream.
+    Hyperion,
 }

@@ -13,6 +13,7 @@ pub mod demo;
 mod demo_calibration;
 pub mod evaluate;
 mod input;
+pub mod live;
 pub mod reconstruct;
 mod render;
 pub mod simulate;
@@ -216,8 +217,18 @@ pub fn run(cli: Cli) -> u8 {
             output,
             uncertainty,
             noise_pm,
+            frame_count,
+            duration_s,
+            timeout_s,
+            record,
         } => {
             let request = reconstruct::Request {
+                live: live::LiveOptions {
+                    frames: frame_count,
+                    duration_s,
+                    timeout_s,
+                    record,
+                },
                 sensor,
                 frames,
                 reference,
@@ -377,6 +388,35 @@ pub fn run(cli: Cli) -> u8 {
                     Ok(EXIT_OK)
             }))
         }
+        Command::Serve {
+            protocol,
+            sensor,
+            frames,
+            bind,
+            rate_hz,
+            looping,
+            drop_every,
+            ghost_every,
+            disconnect_after,
+            stall_after,
+            granularity,
+        } => report(live::serve(&live::ServeRequest {
+            hyperion: protocol == args::ServeProtocol::Hyperion,
+            sensor,
+            frames,
+            options: bragg_acq::server::ServeOptions {
+                bind,
+                rate_hz,
+                looping,
+                faults: bragg_acq::server::Faults {
+                    drop_every,
+                    ghost_every,
+                    disconnect_after,
+                    stall_after,
+                    granularity: granularity.unwrap_or(bragg_wire::sm130::DEFAULT_GRANULARITY),
+                },
+            },
+        })),
         Command::Schema { output } => {
             let schema = bragg_desc::schema_json();
             report((|| -> Result<u8, Failure> {

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use bragg_compile::{Geometry, Plan};
 use bragg_engine::{Engine, Frame, FrameError, Spread};
-use bragg_io::{AtomicFile, FrameReader, RowError, TimeS, excerpt, number};
+use bragg_io::{AtomicFile, FrameReader, RowError, Stamp, TimeS, excerpt, number};
 use serde::Serialize;
 
 use crate::{Failure, diag};
@@ -54,6 +54,8 @@ pub struct Request {
     pub output: Option<PathBuf>,
     /// Add the linearised spread for this wavelength noise σ, pm.
     pub uncertainty_pm: Option<f64>,
+    /// Interrogator sources: limits and the raw record.
+    pub live: crate::live::LiveOptions,
 }
 
 /// A failure that stops the command before or outside frame processing.
@@ -62,6 +64,15 @@ pub struct Fatal(pub String);
 
 /// Run the command; returns the exit status.
 pub fn run(request: &Request) -> Result<u8, Failure> {
+    if let Some(spec) = crate::live::live_spec(request.frames.as_deref())? {
+        return crate::live::reconstruct(request, &spec);
+    }
+    if request.live.record.is_some() {
+        return Err(Fatal(
+            "--record needs an interrogator source (sm130:// or hyperion://)".to_owned(),
+        )
+        .into());
+    }
     let from_stdin = request.frames.as_ref().is_none_or(|p| p.as_os_str() == "-");
     let frames_path = request
         .frames
@@ -209,7 +220,15 @@ pub fn stream(
                 let spread = spread.as_ref();
                 match format {
                     OutputFormat::Jsonl => {
-                        write_json(&mut buffer, plan, frame, &row.id, row.time.as_ref(), spread);
+                        write_json(
+                            &mut buffer,
+                            plan,
+                            frame,
+                            &row.id,
+                            row.time.as_ref(),
+                            row.stamp.as_ref(),
+                            spread,
+                        );
                     }
                     OutputFormat::Csv => write_csv(&mut buffer, plan, frame, &row.id, spread),
                 }
@@ -240,7 +259,7 @@ pub(crate) fn describe_frame_error(e: &FrameError, plan: &Plan) -> String {
     frame_error(e, plan).0
 }
 
-fn frame_error(e: &FrameError, plan: &Plan) -> RowError {
+pub(crate) fn frame_error(e: &FrameError, plan: &Plan) -> RowError {
     let name = |c: usize| plan.columns.get(c).map_or("?", String::as_str).to_owned();
     let node = |j: usize| plan.nodes.get(j).map_or("?", |n| n.id.as_str()).to_owned();
     let text = match *e {
@@ -285,7 +304,7 @@ struct ErrorRecord<'a> {
     error: &'a str,
 }
 
-fn report(
+pub(crate) fn report(
     writer: &mut impl Write,
     buffer: &mut Vec<u8>,
     format: OutputFormat,
@@ -367,11 +386,22 @@ struct Diagnostics<'a> {
     temperature_k: Vec<Option<f64>>,
 }
 
+/// An interrogator's own fields of a frame, in the output.
+#[derive(Serialize)]
+struct StampOut<'a> {
+    timestamp_s: &'a TimeS,
+    serial: &'a str,
+    counter: u64,
+}
+
 #[derive(Serialize)]
 struct FrameOut<'a> {
     frame: &'a FrameId,
     #[serde(skip_serializing_if = "Option::is_none")]
     time_s: Option<&'a TimeS>,
+    /// The interrogator's timestamp, serial number and acquisition counter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    interrogator: Option<StampOut<'a>>,
     nodes: Vec<NodeOut<'a>>,
     tip_mm: Point,
     tip_angle_deg: f64,
@@ -404,12 +434,13 @@ fn degrees(rad: f64) -> f64 {
     rad.to_degrees() + 0.0
 }
 
-fn write_json(
+pub(crate) fn write_json(
     buffer: &mut Vec<u8>,
     plan: &Plan,
     frame: &Frame,
     id: &FrameId,
     time: Option<&TimeS>,
+    stamp: Option<&Stamp>,
     spread: Option<&Spread>,
 ) {
     let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
@@ -437,6 +468,11 @@ fn write_json(
     let out = FrameOut {
         frame: id,
         time_s: time,
+        interrogator: stamp.map(|s| StampOut {
+            timestamp_s: &s.timestamp_s,
+            serial: &s.serial,
+            counter: s.counter,
+        }),
         nodes,
         tip_mm: Point(frame.tip, spatial),
         tip_angle_deg: frame.tip_angle_rad.to_degrees(),
@@ -472,7 +508,7 @@ fn write_json(
     buffer.push(b'\n');
 }
 
-fn write_csv(
+pub(crate) fn write_csv(
     buffer: &mut Vec<u8>,
     plan: &Plan,
     frame: &Frame,
