@@ -1,116 +1,366 @@
-//! Live outputs of `bragg reconstruct`: the OpenIGTLink flags, mapped onto
-//! [`bragg_igtl::Config`], and the end-of-stream summary.
+//! Interrogator sources for `bragg reconstruct`, the raw record, and `bragg serve`: the
+//! CLI side only (arguments, files, rendering); sources, assignment, codecs and servers
+//! are `bragg-acq` and `bragg-wire`.
 
-use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+use std::io::{self, BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 
-use bragg_igtl::shape::{DEFAULT_SHAPE_DEVICE, DEFAULT_TIP_DEVICE};
-use bragg_igtl::stream::{DEFAULT_RATE_HZ, EventSink};
-use bragg_igtl::{Config, DeviceName, Devices, Publisher, Rate, Stats, Target};
-use clap::Args;
+use bragg_acq::server::{self, Peaks, ServeOptions};
+use bragg_acq::{Item, Limits, Source, SourceSpec};
+use bragg_engine::Engine;
+use bragg_io::{AtomicFile, FrameReader, STAMP_COLUMNS};
+use bragg_model::acquisition::PeakMap;
 
-use crate::diag;
+use crate::reconstruct::{self, Fatal, OutputFormat, Request};
+use crate::{Failure, diag};
 
-/// OpenIGTLink output (to 3D Slicer's OpenIGTLinkIF, PLUS, any OpenIGTLink peer): per
-/// frame a `POLYDATA` (the centreline, one line cell, a `curvature_per_mm` point
-/// attribute) and a `TRANSFORM` (the tip pose), at most `--igtl-rate-hz` per second.
-#[derive(Debug, Clone, Args)]
-pub struct IgtlArgs {
-    /// Send the shape to an OpenIGTLink server at HOST:PORT (3D Slicer's OpenIGTLinkIF
-    /// server listens on 18944); reconnects whenever the server comes back.
-    #[arg(long, value_name = "HOST:PORT", value_parser = parse_target, conflicts_with = "igtl_listen")]
-    pub igtl: Option<String>,
-    /// Serve the shape to OpenIGTLink clients at [HOST:]PORT (host default 127.0.0.1;
-    /// 0.0.0.0 for other machines; port 0 picks a free one, printed on stderr).
-    #[arg(long, value_name = "[HOST:]PORT", value_parser = parse_listen)]
-    pub igtl_listen: Option<SocketAddr>,
-    /// Most shapes sent per second to each OpenIGTLink peer (newer shapes replace
-    /// unsent ones; none is ever queued).
-    #[arg(long, value_name = "HZ", default_value_t = DEFAULT_RATE_HZ, value_parser = parse_rate)]
-    pub igtl_rate_hz: f64,
-    /// Device name of the centreline `POLYDATA` (1–20 printable ASCII characters).
-    #[arg(long, value_name = "NAME", default_value = DEFAULT_SHAPE_DEVICE, value_parser = parse_device)]
-    pub igtl_shape_name: DeviceName,
-    /// Device name of the tip `TRANSFORM` (1–20 printable ASCII characters).
-    #[arg(long, value_name = "NAME", default_value = DEFAULT_TIP_DEVICE, value_parser = parse_device)]
-    pub igtl_tip_name: DeviceName,
-    /// Leave the `curvature_per_mm` point attribute out of the `POLYDATA`.
-    #[arg(long)]
-    pub igtl_no_curvature: bool,
+/// Options that only an interrogator source takes.
+#[derive(Debug, Clone, Default)]
+pub struct LiveOptions {
+    /// Stop after this many frames.
+    pub frames: Option<u64>,
+    /// Stop after this long, s.
+    pub duration_s: Option<f64>,
+    /// No frame for this long is a timeout, s.
+    pub timeout_s: Option<f64>,
+    /// Write the raw frames here.
+    pub record: Option<PathBuf>,
 }
 
-impl IgtlArgs {
-    /// The sender's configuration, if an OpenIGTLink output was asked for.
-    pub fn config(&self) -> Option<Config> {
-        let target = match (&self.igtl, self.igtl_listen) {
-            (Some(t), _) => Target::Connect(t.clone()),
-            (None, Some(a)) => Target::Listen(a),
-            (None, None) => return None,
-        };
-        Some(Config {
-            target,
-            devices: Devices {
-                shape: self.igtl_shape_name.clone(),
-                tip: self.igtl_tip_name.clone(),
-                curvature: !self.igtl_no_curvature,
-            },
-            // Checked by the parser.
-            rate: Rate::new(self.igtl_rate_hz).unwrap_or_default(),
-        })
+/// The interrogator a SOURCE argument names, if it names one.
+///
+/// # Errors
+/// A URL that does not parse.
+pub fn live_spec(source: Option<&Path>) -> Result<Option<SourceSpec>, Fatal> {
+    let Some(text) = source.and_then(Path::to_str) else {
+        return Ok(None);
+    };
+    if !text.contains("://") {
+        return Ok(None);
     }
+    let spec = SourceSpec::parse(text).map_err(Fatal)?;
+    Ok(spec.is_live().then_some(spec))
 }
 
-fn parse_target(text: &str) -> Result<String, String> {
-    match text.rsplit_once(':') {
-        Some((host, port)) if !host.is_empty() && port.parse::<u16>().is_ok_and(|p| p > 0) => {
-            Ok(text.to_owned())
-        }
-        _ => Err(format!(
-            "expected HOST:PORT with a port 1–65535, e.g. localhost:18944; got `{text}`"
-        )),
-    }
+fn seconds(what: &str, s: Option<f64>) -> Result<Option<Duration>, Fatal> {
+    s.map(|s| {
+        Duration::try_from_secs_f64(s)
+            .ok()
+            .filter(|d| !d.is_zero())
+            .ok_or_else(|| Fatal(format!("{what} {s}: not a positive number of seconds")))
+    })
+    .transpose()
 }
 
-fn parse_listen(text: &str) -> Result<SocketAddr, String> {
-    if let Ok(port) = text.parse::<u16>() {
-        return Ok(SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), port));
-    }
-    text.parse::<SocketAddr>().map_err(|_| {
-        format!("expected PORT or HOST:PORT with a numeric host, e.g. 18944 or 0.0.0.0:18944; got `{text}`")
+/// The sensor's `acquisition` map (the description is re-read; `load_plan` validated it).
+fn peak_map(sensor: &Path) -> Result<Option<PeakMap>, Fatal> {
+    let bytes = std::fs::read(sensor)
+        .map_err(|e| Fatal(format!("cannot read {}: {e}", sensor.display())))?;
+    let d = bragg_desc::parse(&bytes).map_err(|d| {
+        let first = d
+            .first()
+            .map_or_else(String::new, |d| d.message().to_owned());
+        Fatal(format!("{}: {first}", sensor.display()))
+    })?;
+    bragg_model::acquisition::peak_map(&d).map_err(|p| {
+        Fatal(format!(
+            "{}: {}",
+            sensor.display(),
+            p.first().map_or("", |d| d.message.as_str())
+        ))
     })
 }
 
-fn parse_rate(text: &str) -> Result<f64, String> {
-    let hz: f64 = text.parse().map_err(|e| format!("not a number: {e}"))?;
-    Rate::new(hz).map(Rate::hz).map_err(|e| e.to_string())
-}
-
-fn parse_device(text: &str) -> Result<DeviceName, String> {
-    DeviceName::new(text).map_err(|e| e.to_string())
-}
-
-/// Start the sender, printing its events on stderr.
+/// `bragg reconstruct SENSOR URL`.
 ///
 /// # Errors
-/// The listener cannot be bound (a message for the user).
-pub fn start(config: Config) -> Result<Publisher, String> {
-    let sink: EventSink = std::sync::Arc::new(|e| diag!("{e}"));
-    Publisher::start(config, sink).map_err(|e| e.to_string())
+/// An unusable sensor or source, an output that is an input, a failed write.
+pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> {
+    if request.reference.is_some() {
+        return Err(Fatal(
+            "--reference with an interrogator source is not supported yet; capture one with a file"
+                .to_owned(),
+        )
+        .into());
+    }
+    let mut inputs = bragg_io::Inputs::new();
+    inputs.add("the sensor", &request.sensor);
+    let mut outputs: Vec<(&str, &Path)> = Vec::new();
+    match &request.output {
+        Some(path) => {
+            inputs.check_output("the output", path)?;
+            outputs.push(("the output", path));
+        }
+        None => inputs.check_stdout()?,
+    }
+    if let Some(path) = &request.live.record {
+        inputs.check_output("the record", path)?;
+        outputs.push(("the record", path));
+    }
+    bragg_io::distinct_outputs(&outputs)?;
+    let plan = crate::load_plan(&request.sensor, request.samples)?;
+    let map = peak_map(&request.sensor)?;
+    let limits = Limits {
+        frames: request.live.frames,
+        duration: seconds("--duration-s", request.live.duration_s)?,
+        timeout: seconds("--timeout-s", request.live.timeout_s)?,
+    };
+    let mut source = Source::open(spec, &plan.columns, map.as_ref(), limits).map_err(Fatal)?;
+    let mut engine = Engine::new(plan);
+    let mut record = match &request.live.record {
+        Some(path) => Some((
+            AtomicFile::create(path)
+                .map_err(|e| Fatal(format!("cannot write {}: {e}", path.display())))?,
+            path.display().to_string(),
+        )),
+        None => None,
+    };
+    if let Some((file, what)) = &mut record {
+        let mut header = String::from("frame,time_s");
+        for c in STAMP_COLUMNS {
+            header.push(',');
+            header.push_str(c);
+        }
+        for c in &engine.plan().columns {
+            header.push(',');
+            header.push_str(c);
+        }
+        header.push('\n');
+        file.write_all(header.as_bytes())
+            .map_err(Failure::write(&*what))?;
+    }
+    let status = match &request.output {
+        None => run_live(
+            &mut engine,
+            &mut source,
+            &mut BufWriter::new(io::stdout().lock()),
+            "standard output",
+            request,
+            record.as_mut(),
+        )?,
+        Some(path) => {
+            let mut file = AtomicFile::create(path)
+                .map_err(|e| Fatal(format!("cannot write {}: {e}", path.display())))?;
+            let what = path.display().to_string();
+            let status = run_live(
+                &mut engine,
+                &mut source,
+                &mut file,
+                &what,
+                request,
+                record.as_mut(),
+            )?;
+            file.commit().map_err(Failure::write(&what))?;
+            status
+        }
+    };
+    if let Some((file, what)) = record {
+        file.commit().map_err(Failure::write(&what))?;
+    }
+    Ok(status)
 }
 
-/// One stderr line about what the sender did.
-pub fn summary(stats: &Stats, rate: f64) {
-    let latency = match (
-        stats.latency_quantile_us(0.5),
-        stats.latency_quantile_us(0.99),
-    ) {
-        (Some(p50), Some(p99)) => format!("; latency p50 {p50} µs, p99 {p99} µs"),
-        _ => String::new(),
+fn run_live(
+    engine: &mut Engine,
+    source: &mut Source,
+    writer: &mut impl Write,
+    what: &str,
+    request: &Request,
+    mut record: Option<&mut (AtomicFile, String)>,
+) -> Result<u8, Failure> {
+    let plan = engine.plan().clone();
+    let write_err = Failure::write(what);
+    let mut buffer = Vec::with_capacity(64 * 1024);
+    let mut line = String::with_capacity(256);
+    let (mut count, mut rejected, mut ghosts, mut ghost_frames) = (0u64, 0u64, 0u64, 0u64);
+    let name = source.name().to_owned();
+    if request.format == OutputFormat::Csv {
+        writer
+            .write_all(match plan.geometry {
+                bragg_compile::Geometry::Planar => b"frame,s_mm,x_mm,y_mm\n".as_slice(),
+                bragg_compile::Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm\n",
+            })
+            .map_err(&write_err)?;
+    }
+    while let Some(item) = source.next_item() {
+        let (id, time, stamp, values, rejection) = match item {
+            Item::Event(e) => {
+                diag!("{name}: {e}");
+                continue;
+            }
+            Item::Frame(f) => {
+                count += 1;
+                if f.ghost_peaks > 0 {
+                    ghosts += f.ghost_peaks as u64;
+                    ghost_frames += 1;
+                }
+                (f.id, f.time, f.stamp, Some(f.wavelengths_nm), None)
+            }
+            Item::Rejected(r) => {
+                count += 1;
+                (r.id, r.time, r.stamp, None, Some((r.line, r.message)))
+            }
+        };
+        if let Some((file, rwhat)) = record.as_deref_mut() {
+            line.clear();
+            use std::fmt::Write as _;
+            let _ = write!(line, "{id},{}", time.as_ref().map_or("", |t| t.as_str()));
+            match &stamp {
+                Some(s) => {
+                    let _ = write!(
+                        line,
+                        ",{},{},{}",
+                        s.timestamp_s.as_str(),
+                        csv_text(&s.serial),
+                        s.counter
+                    );
+                }
+                None => line.push_str(",,,"),
+            }
+            for c in 0..plan.columns.len() {
+                match &values {
+                    Some(v) => {
+                        let _ = write!(line, ",{}", v[c]);
+                    }
+                    None => line.push(','),
+                }
+            }
+            line.push('\n');
+            file.write_all(line.as_bytes())
+                .map_err(Failure::write(&*rwhat))?;
+        }
+        buffer.clear();
+        let outcome = match (values, rejection) {
+            (Some(v), _) => engine
+                .reconstruct(&v)
+                .map(|_| ())
+                .map_err(|e| (0, reconstruct::frame_error(&e, &plan))),
+            (None, Some((line, message))) => Err((line, bragg_io::RowError(message))),
+            (None, None) => continue,
+        };
+        match outcome {
+            Ok(()) => {
+                match request.format {
+                    OutputFormat::Jsonl => reconstruct::write_json(
+                        &mut buffer,
+                        &plan,
+                        engine.frame(),
+                        &id,
+                        time.as_ref(),
+                        stamp.as_ref(),
+                        None,
+                    ),
+                    OutputFormat::Csv => {
+                        reconstruct::write_csv(&mut buffer, &plan, engine.frame(), &id, None)
+                    }
+                }
+                writer.write_all(&buffer).map_err(&write_err)?;
+            }
+            Err((_, message)) => {
+                rejected += 1;
+                // The frame's line in the record (after its header), so that a replay's
+                // error records carry the same row.
+                let line_no = count + 1;
+                reconstruct::report(writer, &mut buffer, request.format, &id, line_no, &message)
+                    .map_err(&write_err)?;
+            }
+        }
+        writer.flush().map_err(&write_err)?;
+    }
+    writer.flush().map_err(&write_err)?;
+    if ghosts > 0 {
+        diag!(
+            "{name}: {ghosts} ghost peak(s) outside every window in {ghost_frames} of {count} frames"
+        );
+    }
+    if rejected > 0 {
+        diag!("{name}: {rejected} of {count} frames rejected");
+        Ok(reconstruct::EXIT_SOME_REJECTED)
+    } else {
+        Ok(crate::EXIT_OK)
+    }
+}
+
+fn csv_text(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_owned()
+    }
+}
+
+/// What `bragg serve` was asked to do.
+#[derive(Debug, Clone)]
+pub struct ServeRequest {
+    /// Act as a Hyperion (else an sm130).
+    pub hyperion: bool,
+    /// The sensor description.
+    pub sensor: PathBuf,
+    /// The frames to serve.
+    pub frames: PathBuf,
+    /// Address, rate, looping, faults.
+    pub options: ServeOptions,
+}
+
+/// `bragg serve`: never returns while serving.
+///
+/// # Errors
+/// An unusable sensor or frames file, an address that cannot be bound.
+pub fn serve(request: &ServeRequest) -> Result<u8, Failure> {
+    let plan = crate::load_plan(&request.sensor, None)?;
+    let map = peak_map(&request.sensor)?.ok_or_else(|| {
+        Fatal(format!(
+            "{}: the sensor has no `acquisition` section: it says which channel each fiber is on",
+            request.sensor.display()
+        ))
+    })?;
+    if let Some(r) = request.options.rate_hz
+        && !(r > 0.0 && r.is_finite())
+    {
+        return Err(Fatal(format!("--rate-hz {r}: not a positive rate")).into());
+    }
+    if request.options.faults.granularity == 0 {
+        return Err(Fatal("--granularity 0: at least 1 count per nm".to_owned()).into());
+    }
+    let file = std::fs::File::open(&request.frames)
+        .map_err(|e| Fatal(format!("cannot read {}: {e}", request.frames.display())))?;
+    let mut reader = FrameReader::new(BufReader::new(file), &plan.columns)
+        .map_err(|e| Fatal(format!("{}: {e}", request.frames.display())))?;
+    let mut rows = Vec::new();
+    let mut values = vec![0.0; plan.columns.len()];
+    while let Some(row) = reader.next_row(&mut values) {
+        match row.outcome {
+            Ok(()) => rows.push(values.clone()),
+            Err(e) => diag!(
+                "{}: line {}: {e}; not served",
+                request.frames.display(),
+                row.line
+            ),
+        }
+    }
+    let peaks = Peaks::new(&map, &plan.columns, &rows)
+        .map_err(|e| Fatal(format!("{}: {e}", request.frames.display())))?;
+    let running = if request.hyperion {
+        server::serve_hyperion(peaks, &request.options)
+    } else {
+        server::serve_sm130(peaks, &request.options)
+    }
+    .map_err(|e| Fatal(format!("cannot listen on {}: {e}", request.options.bind)))?;
+    let addrs = running.addrs();
+    let line = if request.hyperion {
+        format!(
+            "listening on {} (commands), {} (peaks)\n",
+            addrs[0], addrs[1]
+        )
+    } else {
+        format!("listening on {}\n", addrs[0])
     };
-    diag!(
-        "OpenIGTLink: {} shapes reconstructed, {} sent over {} connection(s); {} display frames skipped by connected peers (at most {rate} Hz each, or a slow peer){latency}",
-        stats.published,
-        stats.sent,
-        stats.connections,
-        stats.skipped
-    );
+    let mut out = io::stdout().lock();
+    out.write_all(line.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(Failure::write("standard output"))?;
+    drop(out);
+    running.wait();
+    Ok(crate::EXIT_OK)
 }

@@ -11,6 +11,7 @@
 //! the model's job, and it reports them with the same [`Diagnostic`] type, placed through the [`SourceMap`]
 //! kept from parsing.
 
+mod acquisition;
 mod de;
 mod diagnostic;
 mod located;
@@ -23,6 +24,7 @@ use std::sync::Arc;
 
 use serde::Deserialize as _;
 
+pub use acquisition::{Acquisition, ChannelAssignment, PeakWindow};
 pub use diagnostic::{Diagnostic, Diagnostics, Location, Severity};
 pub use tree::{MAX_EXPANDED_NODES, MAX_FILE_BYTES, MAX_NESTING_DEPTH};
 pub use types::*;
