@@ -18,6 +18,9 @@
 //! validator builds from the written-back description), the fitted values per node and
 //! the errors of the calibrated model on the fit jig and, optionally, on a validation jig
 //! (the paper's metric: mean ± std of |κ error| in 1/mm and of |φ error| in degrees).
+//! [`Calibration::determination`] decides whether the result may be written as calibrated:
+//! a node the grooves determine nothing of, or gains from a jig whose signs look flipped,
+//! is a [`Refused`] (the second unless [`Allow::sign_flip`]).
 //!
 //! Ground truth, as the reference model defines it: a groove of bend angle g over arc
 //! length a has curvature g/a. For [`geometry`], [`matrix`] and [`twist`] the sensing unit
@@ -30,6 +33,7 @@
 //! writes fitted values back into the description), nor per-frame reconstruction (the
 //! engine's; this crate computes B = A⁺Λ itself from the model's matrices).
 
+mod determination;
 mod error;
 mod gains;
 mod geometry;
@@ -40,6 +44,7 @@ mod report;
 mod twist;
 
 pub use bragg_model::Sensor;
+pub use determination::{Allow, Refusal, Refused};
 pub use error::CalibrationError;
 pub use gains::{GainsFit, SignFit, gains};
 pub use geometry::{Combination, GeometryFit, Identifiability, PolarArm, PolarError, geometry};
