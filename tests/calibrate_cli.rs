@@ -293,7 +293,7 @@ fn unusable_input_exits_1_and_writes_nothing() {
     ]);
     assert_eq!(run.code, 1);
     assert!(
-        run.stderr.contains("missing column `f2.aa2`"),
+        run.stderr.contains("missing grating column f2.aa2"),
         "{}",
         run.stderr
     );
@@ -301,4 +301,103 @@ fn unusable_input_exits_1_and_writes_nothing() {
     // `-o` is required: a usage error.
     let run = bragg(&[os("calibrate"), os("gains"), os(&input), os(&jig)]);
     assert_eq!(run.code, 2);
+}
+
+/// A jig of straight grooves only determines nothing of the geometry (Jacobian rank 0 of
+/// 4 at every node): refused, exit 1, the report shows why, nothing is written.
+#[test]
+fn geometry_that_determines_nothing_is_refused() {
+    let input = repo("sensors/reference-cdm-design.yaml");
+    let reference: Vec<f64> = gratings().iter().map(|g| g.1).collect();
+    let (jig, out) = (scratch("straight-jig.csv"), scratch("straight-out.yaml"));
+    write_jig(&jig, &[0.0], 3, &reference);
+    let run = bragg(&[
+        os("calibrate"),
+        os("geometry"),
+        os(&input),
+        os(&jig),
+        os("-o"),
+        os(&out),
+    ]);
+    assert_eq!(
+        run.code, 1,
+        "stdout:\n{}\nstderr:\n{}",
+        run.stdout, run.stderr
+    );
+    assert!(
+        run.stderr.contains("determine nothing") && run.stderr.contains("rank 0 of 4"),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stderr.contains("not written"), "{}", run.stderr);
+    assert!(run.stdout.contains("NOT identifiable"), "{}", run.stdout);
+    assert!(!run.stdout.contains("wrote"), "{}", run.stdout);
+    assert!(!out.exists());
+}
+
+/// The same jig as `gains_end_to_end` with every `groove_deg` sign flipped: every groove
+/// reads with the other sign; refused unless `--allow-sign-flip`.
+#[test]
+fn gains_from_a_sign_flipped_jig_need_allow_sign_flip() {
+    let input = repo("sensors/reference-cdm-design.yaml");
+    let reference: Vec<f64> = gratings().iter().map(|g| g.1).collect();
+    let (jig, out) = (scratch("flipped-jig.csv"), scratch("flipped-out.yaml"));
+    write_jig(&jig, &grooves(-90, 90), 1, &reference);
+    let text = std::fs::read_to_string(&jig).expect("read");
+    let mut flipped = String::new();
+    for (i, line) in text.lines().enumerate() {
+        if i == 0 {
+            flipped.push_str(line);
+        } else {
+            let (head, groove) = line.rsplit_once(',').expect("fields");
+            let g: f64 = groove.parse().expect("a number");
+            let _ = write!(flipped, "{head},{}", -g);
+        }
+        flipped.push('\n');
+    }
+    std::fs::write(&jig, flipped).expect("write");
+    let args = [
+        os("calibrate"),
+        os("gains"),
+        os(&input),
+        os(&jig),
+        os("-o"),
+        os(&out),
+    ];
+    let run = bragg(&args);
+    assert_eq!(run.code, 1, "stderr:\n{}", run.stderr);
+    assert!(
+        run.stderr
+            .contains("18 of 18 grooves read with the opposite deflection sign")
+            && run.stderr.contains("--allow-sign-flip"),
+        "{}",
+        run.stderr
+    );
+    assert!(!out.exists());
+    let mut allowed = args.to_vec();
+    allowed.push(os("--allow-sign-flip"));
+    let run = bragg(&allowed);
+    assert_eq!(run.code, 0, "stderr:\n{}", run.stderr);
+    assert!(bragg_model::load(&std::fs::read(&out).expect("written")).is_ok());
+}
+
+/// `-o` onto the jig (or the sensor) is refused before anything is written.
+#[test]
+fn output_onto_an_input_is_refused() {
+    let input = repo("sensors/reference-cdm-design.yaml");
+    let reference: Vec<f64> = gratings().iter().map(|g| g.1).collect();
+    let jig = scratch("own-jig.csv");
+    write_jig(&jig, &grooves(-90, 90), 1, &reference);
+    let before = std::fs::read(&jig).expect("read");
+    let run = bragg(&[
+        os("calibrate"),
+        os("gains"),
+        os(&input),
+        os(&jig),
+        os("-o"),
+        os(&jig),
+    ]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert!(run.stderr.contains("the jig"), "{}", run.stderr);
+    assert_eq!(std::fs::read(&jig).expect("read"), before);
 }

@@ -430,6 +430,117 @@ fn a_full_stdout_exits_4_for_every_command() {
     }
 }
 
+/// A small gains jig for the reference sensor: in-plane grooves of ±30° and ±60° whose
+/// gratings read f1 up and f2 down for a positive groove (f1 lies at +ℓx), 3 nm at 60°.
+fn gains_jig(name: &str) -> PathBuf {
+    let path = scratch(name);
+    let reference: Vec<f64> = ROW.split(',').map(|v| v.parse().expect("number")).collect();
+    let mut text = format!("groove_deg,arc_length_mm,{HEADER}\n");
+    for g in [-60.0f64, -30.0, 30.0, 60.0] {
+        let shift = 3.0 * g / 60.0;
+        let row: Vec<String> = reference
+            .iter()
+            .enumerate()
+            .map(|(c, l)| format!("{}", if c % 2 == 0 { l + shift } else { l - shift }))
+            .collect();
+        text.push_str(&format!("{g},35,{}\n", row.join(",")));
+    }
+    fs::write(&path, text).expect("write the jig");
+    path
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_output_exits_4_for_demo_compare_bench_and_calibrate() {
+    let sensor = sensor();
+    let jig = gains_jig("full-jig.csv");
+    let out = scratch("full-calibrated.yaml");
+    let ok = bragg(&["calibrate", "gains", s(&sensor), s(&jig), "-o", s(&out)]);
+    assert_eq!(ok.code, 0, "the jig calibrates: {}", ok.stderr);
+    let compare = [
+        "compare",
+        s(&sensor),
+        "--cases",
+        "constant",
+        "--steps",
+        "2",
+        "--trials",
+        "2",
+    ];
+    let with = |extra: &[&'static str]| -> Vec<&str> {
+        let mut v = compare.to_vec();
+        v.extend_from_slice(extra);
+        v
+    };
+    let demo = ["demo", "--noise-pm", "0", "--trials", "1"];
+    let stdout_full: Vec<Vec<&str>> = vec![
+        [&demo[..], &["--no-svg"]].concat(),
+        with(&[]),
+        with(&["--format", "json"]),
+        with(&["--format", "csv"]),
+        vec!["bench", s(&sensor), "--frames", "10", "--runs", "1"],
+        vec![
+            "bench",
+            s(&sensor),
+            "--frames",
+            "10",
+            "--runs",
+            "1",
+            "--format",
+            "json",
+        ],
+        vec!["calibrate", "gains", s(&sensor), s(&jig), "-o", s(&out)],
+    ];
+    for args in &stdout_full {
+        let run = bragg_with(args, b"", dev_full(), Stdio::piped());
+        assert_eq!(run.code, EXIT_WRITE_FAILED, "{args:?}: {}", run.stderr);
+        assert!(
+            run.stderr.contains("cannot write"),
+            "{args:?}: {}",
+            run.stderr
+        );
+    }
+    // Files: the plot, the demo's SVG, the calibrated description.
+    let files: Vec<Vec<&str>> = vec![
+        with(&["--plot", "/dev/full"]),
+        [&demo[..], &["--svg", "/dev/full"]].concat(),
+        vec!["calibrate", "gains", s(&sensor), s(&jig), "-o", "/dev/full"],
+    ];
+    for args in &files {
+        let run = bragg(args);
+        assert_eq!(run.code, EXIT_WRITE_FAILED, "{args:?}: {}", run.stderr);
+        assert!(
+            run.stderr.contains("cannot write /dev/full"),
+            "{args:?}: {}",
+            run.stderr
+        );
+    }
+}
+
+#[test]
+fn plots_and_calibrations_never_clobber_an_input() {
+    let sensor = scratch("plot-sensor.yaml");
+    fs::copy(repo("sensors/reference-cdm.yaml"), &sensor).expect("copy");
+    let before = fs::read(&sensor).expect("read");
+    let run = bragg(&[
+        "compare",
+        s(&sensor),
+        "--cases",
+        "constant",
+        "--steps",
+        "2",
+        "--trials",
+        "2",
+        "--plot",
+        s(&sensor),
+    ]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    let jig = gains_jig("clobber-jig.csv");
+    let run = bragg(&["calibrate", "gains", s(&sensor), s(&jig), "-o", s(&sensor)]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert_eq!(fs::read(&sensor).expect("read"), before);
+}
+
 /// A stdout whose reader has gone: every write fails with a broken pipe.
 fn closed_pipe() -> Stdio {
     let (reader, writer) = std::io::pipe().expect("pipe");

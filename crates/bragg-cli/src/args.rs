@@ -181,7 +181,10 @@ pub enum Command {
     /// Calibrate a sensor from jig data (paper §IV-C) and write the calibrated
     /// description (validated; a provenance note appended). The report goes to stdout.
     ///
-    /// Exit status: 0 written; 1 unusable input or a calibration that cannot be done; 2 usage.
+    /// Exit status: 0 written; 1 unusable input, a calibration that cannot be done, or one
+    /// refused (the jig determined nothing, or its groove signs look flipped and
+    /// `--allow-sign-flip` was not given; nothing is written); 2 usage; 4 the description
+    /// or the report could not be written.
     #[command(subcommand)]
     Calibrate(CalibrateCommand),
     /// Run the paper's experiments on the embedded reference sensor, simulated: the
@@ -321,8 +324,9 @@ pub struct CalibrateArgs {
     /// and `trial`, and one column per grating `<fiber id>.<node id>` (nm). Trials at one
     /// groove are averaged.
     pub jig: PathBuf,
-    /// Reference wavelengths CSV (the straight sensor, same grating columns): the mean of
-    /// its rows; default the description's reference wavelengths.
+    /// Reference wavelengths CSV (the straight sensor: a frame file with the same grating
+    /// columns, optionally `frame` and `time_s`): the mean of its rows; default the
+    /// description's reference wavelengths.
     #[arg(long)]
     pub reference: Option<PathBuf>,
     /// A second jig CSV to validate the calibrated sensor on.
@@ -331,6 +335,10 @@ pub struct CalibrateArgs {
     /// The calibrated description to write (YAML).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Write gains fitted from a jig most of whose grooves read with the opposite
+    /// deflection sign (refused by default: the jig's or the sensor's signs look flipped).
+    #[arg(long)]
+    pub allow_sign_flip: bool,
 }
 
 /// Report format of `bragg compare`.

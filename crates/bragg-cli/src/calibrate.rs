@@ -1,30 +1,32 @@
 //! `bragg calibrate geometry | matrix | gains | twist`: fit a sensor's calibrated values
 //! from jig data (paper §IV-C) and write the calibrated description.
 //!
-//! Jig CSV, one row per trial: `groove_deg` (the groove's whole bend angle, signed: +
-//! bends toward positive deflection), `arc_length_mm` (35 in the paper), optionally
-//! `direction_deg` (the bending direction in the sensor frame, default 0) and `trial`
-//! (ignored), and one column per grating `<fiber id>.<node id>` in nm, in any order.
-//! Trials at one groove (same angle, arc length and direction) are averaged. The
-//! reference wavelengths are the mean of the `--reference` rows (same grating columns,
-//! optionally `frame`, `time_s`, `trial`), else the description's.
+//! The jig CSV is [`bragg_eval::jig_file`]'s (one row per trial: `groove_deg`,
+//! `arc_length_mm`, optionally `direction_deg` and `trial`, and the grating columns). The
+//! reference wavelengths are the mean of the `--reference` rows (a frame file: the same
+//! grating columns, optionally `frame` and `time_s`; [`bragg_io::mean_rows`]), else the
+//! description's.
 //!
 //! The written file is the input description with the fitted values in place and a
-//! provenance note appended; it is validated before it is written. The report goes to
-//! stdout. The numbers all come from `bragg-calibrate`; this module reads, maps, writes
-//! and formats.
+//! provenance note appended; it is validated before it is written, written to a temporary
+//! name and renamed into place, and never onto one of the inputs. A calibration that
+//! determined nothing, or gains from a sign-flipped jig without `--allow-sign-flip`, is
+//! refused ([`Calibration::determination`]): the report is printed, nothing is written,
+//! exit 1. The report goes to stdout. The numbers all come from `bragg-calibrate`; this
+//! module reads, maps, writes and formats.
 
-use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 
 use bragg_calibrate::{
-    Calibration, ErrorStats, Evaluation, Fitted, GeometryFit, Groove, Jig, Kind, MatrixFit,
+    Allow, Calibration, ErrorStats, Evaluation, Fitted, GeometryFit, Jig, Kind, MatrixFit,
 };
 use bragg_desc as desc;
+use bragg_eval::jig_file::JigFile;
 use bragg_model::Sensor;
 
+use crate::Failure;
 use crate::reconstruct::Fatal;
 
 /// The first line of every written description, as in the shipped sensors.
@@ -45,16 +47,32 @@ pub struct Request {
     pub validate: Option<PathBuf>,
     /// Where to write the calibrated description.
     pub output: PathBuf,
+    /// What the caller accepts that is refused by default.
+    pub allow: Allow,
 }
 
-/// Run the command: 0 on success; a [`Fatal`] (exit 1) for unusable input or a
-/// calibration that cannot be done.
-pub fn run(request: &Request) -> Result<u8, Fatal> {
+/// Run the command: 0 on success; a [`Fatal`] (exit 1) for unusable input, a calibration
+/// that cannot be done or one that determined nothing ([`Calibration::determination`]:
+/// the report is printed, the file is not written); exit 4 when the file or the report
+/// cannot be written.
+pub fn run(request: &Request) -> Result<u8, Failure> {
+    let mut inputs = bragg_io::Inputs::new();
+    inputs
+        .add("the sensor", &request.sensor)
+        .add("the jig", &request.jig);
+    if let Some(path) = &request.reference {
+        inputs.add("the reference", path);
+    }
+    if let Some(path) = &request.validate {
+        inputs.add("the validation jig", path);
+    }
+    inputs.check_output("the calibrated description", &request.output)?;
+    inputs.check_stdout()?;
     let color = std::io::stderr().is_terminal();
     let checked = crate::check::check_file(&request.sensor);
     let sensor = match &checked.result {
         Ok(v) => v.sensor.clone(),
-        Err(_) => return Err(Fatal(checked.text(color))),
+        Err(_) => return Err(Fatal(checked.text(color)).into()),
     };
     let mut description = checked
         .text
@@ -64,20 +82,20 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         .ok_or_else(|| Fatal(format!("{}: cannot parse", request.sensor.display())))?;
     let columns: Vec<String> = Jig::columns(&sensor).into_iter().map(|c| c.name).collect();
     let reference = match &request.reference {
-        Some(path) => mean_reference(path, &columns)?,
+        Some(path) => crate::input::mean_reference(path, &columns)?,
         None => Jig::reference_wavelengths(&sensor),
     };
-    let (jig, rows) = read_jig(&request.jig, &sensor, &columns, &reference)?;
+    let fit = read_jig(&request.jig, &sensor, &reference)?;
     let validation = request
         .validate
         .as_ref()
-        .map(|p| read_jig(p, &sensor, &columns, &reference).map(|(j, _)| (p, j)))
+        .map(|p| read_jig(p, &sensor, &reference))
         .transpose()?;
     let calibration = bragg_calibrate::calibrate(
         request.kind,
         &sensor,
-        &jig,
-        validation.as_ref().map(|(_, j)| j),
+        &fit.jig,
+        validation.as_ref().map(|v| &v.jig),
     )
     .map_err(|e| {
         let mut m = format!("error: {}: {e}", request.jig.display());
@@ -86,9 +104,25 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         }
         Fatal(m)
     })?;
+    let mut report = render_report(request, &calibration, &fit.jig, fit.rows);
+    if let Err(refused) = calibration.determination(request.allow) {
+        // The report says what the grooves fixed; the refusal why nothing is written.
+        crate::print_product(report.as_bytes())?;
+        let mut m = format!(
+            "error: {}: the calibration is refused; {} not written:",
+            request.jig.display(),
+            request.output.display()
+        );
+        for r in &refused.0 {
+            let _ = write!(m, "\n  {r}\n  hint: {}", r.hint());
+        }
+        return Err(Fatal(m).into());
+    }
     bragg_eval::writeback::write_back(&mut description, &sensor, &calibration)
         .map_err(|e| Fatal(e.to_string()))?;
-    description.provenance.push(provenance(request, &jig, rows));
+    description
+        .provenance
+        .push(provenance(request, &fit.jig, fit.rows));
     let yaml = serde_yaml_ng::to_string(&description)
         .map_err(|e| Fatal(format!("cannot write the description as YAML: {e}")))?;
     let text = format!(
@@ -97,11 +131,14 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         file_name(&request.sensor)
     );
     check_written(&text, &request.output, &calibration.sensor, color)?;
-    std::fs::write(&request.output, &text)
-        .map_err(|e| Fatal(format!("cannot write {}: {e}", request.output.display())))?;
-    let mut report = render_report(request, &calibration, &jig, rows);
-    let _ = writeln!(report, "wrote {}", request.output.display());
-    let _ = std::io::stdout().write_all(report.as_bytes());
+    let where_ = request.output.display();
+    let mut file = bragg_io::AtomicFile::create(&request.output)
+        .map_err(|e| Fatal(format!("cannot write {where_}: {e}")))?;
+    file.write_all(text.as_bytes())
+        .and_then(|()| file.commit())
+        .map_err(Failure::write(&where_))?;
+    let _ = writeln!(report, "wrote {where_}");
+    crate::print_product(report.as_bytes())?;
     Ok(crate::EXIT_OK)
 }
 
@@ -112,216 +149,13 @@ fn file_name(path: &Path) -> String {
     )
 }
 
-/// A table read from CSV: the field index of each grating column and of each named
-/// extra column, and the records with their line numbers.
-struct Table {
-    gratings: Vec<usize>,
-    extras: HashMap<&'static str, usize>,
-    records: Vec<(u64, csv::StringRecord)>,
-}
-
-/// Read `path`: every grating column once, the `required` extra columns, any of the
-/// `optional` ones, nothing else.
-fn read_table(
-    path: &Path,
-    columns: &[String],
-    required: &[&'static str],
-    optional: &[&'static str],
-) -> Result<Table, Fatal> {
+/// Read a jig CSV ([`bragg_eval::jig_file`]); errors name the file and line.
+fn read_jig(path: &Path, sensor: &Sensor, reference: &[f64]) -> Result<JigFile, Fatal> {
     let where_ = path.display();
     let file =
         std::fs::File::open(path).map_err(|e| Fatal(format!("cannot read {where_}: {e}")))?;
-    let mut csv = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(std::io::BufReader::new(file));
-    let header = csv
-        .headers()
-        .map_err(|e| Fatal(format!("{where_}: cannot read the header row: {e}")))?
-        .clone();
-    let expected = || {
-        let mut all: Vec<String> = required.iter().map(|s| format!("`{s}`")).collect();
-        all.extend(columns.iter().map(|c| format!("`{c}`")));
-        let mut text = all.join(", ");
-        if !optional.is_empty() {
-            let opt: Vec<String> = optional.iter().map(|s| format!("`{s}`")).collect();
-            let _ = write!(text, " and optionally {}", opt.join(", "));
-        }
-        text
-    };
-    if header.is_empty() || (header.len() == 1 && header[0].is_empty()) {
-        return Err(Fatal(format!(
-            "{where_}: the file is empty; expected a header row with {}",
-            expected()
-        )));
-    }
-    let mut gratings = vec![usize::MAX; columns.len()];
-    let mut extras = HashMap::new();
-    let mut seen: HashMap<&str, usize> = HashMap::new();
-    for (f, name) in header.iter().enumerate() {
-        if let Some(&first) = seen.get(name) {
-            return Err(Fatal(format!(
-                "{where_}: column `{name}` appears twice in the header (fields {} and {})",
-                first + 1,
-                f + 1
-            )));
-        }
-        seen.insert(name, f);
-        if let Some(extra) = required.iter().chain(optional).find(|&&e| e == name) {
-            extras.insert(*extra, f);
-        } else if let Some(c) = columns.iter().position(|c| c == name) {
-            gratings[c] = f;
-        } else {
-            return Err(Fatal(format!(
-                "{where_}: unknown column `{name}` (field {}); expected {}",
-                f + 1,
-                expected()
-            )));
-        }
-    }
-    let missing: Vec<String> = required
-        .iter()
-        .filter(|r| !extras.contains_key(*r))
-        .map(|r| format!("`{r}`"))
-        .chain(
-            columns
-                .iter()
-                .zip(&gratings)
-                .filter(|&(_, &f)| f == usize::MAX)
-                .map(|(c, _)| format!("`{c}`")),
-        )
-        .collect();
-    if !missing.is_empty() {
-        return Err(Fatal(format!(
-            "{where_}: missing column{} {}",
-            if missing.len() == 1 { "" } else { "s" },
-            missing.join(", ")
-        )));
-    }
-    let mut records = Vec::new();
-    for record in csv.records() {
-        let record = record.map_err(|e| {
-            let line = e.position().map_or(0, csv::Position::line);
-            Fatal(format!("{where_}: line {line}: {e}"))
-        })?;
-        let line = record.position().map_or(0, csv::Position::line);
-        records.push((line, record));
-    }
-    if records.is_empty() {
-        return Err(Fatal(format!("{where_}: no data rows")));
-    }
-    Ok(Table {
-        gratings,
-        extras,
-        records,
-    })
-}
-
-/// A finite number from field `f` of a record, or a message naming line and column.
-fn number(
-    where_: &str,
-    line: u64,
-    record: &csv::StringRecord,
-    f: usize,
-    name: &str,
-) -> Result<f64, Fatal> {
-    let text = record.get(f).unwrap_or("");
-    if text.is_empty() {
-        return Err(Fatal(format!(
-            "{where_}: line {line}: column `{name}`: empty value"
-        )));
-    }
-    match text.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(Fatal(format!(
-            "{where_}: line {line}: column `{name}`: `{text}` is not a finite number"
-        ))),
-    }
-}
-
-fn wavelengths(
-    where_: &str,
-    table: &Table,
-    line: u64,
-    record: &csv::StringRecord,
-    columns: &[String],
-) -> Result<Vec<f64>, Fatal> {
-    table
-        .gratings
-        .iter()
-        .zip(columns)
-        .map(|(&f, name)| number(where_, line, record, f, name))
-        .collect()
-}
-
-/// The mean of the rows of a reference file, in jig column order.
-fn mean_reference(path: &Path, columns: &[String]) -> Result<Vec<f64>, Fatal> {
-    let where_ = path.display().to_string();
-    let table = read_table(path, columns, &[], &["frame", "time_s", "trial"])?;
-    let mut sum = vec![0.0; columns.len()];
-    for (line, record) in &table.records {
-        for (s, v) in sum
-            .iter_mut()
-            .zip(wavelengths(&where_, &table, *line, record, columns)?)
-        {
-            *s += v;
-        }
-    }
-    let n = table.records.len() as f64;
-    Ok(sum.into_iter().map(|s| s / n).collect())
-}
-
-/// Read a jig CSV into a [`Jig`] (trials averaged); also returns the number of rows.
-fn read_jig(
-    path: &Path,
-    sensor: &Sensor,
-    columns: &[String],
-    reference: &[f64],
-) -> Result<(Jig, usize), Fatal> {
-    let where_ = path.display().to_string();
-    let table = read_table(
-        path,
-        columns,
-        &["groove_deg", "arc_length_mm"],
-        &["direction_deg", "trial"],
-    )?;
-    let mut rows = Vec::with_capacity(table.records.len());
-    for (line, record) in &table.records {
-        let field = |name: &str| table.extras.get(name).copied();
-        let groove_deg = number(
-            &where_,
-            *line,
-            record,
-            table.extras["groove_deg"],
-            "groove_deg",
-        )?;
-        let arc = number(
-            &where_,
-            *line,
-            record,
-            table.extras["arc_length_mm"],
-            "arc_length_mm",
-        )?;
-        if !(arc > 0.0) {
-            return Err(Fatal(format!(
-                "{where_}: line {line}: column `arc_length_mm`: {arc} is not greater than zero"
-            )));
-        }
-        let direction = match field("direction_deg") {
-            Some(f) if !record.get(f).unwrap_or("").is_empty() => {
-                number(&where_, *line, record, f, "direction_deg")?
-            }
-            _ => 0.0,
-        };
-        let groove = Groove::new(groove_deg, arc).with_direction(direction);
-        rows.push((
-            groove,
-            wavelengths(&where_, &table, *line, record, columns)?,
-        ));
-    }
-    let n = rows.len();
-    let jig = Jig::from_wavelengths(sensor, rows, reference)
-        .map_err(|e| Fatal(format!("{where_}: {e}")))?;
-    Ok((jig, n))
+    bragg_eval::jig_file::read_jig(std::io::BufReader::new(file), sensor, reference)
+        .map_err(|e| Fatal(format!("{where_}: {e}")))
 }
 
 fn provenance(request: &Request, jig: &Jig, rows: usize) -> String {

@@ -6,12 +6,13 @@
 //! CSV (one row per layout × case) and the `--plot` SVG bar chart.
 
 use std::fmt::Write as _;
-use std::io::{IsTerminal, Write as _};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use bragg_eval::compare::{CaseOut, LayoutOut, NoiseOut, Progress, Report, Suite};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::Failure;
 use crate::reconstruct::Fatal;
 
 pub use bragg_eval::compare::{DEFAULT_CASES, DEFAULT_STEPS, default_cases};
@@ -52,10 +53,18 @@ pub struct Request {
 
 /// Run the command; returns the exit status. A case a layout cannot carry is a result,
 /// not a failure: the status is 0 whenever every description is valid.
-pub fn run(request: &Request) -> Result<u8, Fatal> {
+pub fn run(request: &Request) -> Result<u8, Failure> {
     if request.sensors.is_empty() {
-        return Err(Fatal("at least one sensor description is needed".into()));
+        return Err(Fatal("at least one sensor description is needed".into()).into());
     }
+    let mut inputs = bragg_io::Inputs::new();
+    for path in &request.sensors {
+        inputs.add("the sensor", path);
+    }
+    if let Some(path) = &request.plot {
+        inputs.check_output("the plot", path)?;
+    }
+    inputs.check_stdout()?;
     let suite = Suite::new(
         &request.cases,
         request.steps,
@@ -76,7 +85,7 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
         }
     }
     if !invalid.is_empty() {
-        return Err(Fatal(invalid));
+        return Err(Fatal(invalid).into());
     }
     let suite = suite.for_layouts(&sensors.iter().map(|(_, s)| s).collect::<Vec<_>>());
 
@@ -100,11 +109,7 @@ pub fn run(request: &Request) -> Result<u8, Fatal> {
     if let Some(path) = &request.plot {
         plot(path, &report)?;
     }
-    let mut stdout = std::io::stdout().lock();
-    // Stdout closed (e.g. piped into `head`): nothing more to say.
-    let _ = stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush());
+    crate::print_product(text.as_bytes())?;
     Ok(crate::EXIT_OK)
 }
 
@@ -496,7 +501,14 @@ fn csv_table(report: &Report) -> Result<String, Fatal> {
 
 /// An SVG bar chart of the mean tip error per case, grouped by layout (log scale; a case
 /// a layout cannot carry is marked × at the axis).
-fn plot(path: &Path, report: &Report) -> Result<(), Fatal> {
+fn plot(path: &Path, report: &Report) -> Result<(), crate::Failure> {
+    let mut svg = String::new();
+    draw(&mut svg, path, report)?;
+    crate::write_output(path, svg.as_bytes())
+}
+
+/// Draw the chart of [`plot`] into `svg`.
+fn draw(svg: &mut String, path: &Path, report: &Report) -> Result<(), Fatal> {
     use plotters::prelude::*;
     use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -518,7 +530,7 @@ fn plot(path: &Path, report: &Report) -> Result<(), Fatal> {
     let high = values.iter().copied().fold(1e-3, f64::max) * 2.0;
     let low = values.iter().copied().fold(high, f64::min).max(high * 1e-9) / 2.0;
     let width = (160 * cases.len() as u32).max(480) + 120;
-    let root = SVGBackend::new(path, (width, 560)).into_drawing_area();
+    let root = SVGBackend::with_string(svg, (width, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(

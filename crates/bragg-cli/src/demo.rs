@@ -190,10 +190,17 @@ fn pm(o: &Errors, shape: bool) -> String {
 }
 
 /// Write the SVG of reconstructed (dashed) against true (solid) centrelines.
-pub fn plot(path: &std::path::Path, drawn: &[Drawn]) -> Result<(), Fatal> {
+/// The SVG is drawn in memory and written with [`crate::write_output`].
+pub fn plot(path: &std::path::Path, drawn: &[Drawn]) -> Result<(), crate::Failure> {
+    let mut svg = String::new();
+    draw(&mut svg, path, drawn)?;
+    crate::write_output(path, svg.as_bytes())
+}
+
+fn draw(svg: &mut String, path: &std::path::Path, drawn: &[Drawn]) -> Result<(), Fatal> {
     use plotters::prelude::*;
     let fail = |e: &dyn std::fmt::Display| Fatal(format!("cannot draw {}: {e}", path.display()));
-    let root = SVGBackend::new(path, (900, 700)).into_drawing_area();
+    let root = SVGBackend::with_string(svg, (900, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(

@@ -24,13 +24,13 @@
 //!
 //! The overall figures are `null` when no frame could be evaluated.
 
-use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use bragg_engine::Engine;
+use bragg_eval::truth_file::Truth;
 use bragg_sim::FrameMetrics;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use bragg_io::{FrameId, FrameReader};
 
@@ -61,98 +61,11 @@ pub struct Request {
     pub format: ReportFormat,
 }
 
-#[derive(Deserialize)]
-struct TruthIn {
-    /// The truth sensor's name (any version of `bragg simulate`).
-    #[serde(default)]
-    sensor: Option<String>,
-    /// The grating columns of the frames file it came with (newer files).
-    #[serde(default)]
-    columns: Option<Vec<String>>,
-    frames: Vec<TruthFrameIn>,
-}
-
-#[derive(Deserialize)]
-struct TruthFrameIn {
-    frame: serde_json::Value,
-    centerline_mm: Vec<Vec<f64>>,
-    tip_mm: Vec<f64>,
-    tip_angle_deg: f64,
-}
-
-/// A point of the truth file: [x, y] or [x, y, z].
-fn point(values: &[f64], what: &str) -> Result<[f64; 3], String> {
-    match *values {
-        [x, y] => Ok([x, y, 0.0]),
-        [x, y, z] => Ok([x, y, z]),
-        _ => Err(format!(
-            "{what}: a point needs 2 or 3 coordinates, found {}",
-            values.len()
-        )),
-    }
-}
-
-/// A frame id of the truth file as the frames CSV would spell it.
-fn truth_id(value: &serde_json::Value) -> String {
-    match value {
-        serde_json::Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
-}
-
-struct TruthFrame {
-    centerline: Vec<[f64; 3]>,
-    tip: [f64; 3],
-    tip_angle_deg: f64,
-}
-
-struct Truth {
-    sensor: Option<String>,
-    columns: Option<Vec<String>>,
-    count: usize,
-    frames: HashMap<String, TruthFrame>,
-}
-
+/// Read and parse the truth file ([`bragg_eval::truth_file`]).
 fn read_truth(path: &std::path::Path) -> Result<Truth, Fatal> {
     let where_ = path.display();
     let bytes = std::fs::read(path).map_err(|e| Fatal(format!("cannot read {where_}: {e}")))?;
-    let parsed: TruthIn = serde_json::from_slice(&bytes).map_err(|e| {
-        Fatal(format!(
-            "{where_}: not a truth file of `bragg simulate`: {e}"
-        ))
-    })?;
-    let mut frames = HashMap::new();
-    let count = parsed.frames.len();
-    for (i, f) in parsed.frames.into_iter().enumerate() {
-        let id = truth_id(&f.frame);
-        let centerline = f
-            .centerline_mm
-            .iter()
-            .map(|p| point(p, &format!("frames[{i}].centerline_mm")))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| Fatal(format!("{where_}: {e}")))?;
-        if centerline.is_empty() {
-            return Err(Fatal(format!(
-                "{where_}: frames[{i}].centerline_mm is empty"
-            )));
-        }
-        let tip = point(&f.tip_mm, &format!("frames[{i}].tip_mm"))
-            .map_err(|e| Fatal(format!("{where_}: {e}")))?;
-        let frame = TruthFrame {
-            centerline,
-            tip,
-            tip_angle_deg: f.tip_angle_deg,
-        };
-        if frames.insert(id.clone(), frame).is_some() {
-            return Err(Fatal(format!("{where_}: frame {id} appears twice")));
-        }
-    }
-    Ok(Truth {
-        sensor: parsed.sensor,
-        columns: parsed.columns,
-        count,
-        frames,
-    })
+    bragg_eval::truth_file::parse_truth(&bytes).map_err(|e| Fatal(format!("{where_}: {e}")))
 }
 
 #[derive(Serialize)]
@@ -202,15 +115,15 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let truth = read_truth(&request.truth)?;
     let truth_where = request.truth.display();
     // A truth file names its sensor's gratings: another sensor's truth is refused.
-    if let Some(columns) = &truth.columns {
-        let mut theirs = columns.clone();
+    if let Some(columns) = truth.columns() {
+        let mut theirs = columns.to_vec();
         let mut ours = plan.columns.clone();
         theirs.sort();
         ours.sort();
         if theirs != ours {
             return Err(Fatal(format!(
                 "{truth_where}: the truth is of a sensor{} with the gratings [{}], but `{}` has [{}]; evaluate frames against the truth simulated with them",
-                truth.sensor.as_ref().map(|s| format!(" `{s}`")).unwrap_or_default(),
+                truth.sensor().map(|s| format!(" `{s}`")).unwrap_or_default(),
                 columns.join(", "),
                 plan.name,
                 plan.columns.join(", ")
@@ -220,7 +133,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     }
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
-        let reference = input::mean_reference(path, engine.plan())?;
+        let reference = input::mean_reference(path, &engine.plan().columns)?;
         engine.set_reference(&reference).map_err(|e| {
             Fatal(format!(
                 "{}: {}",
@@ -243,7 +156,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         let id = row.id;
         let expected = match &id {
             FrameId::None => None,
-            id => match truth.frames.get(&id.to_string()) {
+            id => match truth.frame(&id.to_string()) {
                 Some(expected) => Some(expected),
                 None => {
                     return Err(Fatal(format!(
@@ -296,11 +209,11 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         }
     }
     // Every truth frame must have its row: fewer rows are frames of another run.
-    if out.len() != truth.count {
+    if out.len() != truth.len() {
         return Err(Fatal(format!(
             "{where_} has {} frames but the truth file {truth_where} has {}: they are not from the same run",
             out.len(),
-            truth.count
+            truth.len()
         ))
         .into());
     }

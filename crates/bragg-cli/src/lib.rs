@@ -106,6 +106,20 @@ pub fn print_product(text: &[u8]) -> Result<(), Failure> {
         .map_err(Failure::write("standard output"))
 }
 
+/// Write a product file completely or not at all ([`bragg_io::AtomicFile`]): a file that
+/// cannot be created is unusable output (exit 1), a write that fails once it is open is
+/// exit 4.
+///
+/// # Errors
+/// As said.
+pub fn write_output(path: &std::path::Path, bytes: &[u8]) -> Result<(), Failure> {
+    let mut file = bragg_io::AtomicFile::create(path)
+        .map_err(|e| reconstruct::Fatal(format!("cannot write {}: {e}", path.display())))?;
+    file.write_all(bytes)
+        .and_then(|()| file.commit())
+        .map_err(Failure::write(path.display()))
+}
+
 /// Load and validate a sensor description (with an optional sample-count override); an
 /// invalid one comes back as its rendered diagnostics.
 pub fn load_sensor(
@@ -292,6 +306,9 @@ pub fn run(cli: Cli) -> u8 {
                 reference: a.reference,
                 validate: a.validate,
                 output: a.output,
+                allow: bragg_calibrate::Allow {
+                    sign_flip: a.allow_sign_flip,
+                },
             }))
         }
         Command::Compare {
@@ -335,19 +352,17 @@ pub fn run(cli: Cli) -> u8 {
                 seed,
                 svg: (!no_svg).then_some(svg),
             };
-            let result = demo::report(&request).and_then(|(text, drawn)| {
+            report((|| -> Result<u8, Failure> {
+                let (text, drawn) = demo::report(&request)?;
                 if let Some(path) = &request.svg {
                     demo::plot(path, &drawn)?;
                 }
-                Ok(text)
-            });
-            report(result.map_err(Failure::from).and_then(|text| {
                 print_product(text.as_bytes())?;
                 if let Some(path) = &request.svg {
                     diag!("wrote {}", path.display());
                 }
                 Ok(EXIT_OK)
-            }))
+            })())
         }
         Command::Bench {
             sensor,

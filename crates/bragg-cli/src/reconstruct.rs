@@ -85,7 +85,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let plan = crate::load_plan(&request.sensor, request.samples)?;
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
-        let reference = crate::input::mean_reference(path, engine.plan())?;
+        let reference = crate::input::mean_reference(path, &engine.plan().columns)?;
         engine.set_reference(&reference).map_err(|e| {
             let message = match e {
                 // Name the column, as frame errors do (the engine only knows its index).

@@ -12,6 +12,9 @@
 //!   calibration protocol (Tables II and III), free bending (Table IV), obstacles and
 //!   contacts (Table V);
 //! - [`frames`]: synthetic frames from the forward model for timing;
+//! - [`jig_file`]: the jig CSV of `bragg calibrate`, bytes to a `Jig`;
+//! - [`truth_file`]: the truth JSON of `bragg simulate`, bytes to a `Truth` for
+//!   `bragg evaluate`;
 //! - [`writeback`]: a calibration's fitted values put back into the description;
 //! - [`paper`]: the paper's published data (Tables II–V, §II-B, §IV-C), cited.
 //!
@@ -24,7 +27,9 @@ pub mod compare;
 pub mod demo;
 mod describe;
 pub mod frames;
+pub mod jig_file;
 pub mod paper;
+pub mod truth_file;
 pub mod writeback;
 
 pub use describe::describe_frame_error;

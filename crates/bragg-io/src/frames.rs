@@ -127,6 +127,7 @@ pub struct Columns {
     names: Vec<String>,
     frame: Option<usize>,
     time: Option<usize>,
+    extras: Vec<(String, usize)>,
 }
 
 impl Columns {
@@ -136,6 +137,20 @@ impl Columns {
     /// # Errors
     /// A duplicate, unknown or missing column, or a name that is not UTF-8.
     pub fn from_fields(fields: &Fields, wanted: &[String]) -> Result<Columns, HeaderError> {
+        Columns::from_fields_with(fields, wanted, &["frame", "time_s"])
+    }
+
+    /// Check a header: every wanted column present once, only the `extras` besides (each
+    /// at most once, any of them may be absent). `frame` and `time_s` are the frame id
+    /// and time when they are among the extras.
+    ///
+    /// # Errors
+    /// A duplicate, unknown or missing column, or a name that is not UTF-8.
+    pub fn from_fields_with(
+        fields: &Fields,
+        wanted: &[String],
+        extras: &[&str],
+    ) -> Result<Columns, HeaderError> {
         let err = |m: String| Err(HeaderError(m));
         let index: HashMap<&str, usize> = wanted
             .iter()
@@ -143,7 +158,7 @@ impl Columns {
             .map(|(i, c)| (c.as_str(), i))
             .collect();
         let mut field_of_column = vec![usize::MAX; wanted.len()];
-        let (mut frame, mut time) = (None, None);
+        let mut extra_fields = Vec::new();
         let mut names = Vec::with_capacity(fields.len());
         let mut seen: HashMap<String, usize> = HashMap::new();
         for (f, bytes) in fields.iter().enumerate() {
@@ -163,20 +178,26 @@ impl Columns {
                 ));
             }
             seen.insert(name.to_owned(), f);
-            match name {
-                "frame" => frame = Some(f),
-                "time_s" => time = Some(f),
-                _ => match index.get(name) {
+            if extras.contains(&name) {
+                extra_fields.push((name.to_owned(), f));
+            } else {
+                match index.get(name) {
                     Some(&c) => field_of_column[c] = f,
                     None => {
+                        let optional = and_list(extras);
                         return err(format!(
-                            "unknown column `{}` (field {}); expected the grating columns {} and optionally `frame` and `time_s`",
+                            "unknown column `{}` (field {}); expected the grating columns {}{}",
                             excerpt(bytes),
                             f + 1,
-                            wanted.join(", ")
+                            wanted.join(", "),
+                            if optional.is_empty() {
+                                String::new()
+                            } else {
+                                format!(" and optionally {optional}")
+                            }
                         ));
                     }
-                },
+                }
             }
             names.push(name.to_owned());
         }
@@ -193,12 +214,29 @@ impl Columns {
                 missing.join(", ")
             ));
         }
+        let find = |name: &str| {
+            extra_fields
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|&(_, f)| f)
+        };
         Ok(Columns {
             field_of_column,
             names,
-            frame,
-            time,
+            frame: find("frame"),
+            time: find("time_s"),
+            extras: extra_fields,
         })
+    }
+
+    /// The field of an extra column, when the header has it.
+    pub fn extra(&self, name: &str) -> Option<usize> {
+        self.extras.iter().find(|(n, _)| n == name).map(|&(_, f)| f)
+    }
+
+    /// The field of each wanted column, in wanted order.
+    pub fn fields_of_columns(&self) -> &[usize] {
+        &self.field_of_column
     }
 
     /// The header's names, by field.
@@ -214,6 +252,16 @@ impl Columns {
     /// Has the file a `time_s` column?
     pub fn has_time(&self) -> bool {
         self.time.is_some()
+    }
+}
+
+/// `a`, `` `a` and `b` ``, `` `a`, `b` and `c` ``.
+pub(crate) fn and_list(names: &[&str]) -> String {
+    let quoted: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+    match quoted.split_last() {
+        None => String::new(),
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
     }
 }
 
