@@ -472,6 +472,8 @@ fn write_json(
     buffer.push(b'\n');
 }
 
+/// One CSV row per output sample, through `csv::Writer` (it quotes the frame id when
+/// the id needs it; numbers never do).
 fn write_csv(
     buffer: &mut Vec<u8>,
     plan: &Plan,
@@ -481,29 +483,31 @@ fn write_csv(
 ) {
     let h = plan.step_mm();
     let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
-    let id = csv_field(&id.to_string());
+    let id = id.to_string();
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(&mut *buffer);
+    let mut fields: Vec<String> = Vec::with_capacity(6);
     for (i, p) in frame.centerline.iter().enumerate() {
         let s = if i + 1 == frame.centerline.len() {
             plan.length_mm
         } else {
             i as f64 * h
         };
-        let _ = if spatial {
-            write!(buffer, "{id},{s},{},{},{}", p[0], p[1], p[2])
-        } else {
-            write!(buffer, "{id},{s},{},{}", p[0], p[1])
-        };
-        let _ = match spread.and_then(|sp| sp.point_std_mm.get(i)) {
-            Some(std) => writeln!(buffer, ",{std}"),
-            None => writeln!(buffer),
-        };
+        fields.clear();
+        fields.push(s.to_string());
+        fields.push(p[0].to_string());
+        fields.push(p[1].to_string());
+        if spatial {
+            fields.push(p[2].to_string());
+        }
+        if let Some(std) = spread.and_then(|sp| sp.point_std_mm.get(i)) {
+            fields.push(std.to_string());
+        }
+        // Writing into a Vec cannot fail.
+        let _ = w.write_field(&id);
+        let _ = w.write_record(&fields);
     }
-}
-
-fn csv_field(text: &str) -> String {
-    if text.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text.to_owned()
-    }
+    let _ = w.flush();
 }
