@@ -236,13 +236,20 @@ fn equal_ranges(
 
 /// Write the SVG of reconstructed (dashed) against true (solid) centrelines: free bending
 /// in one panel, the obstacles and contacts in another with their tip errors; every
-/// reconstruction in its shape's colour, equal axis scales, labels beside the tips.
-pub fn plot(path: &std::path::Path, drawn: &[Drawn]) -> Result<(), Fatal> {
+/// reconstruction in its shape's colour, equal axis scales, labels beside the tips. The
+/// SVG is drawn in memory and written with [`crate::write_output`].
+pub fn plot(path: &std::path::Path, drawn: &[Drawn]) -> Result<(), crate::Failure> {
+    let mut svg = String::new();
+    draw(&mut svg, path, drawn)?;
+    crate::write_output(path, svg.as_bytes())
+}
+
+fn draw(svg: &mut String, path: &std::path::Path, drawn: &[Drawn]) -> Result<(), Fatal> {
     use bragg_eval::demo::DrawnGroup;
     use plotters::prelude::*;
     let fail = |e: &dyn std::fmt::Display| Fatal(format!("cannot draw {}: {e}", path.display()));
     let (panel_w, panel_h) = (620u32, 700u32);
-    let root = SVGBackend::new(path, (2 * panel_w, panel_h)).into_drawing_area();
+    let root = SVGBackend::with_string(svg, (2 * panel_w, panel_h)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let panels = root.split_evenly((1, 2));
     let groups = [

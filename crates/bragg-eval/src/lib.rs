@@ -13,6 +13,9 @@
 //!   contacts (Table V);
 //! - [`frames`]: synthetic frames from the forward model for timing;
 //! - [`jig`]: calibration-jig recordings from the forward model (`bragg simulate --jig`);
+//! - [`jig_file`]: the jig CSV of `bragg calibrate`, bytes to a `Jig`;
+//! - [`truth_file`]: the truth JSON of `bragg simulate`, bytes to a `Truth` for
+//!   `bragg evaluate`;
 //! - [`writeback`]: a calibration's fitted values put back into the description;
 //! - [`paper`]: the paper's published data (Tables II–V, §II-B, §IV-C), cited.
 //!
@@ -26,7 +29,9 @@ pub mod demo;
 mod describe;
 pub mod frames;
 pub mod jig;
+pub mod jig_file;
 pub mod paper;
+pub mod truth_file;
 pub mod writeback;
 
 pub use describe::describe_frame_error;
