@@ -14,8 +14,7 @@ use std::path::{Path, PathBuf};
 
 use bragg_io::AtomicFile;
 
-use bragg_model::{ManipulatorKind, Sensor};
-use bragg_sim::{ForwardOptions, Noise, Shape, Temperature};
+use bragg_model::Sensor;
 use serde::Serialize;
 
 use crate::Failure;
@@ -207,16 +206,6 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         Some(path) => load_sensor(path)?,
         None => sensor.clone(),
     };
-    let columns = bragg_sim::columns(&sensor);
-    let truth_columns = bragg_sim::columns(&truth_sensor);
-    if columns != truth_columns {
-        return Err(Fatal(format!(
-            "the truth sensor's gratings [{}] are not the sensor's [{}]",
-            truth_columns.join(", "),
-            columns.join(", ")
-        ))
-        .into());
-    }
     for (what, value) in [
         ("--noise-pm", request.noise_pm),
         ("--temperature-k", request.temperature_k),
@@ -225,43 +214,19 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             return Err(Fatal(format!("{what} {value}: not a finite number")).into());
         }
     }
-    let length = truth_sensor.manipulator.flexible_length_mm;
-    let is_spatial = |s: &Sensor| matches!(s.manipulator.kind, ManipulatorKind::Spatial { .. });
-    let shapes: Vec<(Option<String>, Shape)> = if bragg_sim::is_spatial_shape(&request.shape) {
-        for (which, s) in [("sensor", &sensor), ("truth sensor", &truth_sensor)] {
-            if !is_spatial(s) {
-                return Err(Failure::Fatal(Fatal(format!(
-                    "shape `{}` bends out of the plane and needs a spatial manipulator, but the {which} `{}` is planar (manipulator kind: planar); use a planar shape ({}) or a sensor with `kind: spatial`",
-                    request.shape,
-                    s.name,
-                    bragg_sim::SHAPES.join(", ")
-                ))));
-            }
-        }
-        let bound = (std::f64::consts::FRAC_PI_2 / length)
-            .min(bragg_sim::strain_bound_any_direction(&truth_sensor));
-        bragg_sim::spatial_family_with(&request.shape, request.steps, length, request.seed, bound)
-            .map_err(|e| Fatal(e.to_string()))?
-            .into_iter()
-            .map(|f| (Some(f.label), Shape::Spatial(f.profile)))
-            .collect()
-    } else {
-        let bound =
-            (std::f64::consts::FRAC_PI_2 / length).min(bragg_sim::strain_bound(&truth_sensor));
-        bragg_sim::family_with(&request.shape, request.steps, length, request.seed, bound)
-            .map_err(|e| Fatal(e.to_string()))?
-            .into_iter()
-            .map(|p| (None, Shape::Planar(p)))
-            .collect()
-    };
-    let options = ForwardOptions {
-        temperature: Temperature::Uniform(request.temperature_k),
+    let settings = bragg_eval::simulate::Settings {
+        shape: request.shape.clone(),
+        steps: request.steps,
+        noise_pm: request.noise_pm,
+        temperature_k: request.temperature_k,
         grating_average: request.grating_average,
-        ..ForwardOptions::default()
+        seed: request.seed,
     };
-    let mut noise = Noise::new(request.noise_pm, request.seed, bragg_sim::FRAME_STREAM)
+    let simulation = bragg_eval::simulate::run(&sensor, &truth_sensor, &settings)
         .map_err(|e| Fatal(e.to_string()))?;
-    let spatial = is_spatial(&truth_sensor);
+    let columns = simulation.columns;
+    let length = truth_sensor.manipulator.flexible_length_mm;
+    let spatial = simulation.spatial;
     let point = |p: [f64; 3]| -> Vec<f64> {
         if spatial {
             p.to_vec()
@@ -278,17 +243,14 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     frames_out
         .write_all(format!("frame,{}\n", columns.join(",")).as_bytes())
         .map_err(&werr)?;
-    let mut truth_frames = Vec::with_capacity(shapes.len());
-    for (i, (label, shape)) in shapes.into_iter().enumerate() {
-        let mut sim = bragg_sim::simulate_shape(&truth_sensor, &shape, &options)
-            .map_err(|e| Fatal(format!("shape `{}`, frame {i}: {e}", request.shape)))?;
-        noise.apply(&mut sim.wavelengths_nm);
+    let mut truth_frames = Vec::with_capacity(simulation.frames.len());
+    for (i, sim) in simulation.frames.into_iter().enumerate() {
         row(&mut frames_out, Some(i), &sim.wavelengths_nm).map_err(&werr)?;
         if request.truth.is_some() {
             let t = sim.truth;
             truth_frames.push(TruthFrame {
                 frame: i,
-                label,
+                label: sim.label,
                 centerline_mm: t.centerline.iter().map(|&p| point(p)).collect(),
                 tip_mm: point(t.tip),
                 tip_angle_deg: t.tip_angle_rad.to_degrees(),
@@ -332,15 +294,11 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     }
 
     if let (Some(path), Some(out)) = (&request.reference_out, reference_out.as_mut()) {
-        // The straight sensor at the reference temperature, with its own noise stream.
-        let mut reference = bragg_sim::straight_reference(&truth_sensor);
-        let mut noise = Noise::new(request.noise_pm, request.seed, bragg_sim::REFERENCE_STREAM)
-            .map_err(|e| Fatal(e.to_string()))?;
-        noise.apply(&mut reference);
+        let reference = &simulation.reference_nm;
         let werr = Failure::write(path.display());
         out.write_all(format!("{}\n", columns.join(",")).as_bytes())
             .map_err(&werr)?;
-        row(out, None, &reference).map_err(&werr)?;
+        row(out, None, reference).map_err(&werr)?;
     }
     frames_out.commit().map_err(&werr)?;
     if let (Some(path), Some(out)) = (&request.truth, truth_out) {

@@ -5,12 +5,16 @@
 //! serde-serialisable). `bragg compare`, `bragg demo`, `bragg bench` and
 //! `bragg calibrate` parse their arguments, call this crate and render what it returns.
 //!
+//! - [`check`]: what `bragg check --format json` reports on a description (derived
+//!   mechanics, node matrices, noise gains, or every diagnostic);
 //! - [`compare`]: the layout comparison suite (shape families through each layout's own
 //!   forward model and engine, Monte Carlo noise trials against the linearised spread,
 //!   heated straight frames, peak strain, condition numbers, the noise gain);
 //! - [`demo`]: the paper's experiments on the reference sensor, simulated — the
 //!   calibration protocol (Tables II and III), free bending (Table IV), obstacles and
 //!   contacts (Table V);
+//! - [`simulate`]: a named shape family through a truth sensor's forward model, with
+//!   seeded noise (`bragg simulate`);
 //! - [`frames`]: synthetic frames from the forward model for timing;
 //! - [`writeback`]: a calibration's fitted values put back into the description;
 //! - [`paper`]: the paper's published data (Tables II–V, §II-B, §IV-C), cited.
@@ -20,11 +24,13 @@
 //! `bragg-calibrate`; this crate holds the protocols that combine them and nothing
 //! numeric of its own beyond the statistics of the reports.
 
+pub mod check;
 pub mod compare;
 pub mod demo;
 mod describe;
 pub mod frames;
 pub mod paper;
+pub mod simulate;
 pub mod writeback;
 
 pub use describe::describe_frame_error;

@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Time a batch reconstruction from Python against `bragg bench`.
+
+The frames are the ones `bragg bench` times (`bragg.sweep`: the forward model's bends
+sweeping the tip angle from −90° to +90° at ΔT = 0.5 K), made before the clock starts.
+Each figure is the median of `--runs` passes over the batch, as `bragg bench` reports
+its own. A pass is one `Sensor.reconstruct` call: frames in, every output array out
+(tip, centreline, node values, diagnostics) — the conversions to NumPy arrays included,
+which `bragg bench` (the engine alone, results discarded) does not pay.
+
+    python3 python/bench.py [--sensor sensors/reference-cdm.yaml] [--frames 10000]
+        [--runs 7] [--threads 1,2] [--bragg target/release/bragg]
+
+Prints one JSON object: the CLI's figure, then per thread count the Python figure and
+its ratios to the CLI.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import bragg
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def cli_bench(binary, sensor, frames, runs):
+    out = subprocess.run(
+        [str(binary), "bench", str(sensor), "--frames", str(frames), "--runs", str(runs),
+         "--format", "json"],
+        check=True, capture_output=True, text=True, cwd=ROOT,
+    ).stdout
+    return json.loads(out)
+
+
+def python_bench(sensor, frames, runs, threads):
+    sensor.reconstruct(frames[: min(len(frames), 1000)], threads=threads)  # warm up
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        result = sensor.reconstruct(frames, threads=threads)
+        times.append(time.perf_counter() - start)
+        assert result.ok.all()
+    median = statistics.median(times)
+    return {
+        "threads": threads,
+        "frames_per_s": len(frames) / median,
+        "us_per_frame": median / len(frames) * 1e6,
+    }
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--sensor", default=str(ROOT / "sensors" / "reference-cdm.yaml"))
+    p.add_argument("--frames", type=int, default=10_000)
+    p.add_argument("--runs", type=int, default=7)
+    p.add_argument("--threads", default="1,2")
+    p.add_argument("--bragg", default=os.environ.get("BRAGG_BIN", str(ROOT / "target" / "release" / "bragg")))
+    args = p.parse_args(argv)
+
+    sensor = bragg.load(args.sensor)
+    frames = bragg.sweep(sensor, args.frames)
+    cli = cli_bench(args.bragg, args.sensor, args.frames, args.runs)
+    report = {
+        "sensor": sensor.name,
+        "frames": args.frames,
+        "samples": sensor.samples,
+        "runs": args.runs,
+        "cpus": os.cpu_count(),
+        "cli": {k: cli[k] for k in ("frames_per_s", "us_per_frame", "simd")},
+        "python": [],
+    }
+    for threads in (int(t) for t in args.threads.split(",")):
+        r = python_bench(sensor, frames, args.runs, threads)
+        r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
+        r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
+        report["python"].append(r)
+    json.dump(report, sys.stdout, indent=2)
+    print()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,308 @@
+"""Type stubs of the extension module ``bragg._bragg`` (the Rust library through PyO3).
+
+Shapes use n = frames, m = columns (gratings), k = nodes, p = centreline points
+(``Sensor.samples``), d = 2 for planar manipulators and 3 for spatial ones. Float arrays
+are float64, C-ordered, and owned by the caller once returned (no copy is made on the
+way out). Input frames that are already float64 and C-contiguous are read in place.
+"""
+
+from os import PathLike
+from typing import Any, Literal, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.int64]
+
+class DescriptionError(ValueError):
+    """An invalid sensor description.
+
+    ``str(error)`` is the rendered message: ``file:line:column: error: path: message``,
+    the source line with a caret, and the hint, for every problem found.
+    """
+
+    diagnostics: list[Diagnostic]
+    """Every problem found in one pass: errors first, then warnings."""
+    report: dict[str, Any]
+    """What ``bragg check --format json`` prints for the file (``valid`` False,
+    ``errors``, ``warnings``)."""
+
+class Diagnostic:
+    """One problem in a description."""
+
+    @property
+    def severity(self) -> Literal["error", "warning"]: ...
+    @property
+    def path(self) -> str:
+        """Field path, e.g. ``nodes[1].arc_position_mm``; ``""`` for the document."""
+    @property
+    def line(self) -> Optional[int]:
+        """1-based line, when the parser knows it (syntax and type errors)."""
+    @property
+    def column(self) -> Optional[int]:
+        """1-based column, when the parser knows it."""
+    @property
+    def message(self) -> str:
+        """What is wrong, with the offending value."""
+    @property
+    def hint(self) -> Optional[str]:
+        """What to do about it."""
+
+def load(path: Union[str, PathLike[str]]) -> Sensor:
+    """Load and validate a sensor description (YAML) from a file.
+
+    Raises ``DescriptionError`` for an invalid description, ``OSError`` (e.g.
+    ``FileNotFoundError``) for an unreadable file.
+    """
+
+def loads(text: str, name: str = "<string>") -> Sensor:
+    """Load and validate a sensor description from YAML text; ``name`` stands for the file
+    in messages and in ``check()``'s ``file``."""
+
+ArrayLike = Union[npt.ArrayLike, Any]
+"""A float array of frames, or a pandas DataFrame whose columns include the sensor's."""
+
+class Sensor:
+    """A validated sensor description, compiled for reconstruction."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def file(self) -> str: ...
+    @property
+    def columns(self) -> list[str]:
+        """Frame columns ``<fiber id>.<node id>`` in the order ``reconstruct`` reads."""
+    @property
+    def node_ids(self) -> list[str]:
+        """Node ids, from the sensor tip."""
+    @property
+    def node_arc_positions_mm(self) -> FloatArray:
+        """(k,) node arc positions from the sensor's distal tip, mm."""
+    @property
+    def length_mm(self) -> float:
+        """The manipulator's flexible length L, mm: the centreline spans s' ∈ [0, L]."""
+    @property
+    def sensor_length_mm(self) -> float:
+        """The sensing unit's length from its distal tip, mm."""
+    @property
+    def samples(self) -> int:
+        """Centreline points p per frame."""
+    @property
+    def spatial(self) -> bool:
+        """True for a spatial manipulator (d = 3), False for a planar one (d = 2)."""
+    @property
+    def reference_nm(self) -> FloatArray:
+        """(m,) the description's reference wavelengths, nm."""
+    @property
+    def warnings(self) -> list[Diagnostic]: ...
+    def describe(self) -> str:
+        """The compiled plan in words (``bragg compile``)."""
+    def with_samples(self, samples: int) -> Sensor:
+        """The same sensor with ``samples`` ≥ 2 centreline points (``--samples``)."""
+    def check(self) -> dict[str, Any]:
+        """What ``bragg check --format json`` reports: ``neutral_axis`` (mm),
+        ``bending_stiffness_n_mm2``, per node its matrix, pseudo-inverse, rank, singular
+        values, condition numbers, noise gain and curvature limit (1/mm), the layout's
+        noise gain per pm, and the warnings. Infinite values are None, as in the JSON."""
+    def reconstruct(
+        self,
+        wavelengths_nm: ArrayLike,
+        reference_nm: Optional[ArrayLike] = None,
+        uncertainty: Union[bool, float, None] = None,
+        threads: Optional[int] = None,
+    ) -> Reconstruction:
+        """Reconstruct frames of wavelengths.
+
+        ``wavelengths_nm``: (n, m) float array in ``columns`` order, nm, or a DataFrame
+        with those column names (extra columns such as ``frame`` and ``time_s`` are
+        ignored). ``reference_nm``: (m,) wavelengths, or rows whose column mean is the
+        reference (``bragg reconstruct --reference``); default: the description's.
+        ``uncertainty``: False/None none, True the spread per 1 pm of noise, a number the
+        noise σ in pm. ``threads``: engines run in parallel, the GIL released (default:
+        the machine's cores, at most one per 256 frames); results do not depend on it.
+
+        A bad frame never raises: its ``ok`` is False and ``errors`` says why. Raises
+        ``ValueError`` for input of the wrong shape or columns, or a reference the
+        engine refuses.
+        """
+    def compare(
+        self,
+        *others: Sensor,
+        cases: Optional[Sequence[str]] = None,
+        steps: int = 7,
+        noise_pm: Optional[Sequence[float]] = None,
+        temperature_k: Optional[Sequence[float]] = None,
+        trials: int = 20,
+        seed: int = 0,
+    ) -> dict[str, Any]:
+        """Run the layout comparison suite on this sensor and ``others`` (``bragg compare
+        --format json``'s report as a dict). Defaults: the default cases, 1 pm, 10 K."""
+
+class Reconstruction:
+    """The result of ``Sensor.reconstruct``: row i is input frame i. Rejected frames have
+    ``ok[i]`` False, ``errors[i]`` the reason, and NaN in every float array."""
+
+    @property
+    def ok(self) -> BoolArray:
+        """(n,) was the frame reconstructed?"""
+    @property
+    def errors(self) -> list[Optional[str]]:
+        """(n,) why each rejected frame was rejected; None for the others."""
+    @property
+    def rejected(self) -> int: ...
+    @property
+    def columns(self) -> list[str]: ...
+    @property
+    def node_ids(self) -> list[str]: ...
+    @property
+    def tip_mm(self) -> FloatArray:
+        """(n, d) tip position in the manipulator frame, mm."""
+    @property
+    def tip_angle_deg(self) -> FloatArray:
+        """(n,) planar: signed tip angle from +y toward +x; spatial: angle between the tip
+        and base tangents, degrees."""
+    @property
+    def centerline_mm(self) -> FloatArray:
+        """(n, p, d) centreline points at ``arc_mm``, mm."""
+    @property
+    def arc_mm(self) -> FloatArray:
+        """(p,) manipulator arc s' of the centreline points, mm."""
+    @property
+    def curvature_per_mm(self) -> FloatArray:
+        """(n, k) compensated node curvature κ_j, 1/mm."""
+    @property
+    def direction_deg(self) -> FloatArray:
+        """(n, k) compensated bending direction φ_j, degrees."""
+    @property
+    def curvature_vector_per_mm(self) -> FloatArray:
+        """(n, k, 2) (κ cos φ, κ sin φ), 1/mm; [..., 0] is the signed in-plane curvature
+        of planar manipulators, [..., 1] the out-of-plane part."""
+    @property
+    def cdm_arc_mm(self) -> FloatArray:
+        """(n, k) node arc s'_j on the manipulator from its proximal end, mm."""
+    @property
+    def cdm_curvature_vector_per_mm(self) -> FloatArray:
+        """(n, k, 2) the manipulator's curvature vector at the nodes, 1/mm."""
+    @property
+    def raw_curvature_per_mm(self) -> FloatArray:
+        """(n, k) raw node curvature κ'_j before compensation, 1/mm."""
+    @property
+    def raw_direction_deg(self) -> FloatArray:
+        """(n, k) raw bending direction φ'_j, degrees."""
+    @property
+    def temperature_term(self) -> FloatArray:
+        """(n, k) common-mode term K_T·ΔT."""
+    @property
+    def temperature_k(self) -> FloatArray:
+        """(n, k) ΔT, K (NaN without a temperature column or with K_T = 0)."""
+    @property
+    def twist_rate_rad_per_mm(self) -> FloatArray:
+        """(n, k) estimated twist rate τ, rad/mm (0 where not estimated)."""
+    @property
+    def in_segment(self) -> BoolArray:
+        """(n, k) is the node on the flexible segment?"""
+    @property
+    def diagnostics(self) -> dict[str, Any]:
+        """Per-frame diagnostics, arrays of shape (n,): ``max_strain``,
+        ``max_strain_column`` (index into ``columns``, −1 if rejected), ``strain_exceeded``,
+        ``profile_max_curvature_per_mm``, ``profile_strain_exceeded``,
+        ``extrapolated_proximal_mm``, ``extrapolated_distal_mm``,
+        ``max_out_of_plane_per_mm``; and the scalar ``strain_limit``."""
+    @property
+    def tip_std_mm(self) -> Optional[FloatArray]:
+        """(n,) with ``uncertainty``: √trace of the tip covariance, mm."""
+    @property
+    def point_std_mm(self) -> Optional[FloatArray]:
+        """(n, p) with ``uncertainty``: √trace of each point's covariance, mm."""
+    def __len__(self) -> int: ...
+
+class Simulation:
+    """Frames of a shape family from the forward model, with their truth."""
+
+    @property
+    def columns(self) -> list[str]: ...
+    @property
+    def shape(self) -> str: ...
+    @property
+    def labels(self) -> list[Optional[str]]:
+        """Spatial families: each frame's swept value (e.g. ``ψ = 90.0°``)."""
+    @property
+    def wavelengths_nm(self) -> FloatArray:
+        """(n, m) the frames, with noise, nm."""
+    @property
+    def reference_nm(self) -> FloatArray:
+        """(m,) the straight sensor at the reference temperature, with its own noise."""
+    @property
+    def tip_mm(self) -> FloatArray:
+        """(n, d) true tip, mm."""
+    @property
+    def tip_angle_deg(self) -> FloatArray:
+        """(n,) true tip angle, degrees."""
+    @property
+    def centerline_mm(self) -> FloatArray:
+        """(n, p, d) true centreline at ``arc_mm``, mm."""
+    @property
+    def arc_mm(self) -> FloatArray:
+        """(p,) s' of the centreline points, mm."""
+    @property
+    def node_ids(self) -> list[str]: ...
+    @property
+    def sensor_arc_mm(self) -> FloatArray:
+        """(n, k) node arc s_j from the sensor tip, mm."""
+    @property
+    def cdm_arc_mm(self) -> FloatArray:
+        """(n, k) node arc s'_j on the manipulator, mm."""
+    @property
+    def cdm_curvature_per_mm(self) -> FloatArray:
+        """(n, k) κ_cm(s'_j), 1/mm (signed if planar, |κ| if spatial)."""
+    @property
+    def sensor_curvature_per_mm(self) -> FloatArray:
+        """(n, k) the sensor's curvature k_j, 1/mm."""
+    @property
+    def cdm_curvature_vector_per_mm(self) -> FloatArray:
+        """(n, k, 2) the manipulator's curvature vector, 1/mm."""
+    @property
+    def sensor_curvature_vector_per_mm(self) -> FloatArray:
+        """(n, k, 2) the sensor's curvature vector, 1/mm."""
+    @property
+    def temperature_k(self) -> FloatArray:
+        """(n, k) ΔT, K."""
+    def __len__(self) -> int: ...
+
+def simulate(
+    sensor: Sensor,
+    shape: str = "constant",
+    steps: int = 19,
+    noise_pm: float = 0.0,
+    seed: int = 0,
+    temperature_k: float = 0.0,
+    grating_average: bool = False,
+    truth_sensor: Optional[Sensor] = None,
+) -> Simulation:
+    """Frames of the shape family ``shape`` (``shapes()``) through the forward model of
+    ``truth_sensor`` (default: ``sensor``), in ``sensor``'s columns, with seeded noise σ =
+    ``noise_pm`` (pm) — the numbers of ``bragg simulate`` with the same settings. Raises
+    ``ValueError`` for an unknown shape, a spatial shape on a planar sensor, other
+    gratings in the truth sensor, or a frame that cannot be simulated."""
+
+def evaluate(
+    sensor: Sensor,
+    simulation: Simulation,
+    reference_nm: Optional[ArrayLike] = None,
+) -> dict[str, Any]:
+    """Reconstruct ``simulation``'s frames with ``sensor`` and measure them against the
+    truth (``bragg evaluate``): arrays (n,) ``ok``, ``shape_mean_mm``, ``shape_std_mm``,
+    ``shape_max_mm``, ``tip_error_mm``, ``tip_angle_deg`` (truth), list ``errors``, and
+    ``overall`` (frames, shape_mean_mm, shape_std_mm, shape_max_mm, tip_mean_mm,
+    tip_std_mm; None when no frame was accepted)."""
+
+def sweep(sensor: Sensor, count: int) -> FloatArray:
+    """(count, m) the frames ``bragg bench`` times: constant-curvature bends sweeping the
+    tip angle from −90° to +90° at ΔT = 0.5 K, nm."""
+
+def shapes() -> list[str]:
+    """The shape families of ``simulate`` (planar ones, then spatial ones)."""

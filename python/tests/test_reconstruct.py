@@ -1,0 +1,268 @@
+"""Sensor.reconstruct against `bragg reconstruct --format jsonl`: every number equal, bit
+for bit, on frames `bragg simulate` wrote for every shipped sensor; rejected frames,
+references, uncertainty, threads, DataFrames and the errors of bad input."""
+
+import csv
+import json
+import threading
+
+import numpy as np
+import pytest
+
+import bragg
+from conftest import ROOT, SENSORS, rel
+
+REFERENCE = ROOT / "sensors" / "reference-cdm.yaml"
+
+
+def read_frames(path):
+    """The frames CSV as (header, rows of floats)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    start = 1 if header[0] == "frame" else 0
+    values = np.array([[float(v) for v in r[start:]] for r in rows[1:]], dtype=np.float64)
+    return header[start:], values
+
+
+def write_frames(path, columns, rows):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", *columns])
+        for i, r in enumerate(rows):
+            w.writerow([i, *[repr(float(v)) for v in r]])
+
+
+def bits(expected, got):
+    """Equal as float64, signs of zeros included; JSON null is NaN."""
+    e = np.array(
+        json.loads(json.dumps(expected).replace("null", "NaN")), dtype=np.float64
+    )
+    g = np.asarray(got, dtype=np.float64)
+    assert e.shape == g.shape, (e.shape, g.shape)
+    assert np.array_equal(e, g, equal_nan=True), np.max(np.abs(e - g))
+    assert np.array_equal(np.signbit(e), np.signbit(g))
+
+
+def check_frame(record, r, i, spatial, uncertainty=False):
+    assert r.ok[i] and r.errors[i] is None
+    bits(record["tip_mm"], r.tip_mm[i])
+    bits(record["tip_angle_deg"], r.tip_angle_deg[i])
+    bits(record["centerline_mm"], r.centerline_mm[i])
+    nodes = record["nodes"]
+    assert [n["id"] for n in nodes] == r.node_ids
+    bits([n["curvature_per_mm"] for n in nodes], r.curvature_per_mm[i])
+    bits([n["direction_deg"] for n in nodes], r.direction_deg[i])
+    bits([n["cdm_arc_mm"] for n in nodes], r.cdm_arc_mm[i])
+    bits([n["raw_curvature_per_mm"] for n in nodes], r.raw_curvature_per_mm[i])
+    bits([n["raw_direction_deg"] for n in nodes], r.raw_direction_deg[i])
+    bits([n["out_of_plane_per_mm"] for n in nodes], r.curvature_vector_per_mm[i, :, 1])
+    bits([n["temperature_term"] for n in nodes], r.temperature_term[i])
+    assert [n["in_segment"] for n in nodes] == r.in_segment[i].tolist()
+    if spatial:
+        bits([n["curvature_vector_per_mm"] for n in nodes], r.curvature_vector_per_mm[i])
+        bits([n["cdm_curvature_vector_per_mm"] for n in nodes], r.cdm_curvature_vector_per_mm[i])
+    else:
+        bits([n["signed_curvature_per_mm"] for n in nodes], r.curvature_vector_per_mm[i, :, 0])
+        bits([n["cdm_curvature_per_mm"] for n in nodes], r.cdm_curvature_vector_per_mm[i, :, 0])
+    d = record["diagnostics"]
+    g = r.diagnostics
+    for key in (
+        "max_strain",
+        "profile_max_curvature_per_mm",
+        "extrapolated_proximal_mm",
+        "extrapolated_distal_mm",
+        "max_out_of_plane_per_mm",
+    ):
+        bits(d[key], g[key][i])
+    assert d["strain_limit"] == g["strain_limit"]
+    assert d["max_strain_column"] == r.columns[g["max_strain_column"][i]]
+    assert d["strain_exceeded"] == bool(g["strain_exceeded"][i])
+    assert d["profile_strain_exceeded"] == bool(g["profile_strain_exceeded"][i])
+    bits(d["temperature_k"], r.temperature_k[i])
+    if uncertainty:
+        bits(record["tip_std_mm"], r.tip_std_mm[i])
+        bits(record["point_std_mm"], r.point_std_mm[i])
+
+
+def shape_for(sensor):
+    return "helix" if sensor.spatial else "s-curve"
+
+
+@pytest.mark.parametrize("path", SENSORS, ids=lambda p: p.stem)
+def test_numbers_equal_the_cli_bit_for_bit(path, cli, tmp_path):
+    sensor = bragg.load(path)
+    frames_csv = tmp_path / "frames.csv"
+    cli(
+        "simulate", rel(path), "--shape", shape_for(sensor), "--steps", 7,
+        "--noise-pm", 2, "--temperature-k", 1.5, "--seed", 5, "-o", frames_csv,
+    )
+    columns, frames = read_frames(frames_csv)
+    assert columns == sensor.columns
+    _, out, _ = cli("reconstruct", rel(path), frames_csv, "--format", "jsonl")
+    records = [json.loads(line) for line in out.splitlines()]
+    r = sensor.reconstruct(frames)
+    assert len(r) == len(records) == 7
+    for i, record in enumerate(records):
+        check_frame(record, r, i, sensor.spatial)
+    d = 3 if sensor.spatial else 2
+    assert r.tip_mm.shape == (7, d)
+    assert r.centerline_mm.shape == (7, sensor.samples, d)
+    assert r.curvature_per_mm.shape == (7, len(sensor.node_ids))
+    assert r.curvature_vector_per_mm.shape == (7, len(sensor.node_ids), 2)
+    assert r.tip_mm.dtype == np.float64 and r.ok.dtype == np.bool_
+    assert r.arc_mm[0] == 0.0 and r.arc_mm[-1] == sensor.length_mm
+    assert r.tip_std_mm is None and r.point_std_mm is None
+
+
+@pytest.mark.parametrize(
+    "path",
+    [ROOT / "sensors" / "reference-cdm.yaml", ROOT / "sensors" / "needle-three-fiber.yaml"],
+    ids=lambda p: p.stem,
+)
+def test_uncertainty_and_reference_equal_the_cli(path, cli, tmp_path):
+    sensor = bragg.load(path)
+    frames_csv, ref_csv = tmp_path / "frames.csv", tmp_path / "ref.csv"
+    cli("simulate", rel(path), "--shape", "constant", "--steps", 4, "--noise-pm", 1,
+        "-o", frames_csv)
+    _, frames = read_frames(frames_csv)
+    # A reference of three rows: its mean replaces the description's.
+    ref_rows = sensor.reference_nm[None, :] * np.array([[1.0], [1.0 + 1e-6], [1.0 - 3e-7]])
+    write_frames(ref_csv, sensor.columns, ref_rows)
+    _, ref_rows = read_frames(ref_csv)
+    _, out, _ = cli("reconstruct", rel(path), frames_csv, "--reference", ref_csv,
+                    "--uncertainty", "--noise-pm", 2.5)
+    records = [json.loads(line) for line in out.splitlines()]
+    r = sensor.reconstruct(frames, reference_nm=ref_rows, uncertainty=2.5)
+    for i, record in enumerate(records):
+        check_frame(record, r, i, sensor.spatial, uncertainty=True)
+    # One row is the reference itself; True is 1 pm.
+    one = sensor.reconstruct(frames, reference_nm=ref_rows.mean(axis=0), uncertainty=True)
+    np.testing.assert_allclose(one.tip_mm, r.tip_mm, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(one.tip_std_mm * 2.5, r.tip_std_mm, rtol=1e-12)
+
+
+def test_bad_frames_are_records_and_the_batch_goes_on(cli, tmp_path):
+    sensor = bragg.load(REFERENCE)
+    frames_csv = tmp_path / "frames.csv"
+    cli("simulate", rel(REFERENCE), "--shape", "constant", "--steps", 5, "-o", frames_csv)
+    _, frames = read_frames(frames_csv)
+    frames[1, 2] = 1600.0  # a lost peak: outside the grating's window
+    frames[3, 0] = np.nan  # not a number
+    bad_csv = tmp_path / "bad.csv"
+    write_frames(bad_csv, sensor.columns, frames)
+    status, out, _ = cli("reconstruct", rel(REFERENCE), bad_csv)
+    assert status == 3
+    records = [json.loads(line) for line in out.splitlines()]
+    r = sensor.reconstruct(frames)
+    assert r.ok.tolist() == [True, False, True, False, True]
+    assert r.rejected == 2
+    assert r.errors[0] is None
+    assert r.errors[1] == records[1]["error"]
+    assert "f1.aa2" in r.errors[1] and "plausible window" in r.errors[1]
+    assert "f1.aa1" in r.errors[3] and "not a finite number" in r.errors[3]
+    assert np.isnan(r.tip_mm[1]).all() and np.isnan(r.centerline_mm[3]).all()
+    assert r.diagnostics["max_strain_column"][1] == -1
+    for i in (0, 2, 4):
+        check_frame(records[i], r, i, False)
+
+
+def test_a_frame_bent_too_tightly_is_rejected_by_name():
+    sensor = bragg.load(REFERENCE)
+    frame = sensor.reference_nm.copy()
+    frame[0::2] *= 1 + 0.009  # f1 stretched, f2 compressed: a very tight bend
+    frame[1::2] *= 1 - 0.009
+    r = sensor.reconstruct(frame[None, :])
+    assert not r.ok[0]
+    assert r.errors[0].startswith("node `") or r.errors[0].startswith("column `")
+
+
+def test_threads_do_not_change_the_numbers():
+    sensor = bragg.load(REFERENCE)
+    frames = bragg.sweep(sensor, 1001)
+    frames[500, 1] = np.inf
+    one = sensor.reconstruct(frames, threads=1)
+    for threads in (2, 3, 7):
+        many = sensor.reconstruct(frames, threads=threads)
+        assert many.errors == one.errors
+        for name in ("tip_mm", "centerline_mm", "curvature_per_mm", "direction_deg",
+                     "temperature_k"):
+            assert np.array_equal(getattr(one, name), getattr(many, name), equal_nan=True)
+    assert one.ok.sum() == 1000
+    with pytest.raises(ValueError, match="threads"):
+        sensor.reconstruct(frames, threads=0)
+
+
+def test_the_gil_is_released_during_a_batch():
+    sensor = bragg.load(REFERENCE)
+    frames = bragg.sweep(sensor, 20000)
+    done = threading.Event()
+    ticks = 0
+
+    def run():
+        sensor.reconstruct(frames, threads=1)
+        done.set()
+
+    t = threading.Thread(target=run)
+    t.start()
+    while not done.is_set():
+        ticks += 1
+    t.join()
+    # Python kept running on this thread while the batch ran on the other.
+    assert ticks > 1000
+
+
+def test_input_conversions_and_shapes():
+    sensor = bragg.load(REFERENCE)
+    frames = bragg.sweep(sensor, 4)
+    base = sensor.reconstruct(frames)
+    # Other layouts and dtypes are converted (a copy); lists work too.
+    assert np.array_equal(sensor.reconstruct(np.asfortranarray(frames)).tip_mm, base.tip_mm)
+    assert np.array_equal(sensor.reconstruct(frames.tolist()).tip_mm, base.tip_mm)
+    f32 = sensor.reconstruct(frames.astype(np.float32))
+    assert f32.tip_mm.shape == base.tip_mm.shape
+    empty = sensor.reconstruct(np.zeros((0, len(sensor.columns))))
+    assert len(empty) == 0 and empty.tip_mm.shape == (0, 2)
+    assert "Reconstruction(4 frames, 0 rejected" in repr(base)
+
+
+def test_bad_input_says_what_to_fix():
+    sensor = bragg.load(REFERENCE)
+    frames = bragg.sweep(sensor, 3)
+    with pytest.raises(ValueError, match=r"expected 6 columns \(f1.aa1, f2.aa1"):
+        sensor.reconstruct(frames[:, :5])
+    with pytest.raises(ValueError, match=r"x\[None, :\]"):
+        sensor.reconstruct(frames[0])
+    with pytest.raises(ValueError, match="2-D"):
+        sensor.reconstruct(frames[None])
+    with pytest.raises((ValueError, TypeError)):
+        sensor.reconstruct([["a"] * 6])
+    with pytest.raises(ValueError, match="reference_nm: expected 6 values"):
+        sensor.reconstruct(frames, reference_nm=np.ones(5))
+    bad = sensor.reference_nm.copy()
+    bad[2] = -1.0
+    with pytest.raises(ValueError, match="f1.aa2"):
+        sensor.reconstruct(frames, reference_nm=bad)
+    with pytest.raises(ValueError, match="no rows"):
+        sensor.reconstruct(frames, reference_nm=np.zeros((0, 6)))
+    with pytest.raises(ValueError, match="uncertainty"):
+        sensor.reconstruct(frames, uncertainty=-1.0)
+    with pytest.raises(TypeError, match="uncertainty"):
+        sensor.reconstruct(frames, uncertainty="yes")
+    assert sensor.reconstruct(frames, uncertainty=False).tip_std_mm is None
+
+
+def test_a_dataframe_is_read_by_column_name(cli, tmp_path):
+    pd = pytest.importorskip("pandas")
+    sensor = bragg.load(REFERENCE)
+    frames_csv = tmp_path / "frames.csv"
+    cli("simulate", rel(REFERENCE), "--shape", "linear", "--steps", 3, "-o", frames_csv)
+    df = pd.read_csv(frames_csv, float_precision="round_trip")
+    shuffled = df[["frame", *reversed(sensor.columns)]]
+    r = sensor.reconstruct(shuffled)
+    _, frames = read_frames(frames_csv)
+    assert np.array_equal(r.tip_mm, sensor.reconstruct(frames).tip_mm)
+    ref = pd.DataFrame([sensor.reference_nm], columns=sensor.columns)
+    assert np.array_equal(sensor.reconstruct(df, reference_nm=ref).tip_mm, r.tip_mm)
+    with pytest.raises(ValueError, match="lacks the column f2.aa3"):
+        sensor.reconstruct(df.drop(columns=["f2.aa3"]))
