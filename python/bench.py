@@ -24,7 +24,10 @@ import sys
 import time
 from pathlib import Path
 
-import bragg
+# This file sits next to the source folder bragg/ (no extension module in it): import the
+# installed package, not that folder.
+sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+import bragg  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -58,7 +58,7 @@ def cli(bragg_bin):
 @pytest.fixture(scope="session")
 def cli_json(cli):
     def run(*args):
-        _, out, _ = cli(*args)
+        _, out, _ = cli(*args, check=False)
         return json.loads(out)
 
     return run

@@ -23,7 +23,7 @@ CASES = [
     ("two-fiber-five-node", "random-smooth"),
     ("needle-three-fiber", "bend-direction"),
     ("mcf-4core-catheter", "helix"),
-    ("mcf-7core-helical", "bend-twisting"),
+    ("mcf-7core-helical", "bend-direction"),
 ]
 
 
@@ -34,7 +34,13 @@ def wrapped(a, b):
 @pytest.mark.parametrize("name,shape", CASES, ids=[c[0] for c in CASES])
 def test_the_package_agrees_with_the_numpy_pipeline(name, shape):
     path = ROOT / "sensors" / f"{name}.yaml"
-    sensor = bragg.load(path)
+    text = path.read_text()
+    if name == "mcf-7core-helical":
+        # The NumPy pipeline estimates no twist; compare the engine without it too, as
+        # tests/numpy_cross_check.rs does.
+        text = text.replace("samples: 801 }", "samples: 801, twist: zero }")
+        assert "twist: zero" in text
+    sensor = bragg.loads(text, name=str(path))
     numpy_side = pipeline.Pipeline(str(path))
     assert numpy_side.columns == sensor.columns
     sim = bragg.simulate(sensor, shape=shape, steps=4, noise_pm=1.0, seed=2, temperature_k=0.8)

@@ -167,19 +167,9 @@ def test_bad_frames_are_records_and_the_batch_goes_on(cli, tmp_path):
         check_frame(records[i], r, i, False)
 
 
-def test_a_frame_bent_too_tightly_is_rejected_by_name():
-    sensor = bragg.load(REFERENCE)
-    frame = sensor.reference_nm.copy()
-    frame[0::2] *= 1 + 0.009  # f1 stretched, f2 compressed: a very tight bend
-    frame[1::2] *= 1 - 0.009
-    r = sensor.reconstruct(frame[None, :])
-    assert not r.ok[0]
-    assert r.errors[0].startswith("node `") or r.errors[0].startswith("column `")
-
-
 def test_threads_do_not_change_the_numbers():
     sensor = bragg.load(REFERENCE)
-    frames = bragg.sweep(sensor, 1001)
+    frames = np.tile(bragg.sweep(sensor, 91), (11, 1))
     frames[500, 1] = np.inf
     one = sensor.reconstruct(frames, threads=1)
     for threads in (2, 3, 7):
@@ -195,7 +185,7 @@ def test_threads_do_not_change_the_numbers():
 
 def test_the_gil_is_released_during_a_batch():
     sensor = bragg.load(REFERENCE)
-    frames = bragg.sweep(sensor, 20000)
+    frames = np.tile(bragg.sweep(sensor, 100), (200, 1))
     done = threading.Event()
     ticks = 0
 

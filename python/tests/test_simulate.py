@@ -72,7 +72,11 @@ def test_evaluate_equals_the_cli(cli, tmp_path):
         for key in ("shape_mean_mm", "shape_std_mm", "shape_max_mm"):
             bits(f[key], got[key][i])
         bits(f["tip_error_mm"], got["tip_error_mm"][i])
-        bits(f["tip_angle_deg"], got["tip_angle_deg"][i])
+        # `bragg evaluate` echoes the truth file's angle as serde_json parsed it (not
+        # always correctly rounded: it differs from the file by an ulp at times); the
+        # file's own value is the simulation's.
+        truth = json.loads(truth_json.read_text())["frames"][i]["tip_angle_deg"]
+        bits(truth, got["tip_angle_deg"][i])
     for key, value in expected["overall"].items():
         bits(value, got["overall"][key])
     assert got["overall"]["frames"] == 5
@@ -105,7 +109,7 @@ def test_simulate_errors_say_what_to_fix():
         bragg.simulate(sensor, shape="helix")
     with pytest.raises(ValueError, match="not the sensor's"):
         bragg.simulate(sensor, truth_sensor=bragg.load(NEEDLE))
-    with pytest.raises(ValueError, match="noise_pm nan: not a finite number"):
+    with pytest.raises(ValueError, match="noise_pm NaN: not a finite number"):
         bragg.simulate(sensor, noise_pm=float("nan"))
     with pytest.raises(ValueError):
         bragg.simulate(sensor, noise_pm=-1.0)
@@ -157,7 +161,7 @@ def test_compare_equals_the_cli(cli_json):
     def strip(value):
         """Timings differ from run to run; everything else must not."""
         if isinstance(value, dict):
-            return {k: strip(v) for k, v in value.items() if "time" not in k and "_us" not in k}
+            return {k: strip(v) for k, v in value.items() if "time" not in k and not k.startswith("us_")}
         if isinstance(value, list):
             return [strip(v) for v in value]
         return value
