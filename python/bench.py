@@ -6,7 +6,8 @@ sweeping the tip angle from −90° to +90° at ΔT = 0.5 K), made before the cl
 Each figure is the median of `--runs` passes over the batch, as `bragg bench` reports
 its own. A pass is one `Sensor.reconstruct` call: frames in, every output array out
 (tip, centreline, node values, diagnostics) — the conversions to NumPy arrays included,
-which `bragg bench` (the engine alone, results discarded) does not pay.
+which `bragg bench` (the engine alone, results discarded) does not pay — and again with
+`centerline=False` (the tip, node values and diagnostics only).
 
     python3 python/bench.py [--sensor sensors/reference-cdm.yaml] [--frames 10000]
         [--runs 7] [--threads 1,2] [--bragg target/release/bragg]
@@ -41,17 +42,18 @@ def cli_bench(binary, sensor, frames, runs):
     return json.loads(out)
 
 
-def python_bench(sensor, frames, runs, threads):
+def python_bench(sensor, frames, runs, threads, centerline):
     sensor.reconstruct(frames[: min(len(frames), 1000)], threads=threads)  # warm up
     times = []
     for _ in range(runs):
         start = time.perf_counter()
-        result = sensor.reconstruct(frames, threads=threads)
+        result = sensor.reconstruct(frames, threads=threads, centerline=centerline)
         times.append(time.perf_counter() - start)
         assert result.ok.all()
     median = statistics.median(times)
     return {
         "threads": threads,
+        "centerline": centerline,
         "frames_per_s": len(frames) / median,
         "us_per_frame": median / len(frames) * 1e6,
     }
@@ -78,11 +80,12 @@ def main(argv=None):
         "cli": {k: cli[k] for k in ("frames_per_s", "us_per_frame", "simd")},
         "python": [],
     }
-    for threads in (int(t) for t in args.threads.split(",")):
-        r = python_bench(sensor, frames, args.runs, threads)
-        r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
-        r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
-        report["python"].append(r)
+    for centerline in (True, False):
+        for threads in (int(t) for t in args.threads.split(",")):
+            r = python_bench(sensor, frames, args.runs, threads, centerline)
+            r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
+            r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
+            report["python"].append(r)
     json.dump(report, sys.stdout, indent=2)
     print()
 

@@ -114,6 +114,7 @@ class Sensor:
         reference_nm: Optional[ArrayLike] = None,
         uncertainty: Union[bool, float, None] = None,
         threads: Optional[int] = None,
+        centerline: bool = True,
     ) -> Reconstruction:
         """Reconstruct frames of wavelengths.
 
@@ -124,6 +125,8 @@ class Sensor:
         ``uncertainty``: False/None none, True the spread per 1 pm of noise, a number the
         noise σ in pm. ``threads``: engines run in parallel, the GIL released (default:
         the machine's cores, at most one per 256 frames); results do not depend on it.
+        ``centerline``: False leaves ``centerline_mm`` None (the tip, node values and
+        diagnostics only: 8·p·d bytes per frame less to write).
 
         A bad frame never raises: its ``ok`` is False and ``errors`` says why. Raises
         ``ValueError`` for input of the wrong shape or columns, or a reference the
@@ -166,8 +169,8 @@ class Reconstruction:
         """(n,) planar: signed tip angle from +y toward +x; spatial: angle between the tip
         and base tangents, degrees."""
     @property
-    def centerline_mm(self) -> FloatArray:
-        """(n, p, d) centreline points at ``arc_mm``, mm."""
+    def centerline_mm(self) -> Optional[FloatArray]:
+        """(n, p, d) centreline points at ``arc_mm``, mm (None with ``centerline=False``)."""
     @property
     def arc_mm(self) -> FloatArray:
         """(p,) manipulator arc s' of the centreline points, mm."""

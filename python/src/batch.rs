@@ -56,11 +56,13 @@ pub struct Layout {
     pub nodes: usize,
     /// Spread computed?
     pub uncertainty: bool,
+    /// Centreline points written (else only the tip and the node values)?
+    pub centerline: bool,
 }
 
 impl Layout {
     /// The layout of `plan`'s frames.
-    pub fn of(plan: &Plan, uncertainty: bool) -> Layout {
+    pub fn of(plan: &Plan, uncertainty: bool, centerline: bool) -> Layout {
         Layout {
             points: plan.samples,
             dim: match plan.geometry {
@@ -69,6 +71,7 @@ impl Layout {
             },
             nodes: plan.nodes.len(),
             uncertainty,
+            centerline,
         }
     }
 
@@ -77,7 +80,7 @@ impl Layout {
         let (p, d, n) = (self.points, self.dim, self.nodes);
         match f {
             F::Tip => d,
-            F::Centerline => p * d,
+            F::Centerline => p * d * usize::from(self.centerline),
             F::Curvature
             | F::DirectionDeg
             | F::CdmArc
@@ -250,6 +253,8 @@ pub struct Batch<'a> {
     pub reference_nm: Option<&'a [f64]>,
     /// Noise σ of the spread, pm (`None`: no spread).
     pub uncertainty_pm: Option<f64>,
+    /// Write each frame's centreline?
+    pub centerline: bool,
     /// Threads (≥ 1).
     pub threads: usize,
 }
@@ -297,7 +302,7 @@ pub fn engine(batch: &Batch<'_>) -> Result<Engine, String> {
 pub fn run(batch: &Batch<'_>, wavelengths: &[f64]) -> Result<Outputs, String> {
     let columns = batch.plan.columns.len().max(1);
     let frames = wavelengths.len() / columns;
-    let layout = Layout::of(batch.plan, batch.uncertainty_pm.is_some());
+    let layout = Layout::of(batch.plan, batch.uncertainty_pm.is_some(), batch.centerline);
     let mut out = Outputs::new(&layout, frames);
     let threads = batch.threads.clamp(1, frames.max(1));
     let mut engines = (0..threads)

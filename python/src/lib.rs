@@ -253,7 +253,7 @@ struct Reconstruction {
     #[pyo3(get)]
     tip_angle_deg: Py<PyAny>,
     #[pyo3(get)]
-    centerline_mm: Py<PyAny>,
+    centerline_mm: Option<Py<PyAny>>,
     #[pyo3(get)]
     arc_mm: Py<PyAny>,
     #[pyo3(get)]
@@ -318,8 +318,9 @@ fn reconstruction(
     mut out: batch::Outputs,
     frames: usize,
     uncertainty: bool,
+    centerline: bool,
 ) -> PyResult<Reconstruction> {
-    let layout = batch::Layout::of(&sensor.plan, uncertainty);
+    let layout = batch::Layout::of(&sensor.plan, uncertainty, centerline);
     let (n, p, d, k) = (frames, layout.points, layout.dim, layout.nodes);
     let f = |out: &mut batch::Outputs, which: F, shape: &[usize]| array(py, shape, out.take(which));
     let diagnostics = PyDict::new(py);
@@ -372,7 +373,11 @@ fn reconstruction(
         errors,
         tip_mm: f(&mut out, F::Tip, &[n, d])?,
         tip_angle_deg: f(&mut out, F::TipAngleDeg, &[n])?,
-        centerline_mm: f(&mut out, F::Centerline, &[n, p, d])?,
+        centerline_mm: if centerline {
+            Some(f(&mut out, F::Centerline, &[n, p, d])?)
+        } else {
+            None
+        },
         arc_mm: array(py, &[p], arc)?,
         node_ids: sensor.plan.nodes.iter().map(|n| n.id.clone()).collect(),
         curvature_per_mm: f(&mut out, F::Curvature, &[n, k])?,
@@ -508,7 +513,7 @@ impl PySensor {
     }
 
     /// Reconstruct frames; see the stub (`bragg/_bragg.pyi`) for shapes and units.
-    #[pyo3(signature = (wavelengths_nm, reference_nm = None, uncertainty = None, threads = None))]
+    #[pyo3(signature = (wavelengths_nm, reference_nm = None, uncertainty = None, threads = None, centerline = true))]
     fn reconstruct(
         &self,
         py: Python<'_>,
@@ -516,6 +521,7 @@ impl PySensor {
         reference_nm: Option<&Bound<'_, PyAny>>,
         uncertainty: Option<&Bound<'_, PyAny>>,
         threads: Option<usize>,
+        centerline: bool,
     ) -> PyResult<Reconstruction> {
         let frames = frames_matrix(py, self, wavelengths_nm, "wavelengths_nm")?;
         let reference = reference_nm
@@ -532,12 +538,13 @@ impl PySensor {
             reference_nm: reference.as_deref(),
             uncertainty_pm: sigma,
             threads: thread_count(threads, n)?,
+            centerline,
         };
         let values = frames.as_slice()?;
         let out = py
             .detach(|| batch::run(&batch, values))
             .map_err(|e| PyValueError::new_err(format!("reference_nm: {e}")))?;
-        reconstruction(py, self, out, n, sigma.is_some())
+        reconstruction(py, self, out, n, sigma.is_some(), centerline)
     }
 
     /// Compare this layout with others under the layout suite (`bragg compare`).
@@ -767,6 +774,7 @@ fn evaluate<'py>(
         reference_nm: reference.as_deref(),
         uncertainty_pm: None,
         threads: 1,
+        centerline: false,
     };
     let values = frames.as_slice()?;
     let m = sensor.plan.columns.len().max(1);

@@ -214,6 +214,10 @@ def test_input_conversions_and_shapes():
     empty = sensor.reconstruct(np.zeros((0, len(sensor.columns))))
     assert len(empty) == 0 and empty.tip_mm.shape == (0, 2)
     assert "Reconstruction(4 frames, 0 rejected" in repr(base)
+    light = sensor.reconstruct(frames, centerline=False)
+    assert light.centerline_mm is None
+    assert np.array_equal(light.tip_mm, base.tip_mm)
+    assert np.array_equal(light.curvature_per_mm, base.curvature_per_mm)
 
 
 def test_bad_input_says_what_to_fix():
