@@ -251,10 +251,11 @@ def test_a_dataframe_is_read_by_column_name(cli, tmp_path):
     sensor = bragg.load(REFERENCE)
     frames_csv = tmp_path / "frames.csv"
     cli("simulate", rel(REFERENCE), "--shape", "linear", "--steps", 3, "-o", frames_csv)
-    df = pd.read_csv(frames_csv, float_precision="round_trip")
+    columns, frames = read_frames(frames_csv)
+    df = pd.DataFrame(frames, columns=columns)
+    df.insert(0, "frame", range(len(df)))
     shuffled = df[["frame", *reversed(sensor.columns)]]
     r = sensor.reconstruct(shuffled)
-    _, frames = read_frames(frames_csv)
     assert np.array_equal(r.tip_mm, sensor.reconstruct(frames).tip_mm)
     ref = pd.DataFrame([sensor.reference_nm], columns=sensor.columns)
     assert np.array_equal(sensor.reconstruct(df, reference_nm=ref).tip_mm, r.tip_mm)
