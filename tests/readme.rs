@@ -6,7 +6,8 @@
 //! `# exits N`. Afterwards nothing but `scratch/` may have been written: the README's
 //! examples keep their outputs out of the user's clone.
 //!
-//! `console` blocks are shown, not run: the build and test commands themselves, and runs
+//! `console` blocks are shown, not run: the build and test commands themselves, servers
+//! and live sessions that run until stopped (`bragg serve`, `bragg view`, `--igtl`), and runs
 //! too long for a debug build (the whole comparison suite).
 
 use std::path::{Path, PathBuf};
