@@ -5,7 +5,7 @@
 //! `bragg-model` (invalid ones raise `DescriptionError` with every diagnostic), checks
 //! report through `bragg_eval::check` (the data of `bragg check --format json`), frames
 //! reconstruct through `bragg-engine` (one engine per thread, the GIL released; see
-//! [`batch`]), simulations and evaluations through `bragg_eval::simulate` and
+//! `batch`), simulations and evaluations through `bragg_eval::simulate` and
 //! `bragg_sim`'s metrics, layout comparisons through `bragg_eval::compare`.
 //!
 //! Not for: logic of its own. Every number is the library's; this crate moves arrays in

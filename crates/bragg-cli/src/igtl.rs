@@ -19,7 +19,7 @@ pub struct IgtlArgs {
     /// server listens on 18944); reconnects whenever the server comes back.
     #[arg(long, value_name = "HOST:PORT", value_parser = parse_target, conflicts_with = "igtl_listen")]
     pub igtl: Option<String>,
-    /// Serve the shape to OpenIGTLink clients at [HOST:]PORT (host default 127.0.0.1;
+    /// Serve the shape to OpenIGTLink clients at `[HOST:]PORT` (host default 127.0.0.1;
     /// 0.0.0.0 for other machines; port 0 picks a free one, printed on stderr).
     #[arg(long, value_name = "[HOST:]PORT", value_parser = parse_listen)]
     pub igtl_listen: Option<SocketAddr>,

@@ -6,8 +6,8 @@
 //! | field       | type     |
 //! |-------------|----------|
 //! | version     | u16 (1)  |
-//! | type        | char[12], NUL-padded |
-//! | device name | char[20], NUL-padded |
+//! | type        | `char[12]`, NUL-padded |
+//! | device name | `char[20]`, NUL-padded |
 //! | timestamp   | u64: seconds since 1970 (high 32 bits), fraction of a second in 2⁻³² (low 32 bits) |
 //! | body size   | u64      |
 //! | CRC         | u64, CRC-64 ECMA-182 of the body |

@@ -255,7 +255,7 @@ impl Columns {
                 .find(|(n, _)| n == name)
                 .map(|&(_, f)| f)
         };
-        let stamp = match STAMP_COLUMNS.map(|c| find(c)) {
+        let stamp = match STAMP_COLUMNS.map(&find) {
             [Some(a), Some(b), Some(c)] => Some([a, b, c]),
             [None, None, None] => None,
             _ => {
