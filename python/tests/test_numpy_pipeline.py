@@ -35,11 +35,7 @@ def wrapped(a, b):
 def test_the_package_agrees_with_the_numpy_pipeline(name, shape):
     path = ROOT / "sensors" / f"{name}.yaml"
     text = path.read_text()
-    if name == "mcf-7core-helical":
-        # The NumPy pipeline estimates no twist; compare the engine without it too, as
-        # tests/numpy_cross_check.rs does.
-        text = text.replace("samples: 801 }", "samples: 801, twist: zero }")
-        assert "twist: zero" in text
+    # The helical 7-core estimates its twist (`twist: auto`) on both sides.
     sensor = bragg.loads(text, name=str(path))
     numpy_side = pipeline.Pipeline(str(path))
     assert numpy_side.columns == sensor.columns
