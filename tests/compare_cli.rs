@@ -471,6 +471,12 @@ fn markdown_csv_and_plot() {
     let text = std::fs::read_to_string(&svg).expect("the SVG was written");
     assert!(text.starts_with("<svg"), "{}", &text[..text.len().min(80)]);
     assert!(text.contains("obstacle") && text.contains("design-50mm"));
+    // The figure says what its bars are and uses the Okabe–Ito colours (blue, vermillion).
+    assert!(
+        text.contains("σ = 1 pm wavelength noise, 3 trials × 3 frames per case"),
+        "the noise is stated as σ"
+    );
+    assert!(text.contains("#0072B2") && text.contains("#D55E00"));
 
     let mut csv_args = vec!["compare", reference.as_str(), long.as_str()];
     csv_args.extend_from_slice(&common);

@@ -499,17 +499,36 @@ fn csv_table(report: &Report) -> Result<String, Fatal> {
     String::from_utf8(bytes).map_err(|e| Fatal(format!("cannot format the CSV: {e}")))
 }
 
-/// An SVG bar chart of the mean tip error per case, grouped by layout (log scale; a case
-/// a layout cannot carry is marked × at the axis).
+/// An SVG bar chart of the mean tip error per case, grouped by case, one colour per layout
+/// (Okabe–Ito, the legend above the plotting area so it covers no bar), log scale in plain
+/// mm; each bar carries its value and a black tick at the noise-free error, so the part
+/// the noise adds reads off the bar; a case a layout cannot carry is marked ×.
 fn plot(path: &Path, report: &Report) -> Result<(), crate::Failure> {
     let mut svg = String::new();
     draw(&mut svg, path, report)?;
     crate::write_output(path, svg.as_bytes())
 }
 
+/// The subtitle of [`plot`]: what the bars are, under which noise.
+fn plot_subtitle(report: &Report) -> String {
+    let s = &report.settings;
+    let noise = s.noise_pm.first().copied().unwrap_or(0.0);
+    let frames = format!("{} frames per case", s.steps);
+    let bars = if noise > 0.0 {
+        format!(
+            "bars: σ = {noise} pm wavelength noise, {} trials × {frames}; black tick: noise-free (none: below the axis)",
+            s.trials
+        )
+    } else {
+        format!("bars: noise-free, {frames}")
+    };
+    format!("{bars}; × the layout cannot carry the case (the table says why)")
+}
+
 /// Draw the chart of [`plot`] into `svg`.
 fn draw(svg: &mut String, path: &Path, report: &Report) -> Result<(), Fatal> {
     use plotters::prelude::*;
+    use plotters::style::FontTransform;
     use plotters::style::text_anchor::{HPos, Pos, VPos};
 
     let fail = |e: &dyn std::fmt::Display| Fatal(format!("cannot draw {}: {e}", path.display()));
@@ -517,101 +536,143 @@ fn draw(svg: &mut String, path: &Path, report: &Report) -> Result<(), Fatal> {
     let layouts = &report.layouts;
     let names = labels(layouts);
     let n = layouts.len().max(1);
+    let positive = |v: &Option<f64>| v.filter(|v| *v > 0.0 && v.is_finite());
+    // The axis spans the bars; a noise-free error below it has no tick.
     let values: Vec<f64> = layouts
         .iter()
-        .flat_map(|l| {
-            l.cases
-                .iter()
-                .filter(|c| c.ok())
-                .filter_map(|c| c.tip_mean_mm)
-        })
-        .filter(|v| *v > 0.0 && v.is_finite())
+        .flat_map(|l| l.cases.iter().filter(|c| c.ok()))
+        .filter_map(|c| positive(&c.tip_mean_mm))
         .collect();
-    let high = values.iter().copied().fold(1e-3, f64::max) * 2.0;
-    let low = values.iter().copied().fold(high, f64::min).max(high * 1e-9) / 2.0;
-    let width = (160 * cases.len() as u32).max(480) + 120;
-    let root = SVGBackend::with_string(svg, (width, 560)).into_drawing_area();
+    // Room above the tallest bar for its rotated value label.
+    let top = values.iter().copied().fold(1e-3, f64::max);
+    let high = top * 5.0;
+    let low = 10f64.powf(
+        (values.iter().copied().fold(top, f64::min) / 3.0)
+            .log10()
+            .floor(),
+    );
+    let group_px = (30 * n as u32 + 36).max(140);
+    let width = group_px * cases.len().max(1) as u32 + 110;
+    let (legend_rows, per_row) = {
+        let per_row = ((width - 100) / 260).max(1) as usize;
+        (n.div_ceil(per_row) as u32, per_row)
+    };
+    let header = 64 + 22 * legend_rows;
+    let root = SVGBackend::with_string(svg, (width, 560 + header)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Mean tip error per case (mm, log scale; × = cannot carry)",
-            ("sans-serif", 20),
-        )
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
+    let (head, body) = root.split_vertically(header);
+    let centre = Pos::new(HPos::Center, VPos::Top);
+    head.draw(&Text::new(
+        "Mean tip error per case and layout".to_owned(),
+        (width as i32 / 2, 8),
+        ("sans-serif", 20).into_font().color(&BLACK).pos(centre),
+    ))
+    .map_err(|e| fail(&e))?;
+    head.draw(&Text::new(
+        plot_subtitle(report),
+        (width as i32 / 2, 34),
+        ("sans-serif", 14).into_font().color(&BLACK).pos(centre),
+    ))
+    .map_err(|e| fail(&e))?;
+    for (k, name) in names.iter().enumerate() {
+        let (row, col) = ((k / per_row) as i32, (k % per_row) as i32);
+        let (x, y) = (90 + 260 * col, 60 + 22 * row);
+        let color = crate::figure::color(k);
+        head.draw(&Rectangle::new([(x, y), (x + 16, y + 14)], color.filled()))
+            .map_err(|e| fail(&e))?;
+        head.draw(&Text::new(
+            name.clone(),
+            (x + 22, y + 1),
+            ("sans-serif", 14).into_font(),
+        ))
+        .map_err(|e| fail(&e))?;
+    }
+    let mut chart = ChartBuilder::on(&body)
+        .margin_left(10)
+        .margin_right(20)
+        .margin_bottom(10)
+        .x_label_area_size(36)
+        .y_label_area_size(80)
         .build_cartesian_2d(0.0..cases.len().max(1) as f64, (low..high).log_scale())
         .map_err(|e| fail(&e))?;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .disable_x_axis()
-        .y_desc("tip error, mm")
-        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .y_desc("mean tip error, mm (log scale)")
+        .y_label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .y_label_formatter(&|v| crate::figure::plain(*v, 1))
         .draw()
         .map_err(|e| fail(&e))?;
-    let slot = 0.8 / n as f64;
-    for (k, (layout, name)) in layouts.iter().zip(&names).enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        let bars: Vec<Rectangle<(f64, f64)>> = layout
-            .cases
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.ok())
-            .filter_map(|(i, c)| {
-                let v = c.tip_mean_mm?.max(low);
-                let x0 = i as f64 + 0.1 + k as f64 * slot;
-                Some(Rectangle::new(
-                    [(x0, low), (x0 + slot * 0.9, v)],
-                    color.filled(),
-                ))
-            })
-            .collect();
+    // Light separators between the cases.
+    let grey = RGBColor(190, 190, 190);
+    for i in 1..cases.len() {
         chart
-            .draw_series(bars)
-            .map_err(|e| fail(&e))?
-            .label(name.clone())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled()));
-        let marks: Vec<Text<(f64, f64), String>> = layout
-            .cases
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| !c.ok())
-            .map(|(i, _)| {
-                let x = i as f64 + 0.1 + (k as f64 + 0.45) * slot;
-                Text::new(
-                    "×".to_owned(),
-                    (x, low),
-                    ("sans-serif", 16)
-                        .into_font()
-                        .color(&color)
-                        .pos(Pos::new(HPos::Center, VPos::Bottom)),
-                )
-            })
-            .collect();
-        chart.draw_series(marks).map_err(|e| fail(&e))?;
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(i as f64, low), (i as f64, high)],
+                grey.stroke_width(1),
+            )))
+            .map_err(|e| fail(&e))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| fail(&e))?;
-    // Case names under each group, split at the first hyphen onto two lines.
-    let style = ("sans-serif", 13)
+    let slot = 0.8 / n as f64;
+    for (k, layout) in layouts.iter().enumerate() {
+        let color = crate::figure::color(k);
+        for (i, c) in layout.cases.iter().enumerate() {
+            let x0 = i as f64 + 0.1 + k as f64 * slot;
+            let (x1, mid) = (x0 + slot * 0.85, x0 + slot * 0.425);
+            if !c.ok() {
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        "×".to_owned(),
+                        (mid, low),
+                        ("sans-serif", 18)
+                            .into_font()
+                            .color(&color)
+                            .pos(Pos::new(HPos::Center, VPos::Bottom)),
+                    )))
+                    .map_err(|e| fail(&e))?;
+                continue;
+            }
+            if let Some(v) = positive(&c.tip_mean_mm) {
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(x0, low), (x1, v)],
+                        color.filled(),
+                    )))
+                    .map_err(|e| fail(&e))?;
+                // The value, rotated, just above the bar.
+                let (px, py) = chart.backend_coord(&(mid, v));
+                root.draw(&Text::new(
+                    crate::figure::plain(v, 2),
+                    (px - 6, py - 4),
+                    ("sans-serif", 12)
+                        .into_font()
+                        .transform(FontTransform::Rotate270),
+                ))
+                .map_err(|e| fail(&e))?;
+            }
+            if let Some(v) = positive(&c.noise_free_tip_mean_mm)
+                .filter(|&v| v >= low && report.settings.noise_pm.first().is_some_and(|&s| s > 0.0))
+            {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(x0, v), (x1, v)],
+                        BLACK.stroke_width(2),
+                    )))
+                    .map_err(|e| fail(&e))?;
+            }
+        }
+    }
+    // Case names under their groups.
+    let style = ("sans-serif", 14)
         .into_font()
         .color(&BLACK)
         .pos(Pos::new(HPos::Center, VPos::Top));
     for (i, case) in cases.iter().enumerate() {
         let (x, y) = chart.backend_coord(&(i as f64 + 0.5, low));
-        let (first, second) = case.split_once('-').unwrap_or((case.as_str(), ""));
-        root.draw(&Text::new(first.to_owned(), (x, y + 6), style.clone()))
+        root.draw(&Text::new(case.clone(), (x, y + 8), style.clone()))
             .map_err(|e| fail(&e))?;
-        if !second.is_empty() {
-            root.draw(&Text::new(second.to_owned(), (x, y + 22), style.clone()))
-                .map_err(|e| fail(&e))?;
-        }
     }
     root.present().map_err(|e| fail(&e))?;
     Ok(())

@@ -189,18 +189,6 @@ fn pm(o: &Errors, shape: bool) -> String {
     }
 }
 
-/// A colour-blind-safe palette (Okabe and Ito), black last.
-const PALETTE: [(u8, u8, u8); 8] = [
-    (0, 114, 178),   // blue
-    (213, 94, 0),    // vermillion
-    (0, 158, 115),   // bluish green
-    (204, 121, 167), // reddish purple
-    (230, 159, 0),   // orange
-    (86, 180, 233),  // sky blue
-    (240, 228, 66),  // yellow
-    (0, 0, 0),       // black
-];
-
 /// |angle| of a label such as `+36°`, in hundredths of a degree (0 when it has none).
 fn magnitude(label: &str) -> u64 {
     label
@@ -308,8 +296,7 @@ fn draw(svg: &mut String, path: &std::path::Path, drawn: &[Drawn]) -> Result<(),
                     .unwrap_or(i),
                 DrawnGroup::Obstacles => i,
             };
-            let (r, g, b) = PALETTE[k % PALETTE.len()];
-            let color = RGBColor(r, g, b);
+            let color = crate::figure::color(k);
             chart
                 .draw_series(LineSeries::new(
                     d.truth.iter().copied(),

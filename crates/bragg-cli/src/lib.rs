@@ -12,6 +12,7 @@ pub mod compare;
 pub mod demo;
 mod demo_calibration;
 pub mod evaluate;
+mod figure;
 pub mod igtl;
 mod input;
 pub mod live;
