@@ -132,8 +132,11 @@ def check_transform(matrix, record):
         c, s = np.cos(theta), np.sin(theta)
         assert np.allclose(r, [[c, s, 0], [-s, c, 0], [0, 0, 1]], atol=1e-5), (r, theta)
     else:
-        # Spatial: the tip tangent R e_y makes the tip angle with the base tangent +y.
+        # Spatial: the tip tangent R e_y makes the tip angle with the base tangent +y,
+        # and the whole frame is the record's rotation-minimising tip frame (float32).
         assert abs(r[1, 1] - np.cos(theta)) < 1e-5, (r, theta)
+        expected = np.asarray(record["tip_rotation"], dtype=np.float64)
+        assert np.array_equal(r.astype(np.float32), expected.astype(np.float32)), (r, expected)
     assert np.array_equal(m[3], [0, 0, 0, 1]), m
 
 

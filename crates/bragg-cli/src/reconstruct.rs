@@ -241,7 +241,7 @@ pub fn stream(
             Ok(spread) => {
                 let frame = engine.frame();
                 if let Some(live) = live.as_deref_mut() {
-                    live.publish(&frame.centerline, frame.tip, frame.tip_tangent);
+                    live.publish(&frame.centerline, frame.tip, frame.tip_rotation);
                 }
                 let spread = spread.as_ref();
                 match format {
@@ -431,6 +431,10 @@ struct FrameOut<'a> {
     nodes: Vec<NodeOut<'a>>,
     tip_mm: Point,
     tip_angle_deg: f64,
+    /// Spatial: the tip frame (rows; columns are the images of x, y = the tip tangent,
+    /// and z), rotation-minimising along the centreline.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tip_rotation: Option<[[f64; 3]; 3]>,
     centerline_mm: Vec<Point>,
     /// `--uncertainty`: √trace of the tip covariance, mm.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -502,6 +506,7 @@ pub(crate) fn write_json(
         nodes,
         tip_mm: Point(frame.tip, spatial),
         tip_angle_deg: frame.tip_angle_rad.to_degrees(),
+        tip_rotation: spatial.then_some(frame.tip_rotation),
         centerline_mm: frame
             .centerline
             .iter()

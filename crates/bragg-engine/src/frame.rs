@@ -96,6 +96,11 @@ pub struct Frame {
     pub tip: [f64; 3],
     /// Unit tangent at the tip.
     pub tip_tangent: [f64; 3],
+    /// The tip frame, row-major: its columns are the images of the manipulator axes x, y
+    /// (the tangent, so column 1 is [`Frame::tip_tangent`]) and z carried along the
+    /// centreline without turning about it — the rotation-minimising (Bishop) frame of the
+    /// walk. Planar: the rotation by the tip angle θ about −z.
+    pub tip_rotation: [[f64; 3]; 3],
     /// Planar: the tip angle θ(L) (signed, rad, from +y toward +x). Spatial: the angle
     /// between the tip tangent and the base tangent (≥ 0).
     pub tip_angle_rad: f64,

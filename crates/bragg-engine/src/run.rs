@@ -532,6 +532,12 @@ impl Engine {
         let frame = &mut self.frame;
         frame.tip = frame.centerline[frame.centerline.len() - 1];
         frame.tip_tangent = [tip.sin, tip.cos, 0.0];
+        // The rotation by θ from +y toward +x, about −z: x ↦ (cos θ, −sin θ, 0).
+        frame.tip_rotation = [
+            [tip.cos, tip.sin, 0.0],
+            [-tip.sin, tip.cos, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
         frame.tip_angle_rad = tip.angle_rad;
     }
 
@@ -550,9 +556,10 @@ impl Engine {
             &mut self.frame.centerline,
         );
         let frame = &mut self.frame;
-        let t = tip.tangent;
+        let (r, t) = (tip.rotation, tip.tangent());
         frame.tip = frame.centerline[frame.centerline.len() - 1];
         frame.tip_tangent = t;
+        frame.tip_rotation = r;
         let cross = (t[0] * t[0] + t[2] * t[2]).sqrt();
         frame.tip_angle_rad = cross.atan2(t[1]);
     }

@@ -131,7 +131,16 @@ impl SpatialScratch {
 /// The end of the spatial walk: the tip's tangent.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SpatialTip {
-    pub tangent: [f64; 3],
+    /// The tip's Bishop frame: columns are the images of x (N₁), y (T) and z (N₂).
+    pub rotation: [[f64; 3]; 3],
+}
+
+impl SpatialTip {
+    /// The tip tangent: the frame's y column.
+    pub fn tangent(&self) -> [f64; 3] {
+        let r = &self.rotation;
+        [r[0][1], r[1][1], r[2][1]]
+    }
 }
 
 /// Fill `points` (the N grid points, step `h`) from the curvature profiles `k1` (along
@@ -619,9 +628,8 @@ fn walk<L: Lanes>(
             }
         }
     }
-    let rm = quat_matrix(tip_frame);
     SpatialTip {
-        tangent: [rm[0][1], rm[1][1], rm[2][1]],
+        rotation: quat_matrix(tip_frame),
     }
 }
 
@@ -873,7 +881,7 @@ mod tests {
             for samples in (2..=12).chain([351]) {
                 let g = grid(samples, length);
                 let (points, tip) = run(&k1, &k2, &g);
-                for (got, want) in tip.tangent.iter().zip(want) {
+                for (got, want) in tip.tangent().iter().zip(want) {
                     assert!((got - want).abs() < 1e-13, "N {samples}: {got} vs {want}");
                 }
                 assert!(points.iter().flatten().all(|v| v.is_finite()));
@@ -893,7 +901,7 @@ mod tests {
                 let err = max_error(&points, &want);
                 // Measured: 1.7e-11 (needle), 2e-13 (CDM), 6e-12 (catheter), 2.4e-11 mm (400 mm).
                 assert!(err < 1e-10, "{} {build:?}: {err:e} mm", s.name);
-                for (got, want) in tip.tangent.iter().zip(want_tip) {
+                for (got, want) in tip.tangent().iter().zip(want_tip) {
                     assert!((got - want).abs() < 1e-11, "{} {build:?}", s.name);
                 }
             }
@@ -902,7 +910,7 @@ mod tests {
 
     fn bits(points: &[[f64; 3]], tip: SpatialTip) -> Vec<u64> {
         let mut b: Vec<u64> = points.iter().flatten().map(|v| v.to_bits()).collect();
-        b.extend(tip.tangent.map(f64::to_bits));
+        b.extend(tip.tangent().map(f64::to_bits));
         b
     }
 

@@ -13,33 +13,63 @@ pub struct Shape {
     pub centerline_mm: Vec<[f64; 3]>,
     /// Tip position.
     pub tip_mm: [f64; 3],
-    /// Unit tangent at the tip.
-    pub tip_tangent: [f64; 3],
+    /// The tip frame, row-major: its columns are the images of x, y (the tip tangent) and
+    /// z ([`bragg_engine`'s `Frame::tip_rotation`], rotation-minimising along the
+    /// centreline).
+    pub tip_rotation: [[f64; 3]; 3],
 }
 
 impl Shape {
     /// Overwrite with another shape, reusing this one's buffer.
-    pub fn set(&mut self, centerline_mm: &[[f64; 3]], tip_mm: [f64; 3], tip_tangent: [f64; 3]) {
+    pub fn set(
+        &mut self,
+        centerline_mm: &[[f64; 3]],
+        tip_mm: [f64; 3],
+        tip_rotation: [[f64; 3]; 3],
+    ) {
         self.centerline_mm.clear();
         self.centerline_mm.extend_from_slice(centerline_mm);
         self.tip_mm = tip_mm;
-        self.tip_tangent = tip_tangent;
+        self.tip_rotation = tip_rotation;
     }
 
     /// Copy another shape into this one, reusing this one's buffer.
     pub fn copy_from(&mut self, other: &Shape) {
-        self.set(&other.centerline_mm, other.tip_mm, other.tip_tangent);
+        self.set(&other.centerline_mm, other.tip_mm, other.tip_rotation);
     }
 }
 
-/// The tip pose: translation = the tip, rotation = the smallest rotation that takes the
+/// The tip pose from a tip frame (row-major, columns the images of x, y, z — the engine's
+/// rotation-minimising tip frame): translation = the tip. A frame with a non-finite entry
+/// gives the identity rotation.
+pub fn tip_pose(tip_mm: [f64; 3], rotation: [[f64; 3]; 3]) -> Transform {
+    let translation = tip_mm.map(|v| v as f32);
+    if !rotation.iter().flatten().all(|v| v.is_finite()) {
+        return Transform {
+            translation,
+            ..Transform::IDENTITY
+        };
+    }
+    let mut columns = [[0f32; 3]; 3];
+    for (j, column) in columns.iter_mut().enumerate() {
+        for (i, e) in column.iter_mut().enumerate() {
+            *e = rotation[i][j] as f32;
+        }
+    }
+    Transform {
+        rotation: columns,
+        translation,
+    }
+}
+
+/// The tip pose from a tangent alone: translation = the tip, rotation = the smallest rotation that takes the
 /// base tangent +y onto the tip tangent (Rodrigues' formula about +y × t).
 ///
 /// So a straight sensor sends the identity rotation, and a planar sensor (tangent
 /// (sin θ, cos θ, 0)) sends the rotation by −θ about z. The roll about the tangent is the
 /// transported (rotation-minimising) one only for planar shapes; for spatial shapes it
-/// is the direct minimal rotation's. A tangent that is not a finite non-zero vector gives
-/// the identity rotation.
+/// is the direct minimal rotation's (the shapes use [`tip_pose`] with the transported
+/// frame). A tangent that is not a finite non-zero vector gives the identity rotation.
 pub fn tip_transform(tip_mm: [f64; 3], tangent: [f64; 3]) -> Transform {
     let norm = tangent.iter().map(|v| v * v).sum::<f64>().sqrt();
     let translation = tip_mm.map(|v| v as f32);
@@ -171,5 +201,5 @@ pub fn encode_shape(out: &mut Vec<u8>, shape: &Shape, devices: &Devices, timesta
     if let Ok(polydata) = shape_polydata(shape, devices.curvature) {
         polydata.encode(out, &devices.shape, timestamp);
     }
-    tip_transform(shape.tip_mm, shape.tip_tangent).encode(out, &devices.tip, timestamp);
+    tip_pose(shape.tip_mm, shape.tip_rotation).encode(out, &devices.tip, timestamp);
 }

@@ -315,12 +315,18 @@ impl Publisher {
 
     /// Offer a shape. Never waits on the network: copies into the slot (reusing its
     /// buffer) and wakes the senders.
-    pub fn publish(&mut self, centerline_mm: &[[f64; 3]], tip_mm: [f64; 3], tangent: [f64; 3]) {
+    /// `rotation` is the tip frame, row-major (see [`Shape::tip_rotation`]).
+    pub fn publish(
+        &mut self,
+        centerline_mm: &[[f64; 3]],
+        tip_mm: [f64; 3],
+        rotation: [[f64; 3]; 3],
+    ) {
         let now = Instant::now();
         let timestamp = Timestamp::from_system_time(SystemTime::now());
         {
             let mut slot = self.shared.lock();
-            slot.shape.set(centerline_mm, tip_mm, tangent);
+            slot.shape.set(centerline_mm, tip_mm, rotation);
             slot.generation += 1;
             slot.published_at = Some(now);
             slot.timestamp = timestamp;

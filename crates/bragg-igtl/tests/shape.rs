@@ -96,7 +96,7 @@ fn the_polydata_is_one_line_through_every_point() {
     let shape = Shape {
         centerline_mm: vec![[0.0, 0.0, 0.0], [0.1, 1.0, 0.0], [0.4, 2.0, 0.0]],
         tip_mm: [0.4, 2.0, 0.0],
-        tip_tangent: [0.0, 1.0, 0.0],
+        tip_rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
     };
     let p = shape_polydata(&shape, true).expect("valid");
     assert_eq!(p.points().len(), 3);

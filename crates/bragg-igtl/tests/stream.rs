@@ -10,6 +10,9 @@ use bragg_igtl::codec::{Body, HEADER_SIZE, Header, decode};
 use bragg_igtl::stream::{Config, Event, EventSink, Publisher, Rate, Target};
 use bragg_igtl::{Devices, Transform};
 
+/// The tip frame of a straight shape.
+const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
 fn events() -> (EventSink, Arc<Mutex<Vec<Event>>>) {
     let log = Arc::new(Mutex::new(Vec::new()));
     let l = Arc::clone(&log);
@@ -92,7 +95,7 @@ fn listener_serves_each_client_and_the_last_shape() {
     }
     for i in 0..200 {
         let (c, tip) = shape(i);
-        p.publish(&c, tip, [0.0, 1.0, 0.0]);
+        p.publish(&c, tip, IDENTITY);
     }
     let stats = p.finish();
     for r in [ra, rb] {
@@ -130,7 +133,7 @@ fn client_reconnects_when_the_server_comes_back() {
         Publisher::start(config(Target::Connect(target.clone()), 1000.0), sink).expect("start");
     wait_for(&log, |e| matches!(e, Event::Waiting(..)));
     let (c, tip) = shape(1);
-    p.publish(&c, tip, [0.0, 1.0, 0.0]);
+    p.publish(&c, tip, IDENTITY);
     // The server appears, takes one shape, and goes away (a Slicer restart).
     let server = TcpListener::bind(&target).expect("bind the server");
     let (first, _) = server.accept().expect("accept");
@@ -142,14 +145,14 @@ fn client_reconnects_when_the_server_comes_back() {
     // Publishing goes on while it is gone; the client comes back on its own.
     for i in 2..50 {
         let (c, tip) = shape(i);
-        p.publish(&c, tip, [0.0, 1.0, 0.0]);
+        p.publish(&c, tip, IDENTITY);
         std::thread::sleep(Duration::from_millis(2));
     }
     let (second, _) = server.accept().expect("accept again");
     let reader = std::thread::spawn(move || read_all(second));
     wait_for(&log, |e| matches!(e, Event::Disconnected(..)));
     let (c, tip) = shape(77);
-    p.publish(&c, tip, [0.0, 1.0, 0.0]);
+    p.publish(&c, tip, IDENTITY);
     let stats = p.finish();
     let t = tips(&reader.join().expect("reader"));
     assert_eq!(t.last().copied(), Some(77.0), "{t:?}");
@@ -181,7 +184,7 @@ fn a_stalled_peer_does_not_block_publishing() {
     // Big shapes (1.6 MB each) overfill the stalled socket's kernel buffers.
     let big: Vec<[f64; 3]> = (0..100_000).map(|i| [0.0, f64::from(i), 0.0]).collect();
     for i in 0..100 {
-        p.publish(&big, [f64::from(i), 0.0, 0.0], [0.0, 1.0, 0.0]);
+        p.publish(&big, [f64::from(i), 0.0, 0.0], IDENTITY);
         std::thread::sleep(Duration::from_millis(5));
     }
     let stats = p.finish();
