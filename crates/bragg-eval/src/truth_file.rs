@@ -146,3 +146,40 @@ pub fn parse_truth(bytes: &[u8]) -> Result<Truth, TruthError> {
         frames,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::parse_truth;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// A coordinate comes back with the bits it was written with (serde_json writes
+        /// the shortest round-tripping decimal; its `float_roundtrip` parser reads it
+        /// exactly), so `evaluate` scores the truth `simulate` wrote, not a neighbour.
+        #[test]
+        fn coordinates_are_read_back_bit_for_bit(
+            bits in proptest::collection::vec(any::<u64>(), 3..40),
+        ) {
+            let values: Vec<f64> = bits
+                .iter()
+                .map(|b| f64::from_bits(*b))
+                .filter(|v| v.is_finite())
+                .collect();
+            prop_assume!(values.len() >= 3);
+            let points: Vec<[f64; 3]> = values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+            let text = serde_json::json!({
+                "frames": [{"frame": 0, "centerline_mm": points, "tip_mm": points[0],
+                            "tip_angle_deg": values[0]}]
+            })
+            .to_string();
+            let truth = parse_truth(text.as_bytes()).expect("a valid truth");
+            let frame = truth.frame("0").expect("frame 0");
+            for (got, want) in frame.centerline.iter().zip(&points) {
+                for c in 0..3 {
+                    prop_assert_eq!(got[c].to_bits(), want[c].to_bits(), "{} vs {}", got[c], want[c]);
+                }
+            }
+            prop_assert_eq!(frame.tip_angle_deg.to_bits(), values[0].to_bits());
+        }
+    }
+}
