@@ -10,10 +10,15 @@ which `bragg bench` (the engine alone, results discarded) does not pay — and a
 `centerline=False` (the tip, node values and diagnostics only).
 
     python3 python/bench.py [--sensor sensors/reference-cdm.yaml] [--frames 10000]
-        [--runs 7] [--threads 1,2] [--bragg target/release/bragg]
+        [--runs 7] [--threads 1,2] [--rounds 1] [--bragg target/release/bragg]
 
-Prints one JSON object: the CLI's figure, then per thread count the Python figure and
-its ratios to the CLI.
+On a shared machine the load changes from second to second: `--rounds R` alternates the
+two, R times (`bragg bench`, then every Python configuration, then `bragg bench` again
+…), and each ratio is taken within its round; the summary gives each configuration's
+median ratio over the rounds. The load average is recorded with each round.
+
+Prints one JSON object: per round the CLI's figure and per configuration the Python
+figure and its ratios to the CLI; then the summary.
 """
 
 import argparse
@@ -65,27 +70,47 @@ def main(argv=None):
     p.add_argument("--frames", type=int, default=10_000)
     p.add_argument("--runs", type=int, default=7)
     p.add_argument("--threads", default="1,2")
+    p.add_argument("--rounds", type=int, default=1)
     p.add_argument("--bragg", default=os.environ.get("BRAGG_BIN", str(ROOT / "target" / "release" / "bragg")))
     args = p.parse_args(argv)
 
     sensor = bragg.load(args.sensor)
     frames = bragg.sweep(sensor, args.frames)
-    cli = cli_bench(args.bragg, args.sensor, args.frames, args.runs)
+    threads = [int(t) for t in args.threads.split(",")]
     report = {
         "sensor": sensor.name,
         "frames": args.frames,
         "samples": sensor.samples,
         "runs": args.runs,
         "cpus": os.cpu_count(),
-        "cli": {k: cli[k] for k in ("frames_per_s", "us_per_frame", "simd")},
-        "python": [],
+        "rounds": [],
     }
-    for centerline in (True, False):
-        for threads in (int(t) for t in args.threads.split(",")):
-            r = python_bench(sensor, frames, args.runs, threads, centerline)
-            r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
-            r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
-            report["python"].append(r)
+    for _ in range(args.rounds):
+        load_before = os.getloadavg()[0]
+        cli = cli_bench(args.bragg, args.sensor, args.frames, args.runs)
+        round_ = {
+            "load_average_1min": load_before,
+            "cli": {k: cli[k] for k in ("frames_per_s", "us_per_frame", "simd")},
+            "python": [],
+        }
+        for centerline in (True, False):
+            for t in threads:
+                r = python_bench(sensor, frames, args.runs, t, centerline)
+                r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
+                r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
+                round_["python"].append(r)
+        report["rounds"].append(round_)
+    summary = []
+    for i, first in enumerate(report["rounds"][0]["python"]):
+        ratios = [r["python"][i]["time_vs_cli"] for r in report["rounds"]]
+        summary.append({
+            "threads": first["threads"],
+            "centerline": first["centerline"],
+            "median_time_vs_cli": statistics.median(ratios),
+            "median_speedup_vs_cli": statistics.median(1 / x for x in ratios),
+            "best_time_vs_cli": min(ratios),
+        })
+    report["summary"] = summary
     json.dump(report, sys.stdout, indent=2)
     print()
 

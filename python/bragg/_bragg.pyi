@@ -7,7 +7,7 @@ way out). Input frames that are already float64 and C-contiguous are read in pla
 """
 
 from os import PathLike
-from typing import Any, Literal, Optional, Sequence, Union
+from typing import Any, Iterator, Literal, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -132,6 +132,19 @@ class Sensor:
         ``ValueError`` for input of the wrong shape or columns, or a reference the
         engine refuses.
         """
+    @property
+    def has_acquisition(self) -> bool:
+        """Does the description have an ``acquisition`` section (which interrogator
+        channel each fiber is on, the gratings' peak windows)? ``stream`` from an
+        interrogator and ``serve`` need one."""
+    def stream(
+        self,
+        url: str,
+        timeout_s: float = 2.0,
+        frames: Optional[int] = None,
+        duration_s: Optional[float] = None,
+    ) -> Interrogator:
+        """``Interrogator(url, self, …)``: frames from a frames file or an interrogator."""
     def compare(
         self,
         *others: Sensor,
@@ -285,12 +298,22 @@ def simulate(
     temperature_k: float = 0.0,
     grating_average: bool = False,
     truth_sensor: Optional[Sensor] = None,
+    twist_rate_rad_per_mm: float = 0.0,
 ) -> Simulation:
     """Frames of the shape family ``shape`` (``shapes()``) through the forward model of
     ``truth_sensor`` (default: ``sensor``), in ``sensor``'s columns, with seeded noise σ =
-    ``noise_pm`` (pm) — the numbers of ``bragg simulate`` with the same settings. Raises
-    ``ValueError`` for an unknown shape, a spatial shape on a planar sensor, other
-    gratings in the truth sensor, or a frame that cannot be simulated."""
+    ``noise_pm`` (pm) — the numbers of ``bragg simulate`` with the same settings.
+
+    ``temperature_k``: uniform temperature change of every grating, K.
+    ``grating_average``: average each grating's strain over its length.
+    ``twist_rate_rad_per_mm``: the fiber twists at this constant rate τ, rad per mm of
+    arc (``--twist-rate-rad-per-mm``; spatial families on a spatial sensor): every core
+    turns with the section, helically wound cores wind tighter (τ > 0: with a
+    right-handed helix) and stretch. 0: no twist.
+
+    Raises ``ValueError`` for an unknown shape, a spatial shape on a planar sensor, other
+    gratings in the truth sensor, a non-finite setting, or a frame that cannot be
+    simulated."""
 
 def evaluate(
     sensor: Sensor,
@@ -309,3 +332,158 @@ def sweep(sensor: Sensor, count: int) -> FloatArray:
 
 def shapes() -> list[str]:
     """The shape families of ``simulate`` (planar ones, then spatial ones)."""
+
+class Item:
+    """One thing a source yields: a frame (``kind == "frame"``), a frame that cannot be
+    used (``"rejected"``, with its ``error``), or an event of a live source (``"event"``:
+    connected, a failed connection attempt, a timeout, lost frames, …). Nothing raises:
+    a bad frame or a dropped connection is an item and the stream goes on."""
+
+    @property
+    def kind(self) -> Literal["frame", "rejected", "event"]: ...
+    @property
+    def ok(self) -> bool:
+        """A usable frame?"""
+    @property
+    def wavelengths_nm(self) -> Optional[FloatArray]:
+        """(m,) the frame's wavelengths in ``Sensor.columns`` order, nm (frames only).
+        ``sensor.reconstruct(item.wavelengths_nm[None, :])`` reconstructs it."""
+    @property
+    def error(self) -> Optional[str]:
+        """Why a rejected frame cannot be used, naming the channel and grating (e.g. no
+        peak, or two, in a grating's window)."""
+    @property
+    def event(self) -> Optional[str]:
+        """An event in words (``no frame for 2.000 s; reconnecting``)."""
+    @property
+    def event_kind(
+        self,
+    ) -> Optional[
+        Literal["connected", "connect_failed", "disconnected", "timeout", "lost", "counter_reset"]
+    ]: ...
+    @property
+    def lost_frames(self) -> Optional[int]:
+        """A ``lost`` event: frames the interrogator acquired that never arrived."""
+    @property
+    def id(self) -> Union[int, str, None]:
+        """The frame's id: a file's ``frame`` column (or its 0-based row), the 0-based
+        item index of a live run."""
+    @property
+    def line(self) -> Optional[int]:
+        """1-based line of a file, 1-based item number of a live run."""
+    @property
+    def time_s(self) -> Optional[float]:
+        """The file's ``time_s``; live: the host's seconds since the source opened."""
+    @property
+    def timestamp_s(self) -> Optional[float]:
+        """The interrogator's timestamp, s."""
+    @property
+    def serial(self) -> Optional[str]:
+        """The interrogator's serial number."""
+    @property
+    def counter(self) -> Optional[int]:
+        """The interrogator's acquisition counter, unwrapped (never goes back)."""
+    @property
+    def ghost_peaks(self) -> int:
+        """Peaks outside every grating's window in this frame (live only)."""
+
+class Interrogator:
+    """Frames from a frames file or an interrogator, as an iterator of ``Item``.
+
+    ``url``: a frames CSV path, ``sm130://HOST[:PORT][?streaming=1]`` (Micron Optics /
+    Luna x30 core; port 1852 by default; polls, or reads the streamed frames), or
+    ``hyperion://HOST[:PORT][?stream_port=N]`` (Luna Hyperion x55; port 51971, peaks on
+    the next port). An interrogator needs the sensor's ``acquisition`` section.
+
+    Each ``next()`` waits with the GIL released, at most about ``timeout_s`` (s) for a
+    live source: no frame for that long is a ``timeout`` event and the connection is
+    reopened (with backoff 0.1 s doubling to 2 s; each attempt an event). Iteration
+    ends at the end of a file, after ``frames`` frames (usable or rejected), after
+    ``duration_s`` seconds, or on ``close()``. Use it as a context manager::
+
+        with bragg.Interrogator("sm130://10.0.0.5", sensor, frames=1000) as src:
+            for item in src:
+                if item.ok:
+                    shape = sensor.reconstruct(item.wavelengths_nm[None, :])
+
+    Raises ``ValueError`` for a URL that does not parse, a sensor without an
+    ``acquisition`` section (for an interrogator), a non-positive ``timeout_s`` or
+    ``duration_s``; ``OSError`` for an unreadable file or header. Connection problems
+    never raise: they are events.
+    """
+
+    def __init__(
+        self,
+        url: str,
+        sensor: Sensor,
+        timeout_s: float = 2.0,
+        frames: Optional[int] = None,
+        duration_s: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def name(self) -> str:
+        """The source as messages name it (the file, or the URL with its defaults)."""
+    @property
+    def live(self) -> bool:
+        """An interrogator (not a file)?"""
+    @property
+    def columns(self) -> list[str]: ...
+    @property
+    def closed(self) -> bool: ...
+    def __iter__(self) -> Iterator[Item]: ...
+    def __next__(self) -> Item: ...
+    def close(self) -> None:
+        """Close the connection or file; iteration stops. Idempotent. A ``next()``
+        blocked in another thread finishes first (at most about the timeout)."""
+    def __enter__(self) -> Interrogator: ...
+    def __exit__(self, *exc: Any) -> bool: ...
+
+class Simulator:
+    """A running simulator server (``serve``); stopped by ``stop()``, on leaving a
+    ``with`` block, or when collected."""
+
+    @property
+    def url(self) -> str:
+        """What ``Interrogator`` connects to: ``sm130://127.0.0.1:PORT`` or
+        ``hyperion://127.0.0.1:PORT?stream_port=PORT2``."""
+    @property
+    def addresses(self) -> list[tuple[str, int]]:
+        """The bound (host, port): the sm130's, or the Hyperion's command and stream
+        ports."""
+    @property
+    def running(self) -> bool: ...
+    def stop(self) -> None:
+        """Stop serving and wait for the server's threads (~50 ms). Idempotent."""
+    def __enter__(self) -> Simulator: ...
+    def __exit__(self, *exc: Any) -> bool: ...
+
+def serve(
+    sensor: Sensor,
+    wavelengths_nm: ArrayLike,
+    protocol: Literal["sm130", "hyperion"] = "sm130",
+    host: str = "127.0.0.1",
+    port: int = 0,
+    rate_hz: Optional[float] = None,
+    looping: bool = False,
+    drop_every: Optional[int] = None,
+    ghost_every: Optional[int] = None,
+    disconnect_after: Optional[int] = None,
+    stall_after: Optional[int] = None,
+    granularity: int = 1_000_000,
+) -> Simulator:
+    """Serve frames as an interrogator serves its peaks (``bragg serve``), for tests and
+    demos without an instrument: the rows of ``wavelengths_nm`` ((n, m) in ``columns``
+    order, nm, or a DataFrame) laid out on the channels of the sensor's ``acquisition``
+    section. ``host`` an IP address (loopback by default), ``port`` 0 for a free one
+    (the Hyperion's stream on the next port, or a free one). Without ``rate_hz`` (Hz)
+    each poll or streamed frame is the next row and each connection starts at the first;
+    with it, rows are released at that rate and a poll gets the latest. ``looping``:
+    start again after the last row (else the connection closes). Faults: drop one peak
+    every ``drop_every`` frames, add a peak outside every window every ``ghost_every``,
+    close each connection after ``disconnect_after`` frames, stop answering after
+    ``stall_after``; ``granularity``: the sm130's counts per nm.
+
+    Raises ``ValueError`` for a sensor without ``acquisition``, an unknown protocol, a
+    host that is not an IP address, a non-positive rate, no rows or the wrong columns;
+    ``OSError`` when the address cannot be bound.
+    """

@@ -4,6 +4,10 @@
 //! for its JSON output, so the two agree bit for bit.
 
 use bragg::engine::{Engine, FrameError, Geometry, Plan};
+use numpy::ndarray::IxDyn;
+use numpy::{PyArrayDyn, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
 
 /// The f64 outputs, in buffer order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,6 +105,29 @@ impl Layout {
         }
     }
 
+    /// The shape of an f64 output's array for `frames` frames (an output not computed:
+    /// `(frames, 0)`).
+    pub fn shape(&self, f: F, frames: usize) -> Vec<usize> {
+        let (p, d, n) = (self.points, self.dim, self.nodes);
+        match (f, self.width(f)) {
+            (_, 0) => vec![frames, 0],
+            (F::Tip, _) => vec![frames, d],
+            (F::Centerline, _) => vec![frames, p, d],
+            (F::CurvatureVector | F::CdmCurvatureVector, _) => vec![frames, n, 2],
+            (F::PointStd, _) => vec![frames, p],
+            (_, 1) => vec![frames],
+            (_, w) => vec![frames, w],
+        }
+    }
+
+    /// The shape of a boolean output's array for `frames` frames.
+    pub fn bshape(&self, b: B, frames: usize) -> Vec<usize> {
+        match self.bwidth(b) {
+            1 => vec![frames],
+            w => vec![frames, w],
+        }
+    }
+
     /// Per-frame width of a boolean output.
     pub fn bwidth(&self, b: B) -> usize {
         match b {
@@ -140,45 +167,55 @@ const ALL_B: [B; B_COUNT] = [
     B::ProfileStrainExceeded,
 ];
 
-/// Every output of a batch, frame after frame (rejected frames: NaN, false, −1, and
-/// their error).
-pub struct Outputs {
+/// Every output of a batch, frame after frame, in the NumPy arrays the caller gets
+/// (rejected frames: NaN, false, −1, and their error).
+///
+/// The arrays are NumPy's own, allocated once per batch with their final shapes (NumPy
+/// asks the kernel for transparent huge pages for large arrays, which makes the first
+/// write of a 56 MB centreline cheap), and the engines write into disjoint runs of their
+/// rows: nothing is copied after the engine's frame.
+pub struct Outputs<'py> {
     /// f64 outputs, indexed by `F as usize`.
-    pub f: Vec<Vec<f64>>,
+    f: Vec<Bound<'py, PyArrayDyn<f64>>>,
     /// Boolean outputs, indexed by `B as usize`.
-    pub b: Vec<Vec<bool>>,
-    /// Column of the largest strain (−1 for a rejected frame).
-    pub max_strain_column: Vec<i64>,
+    b: Vec<Bound<'py, PyArrayDyn<bool>>>,
+    /// Column of the largest strain (−1 for a rejected frame), shape (frames,).
+    max_strain_column: Bound<'py, PyArrayDyn<i64>>,
     /// The error of each rejected frame.
     pub errors: Vec<Option<String>>,
 }
 
-impl Outputs {
-    /// Buffers for `frames` frames: zeroed (the allocator's zeroed pages, written once
-    /// by the frames); a rejected frame's rows are set to NaN when it is rejected.
-    pub fn new(layout: &Layout, frames: usize) -> Outputs {
+impl<'py> Outputs<'py> {
+    /// Zeroed arrays for `frames` frames (written once by the frames); a rejected frame's
+    /// rows are set to NaN (its strain column to −1) when it is rejected.
+    pub fn new(py: Python<'py>, layout: &Layout, frames: usize) -> Outputs<'py> {
         Outputs {
             f: ALL_F
                 .iter()
-                .map(|&f| vec![0.0; layout.width(f) * frames])
+                .map(|&f| PyArrayDyn::zeros(py, IxDyn(&layout.shape(f, frames)), false))
                 .collect(),
             b: ALL_B
                 .iter()
-                .map(|&b| vec![false; layout.bwidth(b) * frames])
+                .map(|&b| PyArrayDyn::zeros(py, IxDyn(&layout.bshape(b, frames)), false))
                 .collect(),
-            max_strain_column: vec![-1; frames],
+            max_strain_column: PyArrayDyn::zeros(py, IxDyn(&[frames]), false),
             errors: vec![None; frames],
         }
     }
 
-    /// Take the buffer of `f` out (left empty).
-    pub fn take(&mut self, f: F) -> Vec<f64> {
-        std::mem::take(&mut self.f[f as usize])
+    /// The array of `f`, shaped (frames, …).
+    pub fn array(&self, f: F) -> Py<PyAny> {
+        self.f[f as usize].clone().into_any().unbind()
     }
 
-    /// Take the buffer of `b` out (left empty).
-    pub fn take_bool(&mut self, b: B) -> Vec<bool> {
-        std::mem::take(&mut self.b[b as usize])
+    /// The array of `b`, shaped (frames, …).
+    pub fn bools(&self, b: B) -> Py<PyAny> {
+        self.b[b as usize].clone().into_any().unbind()
+    }
+
+    /// The column of each frame's largest strain, shape (frames,).
+    pub fn max_strain_column(&self) -> Py<PyAny> {
+        self.max_strain_column.clone().into_any().unbind()
     }
 }
 
@@ -191,15 +228,6 @@ struct Chunk<'a> {
 }
 
 impl<'a> Chunk<'a> {
-    fn of(out: &'a mut Outputs) -> Chunk<'a> {
-        Chunk {
-            f: out.f.iter_mut().map(Vec::as_mut_slice).collect(),
-            b: out.b.iter_mut().map(Vec::as_mut_slice).collect(),
-            max_strain_column: &mut out.max_strain_column,
-            errors: &mut out.errors,
-        }
-    }
-
     /// Split off the first `frames` frames.
     fn split(self, layout: &Layout, frames: usize) -> (Chunk<'a>, Chunk<'a>) {
         let mut fa = Vec::with_capacity(F_COUNT);
@@ -294,22 +322,41 @@ pub fn engine(batch: &Batch<'_>) -> Result<Engine, String> {
     Ok(engine)
 }
 
-/// Reconstruct `wavelengths` (frames of `plan.columns.len()` values, row after row).
+/// Reconstruct `wavelengths` (frames of `plan.columns.len()` values, row after row) into
+/// fresh NumPy arrays, the GIL released while the engines run.
 ///
 /// # Errors
-/// A reference the engine refuses (nothing reconstructed). Bad frames are not errors:
-/// they are recorded in the outputs and the batch goes on.
-pub fn run(batch: &Batch<'_>, wavelengths: &[f64]) -> Result<Outputs, String> {
+/// A reference the engine refuses (`ValueError`, nothing reconstructed). Bad frames are
+/// not errors: they are recorded in the outputs and the batch goes on.
+pub fn run<'py>(py: Python<'py>, batch: &Batch<'_>, wavelengths: &[f64]) -> PyResult<Outputs<'py>> {
     let columns = batch.plan.columns.len().max(1);
     let frames = wavelengths.len() / columns;
     let layout = Layout::of(batch.plan, batch.uncertainty_pm.is_some(), batch.centerline);
-    let mut out = Outputs::new(&layout, frames);
     let threads = batch.threads.clamp(1, frames.max(1));
     let mut engines = (0..threads)
         .map(|_| engine(batch))
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| PyValueError::new_err(format!("reference_nm: {e}")))?;
+    let mut out = Outputs::new(py, &layout, frames);
+    let mut f_guards: Vec<_> = out.f.iter().map(PyArrayMethods::readwrite).collect();
+    let mut b_guards: Vec<_> = out.b.iter().map(PyArrayMethods::readwrite).collect();
+    let mut m_guard = out.max_strain_column.readwrite();
+    let slice_error = |e: numpy::AsSliceError| PyValueError::new_err(format!("internal: {e}"));
+    let mut rest = Chunk {
+        f: f_guards
+            .iter_mut()
+            .map(|g| g.as_slice_mut())
+            .collect::<Result<_, _>>()
+            .map_err(slice_error)?,
+        b: b_guards
+            .iter_mut()
+            .map(|g| g.as_slice_mut())
+            .collect::<Result<_, _>>()
+            .map_err(slice_error)?,
+        max_strain_column: m_guard.as_slice_mut().map_err(slice_error)?,
+        errors: &mut out.errors,
+    };
     let per = frames.div_ceil(threads);
-    let mut rest = Chunk::of(&mut out);
     let mut jobs = Vec::with_capacity(threads);
     for t in 0..threads {
         let start = (t * per).min(frames);
@@ -321,18 +368,21 @@ pub fn run(batch: &Batch<'_>, wavelengths: &[f64]) -> Result<Outputs, String> {
             &wavelengths[start * columns..(start + count) * columns],
         ));
     }
-    if threads == 1 {
-        if let (Some((chunk, w)), Some(engine)) = (jobs.pop(), engines.first_mut()) {
-            work(engine, batch, &layout, w, chunk);
-        }
-    } else {
-        std::thread::scope(|scope| {
-            for ((chunk, w), engine) in jobs.into_iter().zip(engines.iter_mut()) {
-                let layout = &layout;
-                scope.spawn(move || work(engine, batch, layout, w, chunk));
+    py.detach(|| {
+        if threads == 1 {
+            if let (Some((chunk, w)), Some(engine)) = (jobs.pop(), engines.first_mut()) {
+                work(engine, batch, &layout, w, chunk);
             }
-        });
-    }
+        } else {
+            std::thread::scope(|scope| {
+                for ((chunk, w), engine) in jobs.into_iter().zip(engines.iter_mut()) {
+                    let layout = &layout;
+                    scope.spawn(move || work(engine, batch, layout, w, chunk));
+                }
+            });
+        }
+    });
+    drop((f_guards, b_guards, m_guard));
     Ok(out)
 }
 
@@ -355,6 +405,7 @@ fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], mut 
             Ok(spread) => spread,
             Err(e) => {
                 out.errors[i] = Some(bragg::eval::describe_frame_error(&e, plan));
+                out.max_strain_column[i] = -1;
                 for f in ALL_F {
                     out.row(layout, f, i).fill(f64::NAN);
                 }
@@ -365,12 +416,27 @@ fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], mut 
         out.brow(layout, B::Ok, i)[0] = true;
         out.row(layout, F::Tip, i).copy_from_slice(&frame.tip[..d]);
         out.row(layout, F::TipAngleDeg, i)[0] = frame.tip_angle_rad.to_degrees();
-        for (dst, p) in out
-            .row(layout, F::Centerline, i)
-            .chunks_exact_mut(d)
-            .zip(&frame.centerline)
-        {
-            dst.copy_from_slice(&p[..d]);
+        // Point by point with the width known at compile time: a `copy_from_slice` of a
+        // run-time width is a `memcpy` call per point, which costs more than the walk.
+        let centerline = out.row(layout, F::Centerline, i);
+        if d == 2 {
+            for (dst, p) in centerline
+                .as_chunks_mut::<2>()
+                .0
+                .iter_mut()
+                .zip(&frame.centerline)
+            {
+                *dst = [p[0], p[1]];
+            }
+        } else {
+            for (dst, p) in centerline
+                .as_chunks_mut::<3>()
+                .0
+                .iter_mut()
+                .zip(&frame.centerline)
+            {
+                *dst = *p;
+            }
         }
         for (j, n) in frame.nodes.iter().enumerate() {
             out.row(layout, F::Curvature, i)[j] = n.curvature_per_mm + 0.0;

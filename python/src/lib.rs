@@ -14,10 +14,12 @@
 
 mod batch;
 mod diag;
+mod live;
 
 use std::path::PathBuf;
 
 use bragg::compile::{Geometry, Plan};
+use bragg::model::acquisition::PeakMap;
 use bragg::model::{Diagnostic, Sensor};
 use numpy::ndarray::{Array, IxDyn};
 use numpy::{
@@ -60,22 +62,36 @@ struct PySensor {
     sensor: Sensor,
     warnings: Vec<Diagnostic>,
     plan: Plan,
+    /// The `acquisition` section's peak map (which channel each fiber is on), if any.
+    map: Option<PeakMap>,
 }
 
 impl PySensor {
-    fn new(file: String, sensor: Sensor, warnings: Vec<Diagnostic>) -> PySensor {
+    fn new(
+        file: String,
+        sensor: Sensor,
+        warnings: Vec<Diagnostic>,
+        map: Option<PeakMap>,
+    ) -> PySensor {
         let plan = bragg::compile::compile(&sensor);
         PySensor {
             file,
             sensor,
             warnings,
             plan,
+            map,
         }
     }
 
     fn from_bytes(py: Python<'_>, file: String, bytes: &[u8]) -> PyResult<PySensor> {
         match diag::load(bytes) {
-            Ok(v) => Ok(PySensor::new(file, v.sensor, v.warnings)),
+            Ok(v) => {
+                // Validation checked the section; the map is built from the description.
+                let map = bragg::desc::parse(bytes)
+                    .ok()
+                    .and_then(|d| bragg::model::acquisition::peak_map(&d).ok().flatten());
+                Ok(PySensor::new(file, v.sensor, v.warnings, map))
+            }
             Err(diagnostics) => Err(diag::description_error(
                 py,
                 &file,
@@ -315,45 +331,32 @@ impl Reconstruction {
 fn reconstruction(
     py: Python<'_>,
     sensor: &PySensor,
-    mut out: batch::Outputs,
+    mut out: batch::Outputs<'_>,
     frames: usize,
     uncertainty: bool,
     centerline: bool,
 ) -> PyResult<Reconstruction> {
     let layout = batch::Layout::of(&sensor.plan, uncertainty, centerline);
-    let (n, p, d, k) = (frames, layout.points, layout.dim, layout.nodes);
-    let f = |out: &mut batch::Outputs, which: F, shape: &[usize]| array(py, shape, out.take(which));
+    let (n, p) = (frames, layout.points);
     let diagnostics = PyDict::new(py);
-    diagnostics.set_item("max_strain", f(&mut out, F::MaxStrain, &[n])?)?;
-    diagnostics.set_item(
-        "max_strain_column",
-        array(py, &[n], std::mem::take(&mut out.max_strain_column))?,
-    )?;
+    diagnostics.set_item("max_strain", out.array(F::MaxStrain))?;
+    diagnostics.set_item("max_strain_column", out.max_strain_column())?;
     diagnostics.set_item("strain_limit", sensor.plan.strain_limit)?;
-    diagnostics.set_item(
-        "strain_exceeded",
-        array(py, &[n], out.take_bool(B::StrainExceeded))?,
-    )?;
+    diagnostics.set_item("strain_exceeded", out.bools(B::StrainExceeded))?;
     diagnostics.set_item(
         "profile_max_curvature_per_mm",
-        f(&mut out, F::ProfileMaxCurvature, &[n])?,
+        out.array(F::ProfileMaxCurvature),
     )?;
     diagnostics.set_item(
         "profile_strain_exceeded",
-        array(py, &[n], out.take_bool(B::ProfileStrainExceeded))?,
+        out.bools(B::ProfileStrainExceeded),
     )?;
     diagnostics.set_item(
         "extrapolated_proximal_mm",
-        f(&mut out, F::ExtrapolatedProximal, &[n])?,
+        out.array(F::ExtrapolatedProximal),
     )?;
-    diagnostics.set_item(
-        "extrapolated_distal_mm",
-        f(&mut out, F::ExtrapolatedDistal, &[n])?,
-    )?;
-    diagnostics.set_item(
-        "max_out_of_plane_per_mm",
-        f(&mut out, F::MaxOutOfPlane, &[n])?,
-    )?;
+    diagnostics.set_item("extrapolated_distal_mm", out.array(F::ExtrapolatedDistal))?;
+    diagnostics.set_item("max_out_of_plane_per_mm", out.array(F::MaxOutOfPlane))?;
     let h = sensor.plan.step_mm();
     let arc: Vec<f64> = (0..p)
         .map(|i| {
@@ -369,39 +372,27 @@ fn reconstruction(
         .into_any()
         .unbind();
     Ok(Reconstruction {
-        ok: array(py, &[n], out.take_bool(B::Ok))?,
+        ok: out.bools(B::Ok),
         errors,
-        tip_mm: f(&mut out, F::Tip, &[n, d])?,
-        tip_angle_deg: f(&mut out, F::TipAngleDeg, &[n])?,
-        centerline_mm: if centerline {
-            Some(f(&mut out, F::Centerline, &[n, p, d])?)
-        } else {
-            None
-        },
+        tip_mm: out.array(F::Tip),
+        tip_angle_deg: out.array(F::TipAngleDeg),
+        centerline_mm: centerline.then(|| out.array(F::Centerline)),
         arc_mm: array(py, &[p], arc)?,
         node_ids: sensor.plan.nodes.iter().map(|n| n.id.clone()).collect(),
-        curvature_per_mm: f(&mut out, F::Curvature, &[n, k])?,
-        direction_deg: f(&mut out, F::DirectionDeg, &[n, k])?,
-        curvature_vector_per_mm: f(&mut out, F::CurvatureVector, &[n, k, 2])?,
-        cdm_arc_mm: f(&mut out, F::CdmArc, &[n, k])?,
-        cdm_curvature_vector_per_mm: f(&mut out, F::CdmCurvatureVector, &[n, k, 2])?,
-        raw_curvature_per_mm: f(&mut out, F::RawCurvature, &[n, k])?,
-        raw_direction_deg: f(&mut out, F::RawDirectionDeg, &[n, k])?,
-        temperature_term: f(&mut out, F::TemperatureTerm, &[n, k])?,
-        temperature_k: f(&mut out, F::TemperatureK, &[n, k])?,
-        twist_rate_rad_per_mm: f(&mut out, F::TwistRate, &[n, k])?,
-        in_segment: array(py, &[n, k], out.take_bool(B::InSegment))?,
+        curvature_per_mm: out.array(F::Curvature),
+        direction_deg: out.array(F::DirectionDeg),
+        curvature_vector_per_mm: out.array(F::CurvatureVector),
+        cdm_arc_mm: out.array(F::CdmArc),
+        cdm_curvature_vector_per_mm: out.array(F::CdmCurvatureVector),
+        raw_curvature_per_mm: out.array(F::RawCurvature),
+        raw_direction_deg: out.array(F::RawDirectionDeg),
+        temperature_term: out.array(F::TemperatureTerm),
+        temperature_k: out.array(F::TemperatureK),
+        twist_rate_rad_per_mm: out.array(F::TwistRate),
+        in_segment: out.bools(B::InSegment),
         diagnostics: diagnostics.into_any().unbind(),
-        tip_std_mm: if uncertainty {
-            Some(f(&mut out, F::TipStd, &[n])?)
-        } else {
-            None
-        },
-        point_std_mm: if uncertainty {
-            Some(f(&mut out, F::PointStd, &[n, p])?)
-        } else {
-            None
-        },
+        tip_std_mm: uncertainty.then(|| out.array(F::TipStd)),
+        point_std_mm: uncertainty.then(|| out.array(F::PointStd)),
         columns: sensor.plan.columns.clone(),
         frames: n,
         rejected,
@@ -495,6 +486,7 @@ impl PySensor {
             self.file.clone(),
             sensor,
             self.warnings.clone(),
+            self.map.clone(),
         ))
     }
 
@@ -539,11 +531,34 @@ impl PySensor {
             threads: thread_count(threads, n)?,
             centerline,
         };
-        let values = frames.as_slice()?;
-        let out = py
-            .detach(|| batch::run(&batch, values))
-            .map_err(|e| PyValueError::new_err(format!("reference_nm: {e}")))?;
+        let out = batch::run(py, &batch, frames.as_slice()?)?;
         reconstruction(py, self, out, n, sigma.is_some(), centerline)
+    }
+
+    /// Frames from a frames file or an interrogator (`sm130://HOST[:PORT]`,
+    /// `hyperion://HOST[:PORT]`), one `Item` at a time; see the stub.
+    #[pyo3(signature = (url, timeout_s = 2.0, frames = None, duration_s = None))]
+    fn stream(
+        &self,
+        url: &str,
+        timeout_s: f64,
+        frames: Option<u64>,
+        duration_s: Option<f64>,
+    ) -> PyResult<live::Interrogator> {
+        live::Interrogator::open(
+            url,
+            &self.plan.columns,
+            self.map.as_ref(),
+            timeout_s,
+            frames,
+            duration_s,
+        )
+    }
+
+    /// Does the description have an `acquisition` section (channels of an interrogator)?
+    #[getter]
+    fn has_acquisition(&self) -> bool {
+        self.map.is_some()
     }
 
     /// Compare this layout with others under the layout suite (`bragg compare`).
@@ -650,7 +665,7 @@ impl Simulation {
 
 /// Simulate a shape family on a sensor (`bragg simulate`).
 #[pyfunction]
-#[pyo3(signature = (sensor, shape = "constant", steps = 19, noise_pm = 0.0, seed = 0, temperature_k = 0.0, grating_average = false, truth_sensor = None))]
+#[pyo3(signature = (sensor, shape = "constant", steps = 19, noise_pm = 0.0, seed = 0, temperature_k = 0.0, grating_average = false, truth_sensor = None, twist_rate_rad_per_mm = 0.0))]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
@@ -662,9 +677,15 @@ fn simulate(
     temperature_k: f64,
     grating_average: bool,
     truth_sensor: Option<PyRef<'_, PySensor>>,
+    twist_rate_rad_per_mm: f64,
 ) -> PyResult<Simulation> {
     if steps == 0 {
         return Err(PyValueError::new_err("steps: at least 1 frame"));
+    }
+    if !twist_rate_rad_per_mm.is_finite() {
+        return Err(PyValueError::new_err(format!(
+            "twist_rate_rad_per_mm: {twist_rate_rad_per_mm} is not a finite number of rad per mm"
+        )));
     }
     let settings = bragg::eval::simulate::Settings {
         shape: shape.to_owned(),
@@ -672,7 +693,7 @@ fn simulate(
         noise_pm,
         temperature_k,
         grating_average,
-        twist_rate_rad_per_mm: 0.0,
+        twist_rate_rad_per_mm,
         seed,
     };
     let truth = truth_sensor.as_ref().map_or(&sensor.sensor, |t| &t.sensor);
@@ -851,6 +872,56 @@ fn sweep(py: Python<'_>, sensor: &PySensor, count: usize) -> PyResult<Py<PyAny>>
     array(py, &[frames.len(), m], frames.concat())
 }
 
+/// Serve frames as an interrogator does (`bragg serve`): a simulator server on `host`
+/// (loopback by default) for tests and demos; see the stub.
+#[pyfunction]
+#[pyo3(signature = (sensor, wavelengths_nm, protocol = "sm130", host = "127.0.0.1", port = 0, rate_hz = None, looping = false, drop_every = None, ghost_every = None, disconnect_after = None, stall_after = None, granularity = 1_000_000))]
+#[allow(clippy::too_many_arguments)]
+fn serve(
+    py: Python<'_>,
+    sensor: &PySensor,
+    wavelengths_nm: &Bound<'_, PyAny>,
+    protocol: &str,
+    host: &str,
+    port: u16,
+    rate_hz: Option<f64>,
+    looping: bool,
+    drop_every: Option<u64>,
+    ghost_every: Option<u64>,
+    disconnect_after: Option<u64>,
+    stall_after: Option<u64>,
+    granularity: u32,
+) -> PyResult<live::Simulator> {
+    let map = sensor.map.as_ref().ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "{}: the sensor has no `acquisition` section: it says which channel each fiber is on",
+            sensor.file
+        ))
+    })?;
+    let frames = frames_matrix(py, sensor, wavelengths_nm, "wavelengths_nm")?;
+    let m = sensor.plan.columns.len().max(1);
+    let rows: Vec<Vec<f64>> = frames
+        .as_slice()?
+        .chunks_exact(m)
+        .map(<[f64]>::to_vec)
+        .collect();
+    let settings = live::ServeSettings {
+        protocol,
+        host,
+        port,
+        rate_hz,
+        looping,
+        faults: bragg_acq::server::Faults {
+            drop_every,
+            ghost_every,
+            disconnect_after,
+            stall_after,
+            granularity,
+        },
+    };
+    live::Simulator::start(py, map, &sensor.plan.columns, &rows, &settings)
+}
+
 /// The names of the shape families `simulate` knows (planar, then spatial).
 #[pyfunction]
 fn shapes() -> Vec<&'static str> {
@@ -865,12 +936,16 @@ fn _bragg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySensor>()?;
     m.add_class::<Reconstruction>()?;
     m.add_class::<Simulation>()?;
+    m.add_class::<live::Interrogator>()?;
+    m.add_class::<live::PyItem>()?;
+    m.add_class::<live::Simulator>()?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(loads, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(shapes, m)?)?;
+    m.add_function(wrap_pyfunction!(serve, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

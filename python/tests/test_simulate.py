@@ -169,3 +169,40 @@ def test_compare_equals_the_cli(cli_json):
     assert strip(got) == strip(expected)
     with pytest.raises(ValueError):
         a.compare(cases=["zigzag"])
+
+
+HELICAL = ROOT / "sensors" / "mcf-7core-helical.yaml"
+
+
+def test_twist_rate_equals_the_cli(cli, tmp_path):
+    """`twist_rate_rad_per_mm` is `bragg simulate --twist-rate-rad-per-mm`: the same frames
+    and truth, bit for bit; and it is a real input (the helical cores' wavelengths move)."""
+    sensor = bragg.load(HELICAL)
+    frames_csv, truth_json = tmp_path / "f.csv", tmp_path / "t.json"
+    cli("simulate", rel(HELICAL), "--shape", "helix", "--steps", 4, "--noise-pm", 1,
+        "--seed", 3, "--twist-rate-rad-per-mm", -0.004, "-o", frames_csv, "--truth", truth_json)
+    sim = bragg.simulate(sensor, shape="helix", steps=4, noise_pm=1.0, seed=3,
+                         twist_rate_rad_per_mm=-0.004)
+    _, frames = read_frames(frames_csv)
+    assert np.array_equal(sim.wavelengths_nm, frames)
+    truth = json.loads(truth_json.read_text())
+    for i, t in enumerate(truth["frames"]):
+        bits(t["centerline_mm"], sim.centerline_mm[i])
+        bits(t["tip_mm"], sim.tip_mm[i])
+    untwisted = bragg.simulate(sensor, shape="helix", steps=4, noise_pm=1.0, seed=3)
+    # The same shape (the truth does not twist with the fiber), other wavelengths.
+    assert np.array_equal(untwisted.centerline_mm, sim.centerline_mm)
+    assert not np.array_equal(untwisted.wavelengths_nm, sim.wavelengths_nm)
+    # The default is no twist.
+    zero = bragg.simulate(sensor, shape="helix", steps=4, noise_pm=1.0, seed=3,
+                          twist_rate_rad_per_mm=0.0)
+    assert np.array_equal(zero.wavelengths_nm, untwisted.wavelengths_nm)
+
+
+def test_twist_rate_must_be_finite():
+    sensor = bragg.load(HELICAL)
+    for bad in (float("nan"), float("inf"), -float("inf")):
+        with pytest.raises(ValueError, match="twist_rate_rad_per_mm: .* not a finite number"):
+            bragg.simulate(sensor, shape="helix", steps=2, twist_rate_rad_per_mm=bad)
+    with pytest.raises(TypeError):
+        bragg.simulate(sensor, shape="helix", twist_rate_rad_per_mm="fast")

@@ -1,0 +1,200 @@
+"""bragg.Interrogator / Sensor.stream (the live-acquisition Source as an iterator of
+items) against bragg.serve (the simulator servers of bragg-acq), over loopback only,
+each test bounded in frames and seconds."""
+
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import bragg
+from conftest import ROOT
+from test_reconstruct import write_frames
+
+REFERENCE = ROOT / "sensors" / "reference-cdm.yaml"  # has an `acquisition` section
+NEEDLE = ROOT / "sensors" / "needle-three-fiber.yaml"  # has none
+
+
+@pytest.fixture(scope="module")
+def sensor():
+    return bragg.load(REFERENCE)
+
+
+@pytest.fixture(scope="module")
+def frames(sensor):
+    # Tip angles −36° … 36°: every peak inside its grating's window.
+    return bragg.simulate(sensor, shape="constant", steps=11, noise_pm=2.0,
+                          seed=5).wavelengths_nm[3:-3]
+
+
+def fm(w):
+    """The sm130 sends wavelengths as integer counts of 1e-6 nm (its default
+    granularity): what the client can recover, derived from the frames directly."""
+    return np.round(np.asarray(w) * 1e6) / 1e6
+
+
+def items(source, limit=100):
+    out = []
+    for item in source:
+        out.append(item)
+        assert len(out) <= limit, "the source did not stop"
+    return out
+
+
+@pytest.mark.parametrize("protocol", ["sm130", "hyperion"])
+def test_frames_arrive_in_order_and_reconstruct(sensor, frames, protocol):
+    with bragg.serve(sensor, frames, protocol=protocol) as server:
+        assert server.running and server.url.startswith(f"{protocol}://127.0.0.1:")
+        assert all(host == "127.0.0.1" for host, _ in server.addresses)
+        assert len(server.addresses) == (2 if protocol == "hyperion" else 1)
+        with bragg.Interrogator(server.url, sensor, timeout_s=2.0, frames=len(frames)) as src:
+            assert src.live and src.columns == sensor.columns and not src.closed
+            got = items(src)
+            assert src.closed  # the end closes the connection
+    assert not server.running
+    events = [i for i in got if i.kind == "event"]
+    received = [i for i in got if i.kind == "frame"]
+    assert events[0].event_kind == "connected" and "serial number" in events[0].event
+    assert len(received) == len(frames)
+    assert all(i.ok and i.error is None and i.ghost_peaks == 0 for i in received)
+    assert [i.id for i in received] == list(range(len(frames)))
+    assert [i.line for i in received] == list(range(1, len(frames) + 1))
+    counters = [i.counter for i in received]
+    assert counters == sorted(counters) and len(set(counters)) == len(counters)
+    assert all(i.serial and i.timestamp_s is not None and i.time_s >= 0 for i in received)
+    w = np.stack([i.wavelengths_nm for i in received])
+    assert w.shape == frames.shape and w.dtype == np.float64
+    np.testing.assert_allclose(w, fm(frames) if protocol == "sm130" else frames, rtol=0,
+                               atol=1e-9)
+    # The frames reconstruct as the served ones do, within the wire's resolution.
+    a, b = sensor.reconstruct(w), sensor.reconstruct(frames)
+    assert a.ok.all()
+    np.testing.assert_allclose(a.tip_mm, b.tip_mm, atol=1e-3)
+
+
+def test_sensor_stream_is_the_interrogator(sensor, frames):
+    with bragg.serve(sensor, frames, protocol="sm130", looping=True) as server:
+        with sensor.stream(server.url, frames=3) as src:
+            got = [i for i in items(src) if i.kind == "frame"]
+    assert len(got) == 3
+    np.testing.assert_allclose(np.stack([i.wavelengths_nm for i in got]), fm(frames[:3]),
+                               rtol=0, atol=1e-9)
+
+
+def test_bad_frames_are_values_and_the_stream_goes_on(sensor, frames):
+    with bragg.serve(sensor, frames, drop_every=3, ghost_every=2) as server:
+        with bragg.Interrogator(server.url, sensor, frames=5) as src:
+            got = [i for i in items(src) if i.kind != "event"]
+    assert [i.kind for i in got] == ["frame", "frame", "rejected", "frame", "frame"]
+    for i in got:
+        if i.kind == "rejected":
+            assert not i.ok and i.wavelengths_nm is None
+            assert "channel 1" in i.error and "f1." in i.error, i.error
+            assert i.line == 3 and "rejected" in repr(i)
+        else:
+            assert i.ok and i.error is None
+    # A ghost peak (outside every window) in every second frame, counted, not fatal.
+    assert [i.ghost_peaks for i in got if i.kind == "frame"] == [0, 1, 1, 0]
+
+
+def test_a_stalled_interrogator_times_out_with_the_gil_released(sensor, frames):
+    with bragg.serve(sensor, frames, stall_after=2) as server:
+        src = bragg.Interrogator(server.url, sensor, timeout_s=0.4, duration_s=3.0)
+        first = [next(src) for _ in range(3)]
+        assert [i.kind for i in first] == ["event", "frame", "frame"]
+        # While the source waits for the stalled server, another thread runs Python.
+        ticks = []
+        stop = threading.Event()
+
+        def count():
+            while not stop.is_set():
+                ticks.append(1)
+                time.sleep(0.001)
+
+        t = threading.Thread(target=count)
+        t.start()
+        start = time.monotonic()
+        timeout = next(src)
+        waited = time.monotonic() - start
+        stop.set()
+        t.join()
+        assert timeout.kind == "event" and timeout.event_kind == "timeout", timeout
+        assert "no frame for 0.400 s" in timeout.event
+        assert 0.3 < waited < 2.0
+        assert len(ticks) > 50  # ~400 with the GIL released; ~0 if it were held
+        src.close()
+        assert src.closed and "closed" in repr(src)
+        with pytest.raises(StopIteration):
+            next(src)
+        src.close()  # idempotent
+
+
+def test_no_interrogator_there_is_an_event_and_a_bounded_end(sensor):
+    with socket.socket() as s:  # a loopback port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    start = time.monotonic()
+    with bragg.Interrogator(f"sm130://127.0.0.1:{port}", sensor, timeout_s=0.5,
+                            duration_s=0.6) as src:
+        got = items(src)
+    assert time.monotonic() - start < 5.0
+    assert got and all(i.kind == "event" for i in got)
+    assert got[0].event_kind == "connect_failed" and "cannot connect" in got[0].event
+
+
+def test_a_frames_file_is_a_source_too(sensor, frames, tmp_path):
+    path = tmp_path / "frames.csv"
+    write_frames(path, sensor.columns, frames[:3])
+    with path.open("a") as f:
+        f.write("3," + ",".join(["oops"] * len(sensor.columns)) + "\n")
+    with bragg.Interrogator(str(path), sensor) as src:
+        assert not src.live and src.name == str(path)
+        got = items(src)
+    assert [i.kind for i in got] == ["frame"] * 3 + ["rejected"]
+    assert np.array_equal(np.stack([i.wavelengths_nm for i in got[:3]]), frames[:3])
+    assert [i.id for i in got] == [0, 1, 2, 3] and got[3].line == 5
+    assert "oops" in got[3].error and got[0].counter is None
+
+
+def test_source_errors_say_what_to_fix(sensor, frames, tmp_path):
+    with pytest.raises(ValueError, match="unknown scheme"):
+        bragg.Interrogator("ftp://127.0.0.1", sensor)
+    with pytest.raises(ValueError, match="not a port number"):
+        bragg.Interrogator("sm130://127.0.0.1:99999", sensor)
+    with pytest.raises(ValueError, match="no `acquisition` section"):
+        bragg.Interrogator("sm130://127.0.0.1:1", bragg.load(NEEDLE))
+    with pytest.raises(ValueError, match="timeout_s: 0 is not a positive number"):
+        bragg.Interrogator("sm130://127.0.0.1:1", sensor, timeout_s=0.0)
+    with pytest.raises(ValueError, match="duration_s"):
+        bragg.Interrogator("sm130://127.0.0.1:1", sensor, duration_s=float("nan"))
+    with pytest.raises(ValueError, match="standard input"):
+        bragg.Interrogator("-", sensor)
+    with pytest.raises(OSError, match="cannot read"):
+        bragg.Interrogator(str(tmp_path / "missing.csv"), sensor)
+    with pytest.raises(OverflowError):
+        bragg.Interrogator("sm130://127.0.0.1:1", sensor, frames=-1)
+
+
+def test_serve_errors_say_what_to_fix(sensor, frames):
+    with pytest.raises(ValueError, match="no `acquisition` section"):
+        bragg.serve(bragg.load(NEEDLE), frames)
+    with pytest.raises(ValueError, match="protocol: `x30`"):
+        bragg.serve(sensor, frames, protocol="x30")
+    with pytest.raises(ValueError, match="not an IP address"):
+        bragg.serve(sensor, frames, host="localhost")
+    with pytest.raises(ValueError, match="rate_hz: -1 is not a positive rate"):
+        bragg.serve(sensor, frames, rate_hz=-1.0)
+    with pytest.raises(ValueError, match="granularity"):
+        bragg.serve(sensor, frames, granularity=0)
+    with pytest.raises(ValueError, match="no frames to serve"):
+        bragg.serve(sensor, frames[:0])
+    with pytest.raises(ValueError, match="expected 6 columns"):
+        bragg.serve(sensor, frames[:, :3])
+    with bragg.serve(sensor, frames) as server:
+        _, port = server.addresses[0]
+        with pytest.raises(OSError, match="cannot listen"):
+            bragg.serve(sensor, frames, port=port)
+    server.stop()  # idempotent
+    assert "stopped" in repr(server)
