@@ -6,8 +6,9 @@ sweeping the tip angle from −90° to +90° at ΔT = 0.5 K), made before the cl
 Each figure is the median of `--runs` passes over the batch, as `bragg bench` reports
 its own. A pass is one `Sensor.reconstruct` call: frames in, every output array out
 (tip, centreline, node values, diagnostics) — the conversions to NumPy arrays included,
-which `bragg bench` (the engine alone, results discarded) does not pay — and again with
-`centerline=False` (the tip, node values and diagnostics only).
+which `bragg bench` (the engine alone, results discarded) does not pay —; again writing
+into the arrays of an earlier result (`out=`: no fresh memory for the kernel to fault in
+and zero); and with `centerline=False` (the tip, node values and diagnostics only).
 
     python3 python/bench.py [--sensor sensors/reference-cdm.yaml] [--frames 10000]
         [--runs 7] [--threads 1,2] [--rounds 1] [--bragg target/release/bragg]
@@ -47,18 +48,20 @@ def cli_bench(binary, sensor, frames, runs):
     return json.loads(out)
 
 
-def python_bench(sensor, frames, runs, threads, centerline):
+def python_bench(sensor, frames, runs, threads, centerline, reuse=False):
     sensor.reconstruct(frames[: min(len(frames), 1000)], threads=threads)  # warm up
+    out = sensor.reconstruct(frames, threads=threads, centerline=centerline) if reuse else None
     times = []
     for _ in range(runs):
         start = time.perf_counter()
-        result = sensor.reconstruct(frames, threads=threads, centerline=centerline)
+        result = sensor.reconstruct(frames, threads=threads, centerline=centerline, out=out)
         times.append(time.perf_counter() - start)
         assert result.ok.all()
     median = statistics.median(times)
     return {
         "threads": threads,
         "centerline": centerline,
+        "out": reuse,
         "frames_per_s": len(frames) / median,
         "us_per_frame": median / len(frames) * 1e6,
     }
@@ -93,9 +96,9 @@ def main(argv=None):
             "cli": {k: cli[k] for k in ("frames_per_s", "us_per_frame", "simd")},
             "python": [],
         }
-        for centerline in (True, False):
+        for centerline, reuse in ((True, False), (True, True), (False, False)):
             for t in threads:
-                r = python_bench(sensor, frames, args.runs, t, centerline)
+                r = python_bench(sensor, frames, args.runs, t, centerline, reuse)
                 r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
                 r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
                 round_["python"].append(r)
@@ -106,6 +109,7 @@ def main(argv=None):
         summary.append({
             "threads": first["threads"],
             "centerline": first["centerline"],
+            "out": first["out"],
             "median_time_vs_cli": statistics.median(ratios),
             "median_speedup_vs_cli": statistics.median(1 / x for x in ratios),
             "best_time_vs_cli": min(ratios),

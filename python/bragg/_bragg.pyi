@@ -115,6 +115,7 @@ class Sensor:
         uncertainty: Union[bool, float, None] = None,
         threads: Optional[int] = None,
         centerline: bool = True,
+        out: Optional[Reconstruction] = None,
     ) -> Reconstruction:
         """Reconstruct frames of wavelengths.
 
@@ -127,6 +128,12 @@ class Sensor:
         the machine's cores, at most one per 256 frames); results do not depend on it.
         ``centerline``: False leaves ``centerline_mm`` None (the tip, node values and
         diagnostics only: 8·p·d bytes per frame less to write).
+        ``out``: an earlier result of as many frames, made with the same ``uncertainty``
+        and ``centerline``, whose arrays are written over (NumPy's ``out=``): no fresh
+        memory for a stream of batches (a fresh (n, p, d) centreline is memory the
+        kernel must fault in and zero, which costs about as much as the reconstruction
+        itself); the result returned holds those same arrays. Raises ``ValueError`` if
+        an array has another shape, is read-only, or is in use (e.g. as the input).
 
         A bad frame never raises: its ``ok`` is False and ``errors`` says why. Raises
         ``ValueError`` for input of the wrong shape or columns, or a reference the

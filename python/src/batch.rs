@@ -5,7 +5,7 @@
 
 use bragg::engine::{Engine, FrameError, Geometry, Plan};
 use numpy::ndarray::IxDyn;
-use numpy::{PyArrayDyn, PyArrayMethods};
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -203,6 +203,78 @@ impl<'py> Outputs<'py> {
         }
     }
 
+    /// The arrays of an earlier result, to be written over (`reconstruct(out=…)`): in
+    /// `F` and `B` order, named (`None`: an output the result does not have); an output
+    /// this batch does not write is allocated empty, then the strain columns. Each must
+    /// have the shape this batch's outputs have; the run checks that they are writeable
+    /// and not in use elsewhere (the input frames, for one).
+    ///
+    /// # Errors
+    /// A missing output, or an array of another type or shape, naming it.
+    pub fn reuse(
+        py: Python<'py>,
+        layout: &Layout,
+        frames: usize,
+        f: Vec<(&str, Option<Bound<'py, PyAny>>)>,
+        b: Vec<(&str, Option<Bound<'py, PyAny>>)>,
+        max_strain_column: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Outputs<'py>> {
+        fn take<'py, T: numpy::Element>(
+            name: &str,
+            array: Option<Bound<'py, PyAny>>,
+            shape: &[usize],
+            fresh: impl FnOnce() -> Bound<'py, PyArrayDyn<T>>,
+        ) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+            if shape.contains(&0) {
+                return Ok(fresh()); // nothing to write (nor to keep: `None` in the result)
+            }
+            let Some(array) = array else {
+                return Err(PyValueError::new_err(format!(
+                    "out: the result has no `{name}`; reuse a result made with the same \
+                     `uncertainty` and `centerline`"
+                )));
+            };
+            let array = array.cast_into::<PyArrayDyn<T>>().map_err(|_| {
+                PyValueError::new_err(format!(
+                    "out: `{name}` is not an array of {}",
+                    std::any::type_name::<T>()
+                ))
+            })?;
+            if array.shape() != shape {
+                return Err(PyValueError::new_err(format!(
+                    "out: `{name}` has shape {:?}, this batch needs {shape:?}; reuse a result \
+                     of as many frames, made with the same `uncertainty` and `centerline`",
+                    array.shape()
+                )));
+            }
+            Ok(array)
+        }
+        Ok(Outputs {
+            f: f.into_iter()
+                .zip(ALL_F)
+                .map(|((name, a), which)| {
+                    let shape = layout.shape(which, frames);
+                    take(name, a, &shape, || {
+                        PyArrayDyn::zeros(py, IxDyn(&shape), false)
+                    })
+                })
+                .collect::<PyResult<_>>()?,
+            b: b.into_iter()
+                .zip(ALL_B)
+                .map(|((name, a), which)| {
+                    let shape = layout.bshape(which, frames);
+                    take(name, a, &shape, || {
+                        PyArrayDyn::zeros(py, IxDyn(&shape), false)
+                    })
+                })
+                .collect::<PyResult<_>>()?,
+            max_strain_column: take("max_strain_column", max_strain_column, &[frames], || {
+                PyArrayDyn::zeros(py, IxDyn(&[frames]), false)
+            })?,
+            errors: vec![None; frames],
+        })
+    }
+
     /// The array of `f`, shaped (frames, …).
     pub fn array(&self, f: F) -> Py<PyAny> {
         self.f[f as usize].clone().into_any().unbind()
@@ -328,7 +400,12 @@ pub fn engine(batch: &Batch<'_>) -> Result<Engine, String> {
 /// # Errors
 /// A reference the engine refuses (`ValueError`, nothing reconstructed). Bad frames are
 /// not errors: they are recorded in the outputs and the batch goes on.
-pub fn run<'py>(py: Python<'py>, batch: &Batch<'_>, wavelengths: &[f64]) -> PyResult<Outputs<'py>> {
+pub fn run<'py>(
+    py: Python<'py>,
+    batch: &Batch<'_>,
+    wavelengths: &[f64],
+    out: Option<Outputs<'py>>,
+) -> PyResult<Outputs<'py>> {
     let columns = batch.plan.columns.len().max(1);
     let frames = wavelengths.len() / columns;
     let layout = Layout::of(batch.plan, batch.uncertainty_pm.is_some(), batch.centerline);
@@ -337,11 +414,34 @@ pub fn run<'py>(py: Python<'py>, batch: &Batch<'_>, wavelengths: &[f64]) -> PyRe
         .map(|_| engine(batch))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| PyValueError::new_err(format!("reference_nm: {e}")))?;
-    let mut out = Outputs::new(py, &layout, frames);
-    let mut f_guards: Vec<_> = out.f.iter().map(PyArrayMethods::readwrite).collect();
-    let mut b_guards: Vec<_> = out.b.iter().map(PyArrayMethods::readwrite).collect();
-    let mut m_guard = out.max_strain_column.readwrite();
-    let slice_error = |e: numpy::AsSliceError| PyValueError::new_err(format!("internal: {e}"));
+    let mut out = match out {
+        Some(out) => out,
+        None => Outputs::new(py, &layout, frames),
+    };
+    let in_use = |e: numpy::BorrowError| {
+        PyValueError::new_err(format!(
+            "out: an array of the result cannot be written ({e}): it is read-only, or in \
+             use as an input"
+        ))
+    };
+    let mut f_guards: Vec<_> = out
+        .f
+        .iter()
+        .map(PyArrayMethods::try_readwrite)
+        .collect::<Result<_, _>>()
+        .map_err(in_use)?;
+    let mut b_guards: Vec<_> = out
+        .b
+        .iter()
+        .map(PyArrayMethods::try_readwrite)
+        .collect::<Result<_, _>>()
+        .map_err(in_use)?;
+    let mut m_guard = out.max_strain_column.try_readwrite().map_err(in_use)?;
+    let slice_error = |e: numpy::AsSliceError| {
+        PyValueError::new_err(format!(
+            "out: an array of the result is not contiguous ({e})"
+        ))
+    };
     let mut rest = Chunk {
         f: f_guards
             .iter_mut()
@@ -408,6 +508,9 @@ fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], mut 
                 out.max_strain_column[i] = -1;
                 for f in ALL_F {
                     out.row(layout, f, i).fill(f64::NAN);
+                }
+                for b in ALL_B {
+                    out.brow(layout, b, i).fill(false);
                 }
                 continue;
             }

@@ -328,6 +328,53 @@ impl Reconstruction {
     }
 }
 
+/// The arrays of an earlier result as the outputs of a new batch (`out=`).
+fn reused_outputs<'py>(
+    py: Python<'py>,
+    r: &Reconstruction,
+    layout: &batch::Layout,
+    frames: usize,
+) -> PyResult<batch::Outputs<'py>> {
+    let bind = |a: &Py<PyAny>| Some(a.bind(py).clone());
+    let diagnostics = r.diagnostics.bind(py);
+    let diag = |key: &'static str| -> PyResult<(&'static str, Option<Bound<'py, PyAny>>)> {
+        Ok((key, diagnostics.get_item(key).ok()))
+    };
+    let f = vec![
+        ("tip_mm", bind(&r.tip_mm)),
+        ("tip_angle_deg", bind(&r.tip_angle_deg)),
+        ("centerline_mm", r.centerline_mm.as_ref().and_then(bind)),
+        ("curvature_per_mm", bind(&r.curvature_per_mm)),
+        ("direction_deg", bind(&r.direction_deg)),
+        ("curvature_vector_per_mm", bind(&r.curvature_vector_per_mm)),
+        ("cdm_arc_mm", bind(&r.cdm_arc_mm)),
+        (
+            "cdm_curvature_vector_per_mm",
+            bind(&r.cdm_curvature_vector_per_mm),
+        ),
+        ("raw_curvature_per_mm", bind(&r.raw_curvature_per_mm)),
+        ("raw_direction_deg", bind(&r.raw_direction_deg)),
+        ("temperature_term", bind(&r.temperature_term)),
+        ("temperature_k", bind(&r.temperature_k)),
+        ("twist_rate_rad_per_mm", bind(&r.twist_rate_rad_per_mm)),
+        diag("max_strain")?,
+        diag("profile_max_curvature_per_mm")?,
+        diag("extrapolated_proximal_mm")?,
+        diag("extrapolated_distal_mm")?,
+        diag("max_out_of_plane_per_mm")?,
+        ("tip_std_mm", r.tip_std_mm.as_ref().and_then(bind)),
+        ("point_std_mm", r.point_std_mm.as_ref().and_then(bind)),
+    ];
+    let b = vec![
+        ("ok", bind(&r.ok)),
+        ("in_segment", bind(&r.in_segment)),
+        diag("strain_exceeded")?,
+        diag("profile_strain_exceeded")?,
+    ];
+    let (_, max_strain_column) = diag("max_strain_column")?;
+    batch::Outputs::reuse(py, layout, frames, f, b, max_strain_column)
+}
+
 fn reconstruction(
     py: Python<'_>,
     sensor: &PySensor,
@@ -504,7 +551,8 @@ impl PySensor {
     }
 
     /// Reconstruct frames; see the stub (`bragg/_bragg.pyi`) for shapes and units.
-    #[pyo3(signature = (wavelengths_nm, reference_nm = None, uncertainty = None, threads = None, centerline = true))]
+    #[pyo3(signature = (wavelengths_nm, reference_nm = None, uncertainty = None, threads = None, centerline = true, out = None))]
+    #[allow(clippy::too_many_arguments)]
     fn reconstruct(
         &self,
         py: Python<'_>,
@@ -513,6 +561,7 @@ impl PySensor {
         uncertainty: Option<&Bound<'_, PyAny>>,
         threads: Option<usize>,
         centerline: bool,
+        out: Option<PyRef<'_, Reconstruction>>,
     ) -> PyResult<Reconstruction> {
         let frames = frames_matrix(py, self, wavelengths_nm, "wavelengths_nm")?;
         let reference = reference_nm
@@ -531,7 +580,11 @@ impl PySensor {
             threads: thread_count(threads, n)?,
             centerline,
         };
-        let out = batch::run(py, &batch, frames.as_slice()?)?;
+        let layout = batch::Layout::of(&self.plan, sigma.is_some(), centerline);
+        let out = out
+            .map(|r| reused_outputs(py, &r, &layout, n))
+            .transpose()?;
+        let out = batch::run(py, &batch, frames.as_slice()?, out)?;
         reconstruction(py, self, out, n, sigma.is_some(), centerline)
     }
 

@@ -261,3 +261,72 @@ def test_a_dataframe_is_read_by_column_name(cli, tmp_path):
     assert np.array_equal(sensor.reconstruct(df, reference_nm=ref).tip_mm, r.tip_mm)
     with pytest.raises(ValueError, match="lacks the column f2.aa3"):
         sensor.reconstruct(df.drop(columns=["f2.aa3"]))
+
+
+ARRAYS = ("ok", "tip_mm", "tip_angle_deg", "centerline_mm", "curvature_per_mm", "direction_deg",
+          "curvature_vector_per_mm", "cdm_arc_mm", "cdm_curvature_vector_per_mm",
+          "raw_curvature_per_mm", "raw_direction_deg", "temperature_term", "temperature_k",
+          "twist_rate_rad_per_mm", "in_segment", "tip_std_mm", "point_std_mm")
+
+
+def same_result(a, b):
+    """Every array and diagnostic of two results equal, NaN where NaN."""
+    for name in ARRAYS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert (x is None) == (y is None), name
+        if x is not None:
+            assert x.shape == y.shape and x.dtype == y.dtype, name
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
+    for key, x in a.diagnostics.items():
+        y = b.diagnostics[key]
+        if isinstance(x, np.ndarray):
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), key
+        else:
+            assert x == y, key
+    assert a.errors == b.errors and a.rejected == b.rejected
+
+
+def test_out_writes_into_an_earlier_result():
+    sensor = bragg.load(REFERENCE)
+    first = bragg.simulate(sensor, shape="constant", steps=7).wavelengths_nm
+    second = bragg.simulate(sensor, shape="s-curve", steps=7, noise_pm=1.0).wavelengths_nm
+    first[2, 1] = np.nan  # rejected in the first batch, fine in the second …
+    second[4, 0] = 1700.0  # … and the other way round
+    for kwargs in ({}, {"uncertainty": True}, {"centerline": False}, {"threads": 2}):
+        r = sensor.reconstruct(first, **kwargs)
+        arrays = {name: getattr(r, name) for name in ARRAYS}
+        again = sensor.reconstruct(second, out=r, **kwargs)
+        # The same arrays, written over …
+        for name, a in arrays.items():
+            assert getattr(again, name) is a, name
+        assert again.diagnostics["max_strain"] is r.diagnostics["max_strain"]
+        # … holding exactly what a fresh result holds (rejected rows reset too).
+        same_result(again, sensor.reconstruct(second, **kwargs))
+        assert again.ok.tolist() == [True] * 4 + [False] + [True] * 2
+        assert again.diagnostics["max_strain_column"][4] == -1
+
+
+def test_out_errors_say_what_to_fix():
+    sensor = bragg.load(REFERENCE)
+    frames = bragg.sweep(sensor, 6)
+    r = sensor.reconstruct(frames)
+    with pytest.raises(ValueError, match=r"out: `tip_mm` has shape \[6, 2\], this batch needs \[5, 2\]"):
+        sensor.reconstruct(frames[:5], out=r)
+    with pytest.raises(ValueError, match="out: the result has no `centerline_mm`"):
+        sensor.reconstruct(frames, out=sensor.reconstruct(frames, centerline=False))
+    with pytest.raises(ValueError, match="out: the result has no `tip_std_mm`"):
+        sensor.reconstruct(frames, uncertainty=True, out=r)
+    with pytest.raises(TypeError):
+        sensor.reconstruct(frames, out=r.tip_mm)
+    # An output that is the input (a view of the same memory) is refused, not raced.
+    alias = sensor.reconstruct(frames)
+    view = alias.curvature_vector_per_mm.reshape(6, 6)
+    view[:] = frames
+    with pytest.raises(ValueError, match="out: an array of the result cannot be written"):
+        sensor.reconstruct(view, out=alias)
+    r.tip_mm.flags.writeable = False
+    with pytest.raises(ValueError, match="read-only"):
+        sensor.reconstruct(frames, out=r)
+    r.diagnostics.pop("max_strain")
+    with pytest.raises(ValueError, match="no `max_strain`"):
+        sensor.reconstruct(frames, out=r)
