@@ -141,3 +141,18 @@ def test_not_utf8_is_a_description_error(tmp_path):
     path.write_bytes(b"\xff\xfe\x00name: x\n")
     with pytest.raises(bragg.DescriptionError):
         bragg.load(path)
+
+
+@pytest.mark.parametrize("path", SENSORS, ids=lambda p: p.stem)
+def test_warnings_and_acquisition_are_the_descriptions(path, cli_json):
+    sensor = bragg.load(path)
+    expected = cli_json("check", rel(path), "--format", "json")["warnings"]
+    got = sensor.warnings
+    assert [(w.severity, w.path, w.message, w.hint, w.line, w.column) for w in got] == [
+        ("warning", w["path"], w["message"], w.get("hint"), w.get("line"), w.get("column"))
+        for w in expected
+    ]
+    # `acquisition:` is a top-level key of the YAML exactly when the sensor has one.
+    top_level = [line.split(":")[0] for line in path.read_text().splitlines()
+                 if line and not line[0].isspace() and not line.startswith("#")]
+    assert sensor.has_acquisition == ("acquisition" in top_level)
