@@ -198,3 +198,38 @@ def test_serve_errors_say_what_to_fix(sensor, frames):
             bragg.serve(sensor, frames, port=port)
     server.stop()  # idempotent
     assert "stopped" in repr(server)
+
+
+def test_a_dropped_connection_is_reopened(sensor, frames):
+    with bragg.serve(sensor, frames, disconnect_after=2) as server:
+        with bragg.Interrogator(server.url, sensor, frames=4, timeout_s=1.0) as src:
+            got = items(src)
+    kinds = [i.event_kind or i.kind for i in got]
+    assert kinds == ["connected", "frame", "frame", "disconnected", "connected",
+                     "counter_reset", "frame", "frame"], kinds
+    assert "reconnected" in got[4].event and "connection lost" in got[3].event
+    # Each connection starts again at the first row: the counter went back.
+    assert [i.counter for i in got if i.kind == "frame"] == [0, 1, 0, 1]
+    np.testing.assert_allclose(np.stack([i.wavelengths_nm for i in got[-2:]]),
+                               fm(frames[:2]), rtol=0, atol=1e-9)
+
+
+def test_frames_missed_by_a_slow_reader_are_counted(sensor, frames):
+    # Rows released at 100 Hz, read every 50 ms: the counter skips, and says by how much.
+    with bragg.serve(sensor, frames, rate_hz=100.0, looping=True) as server:
+        with bragg.Interrogator(server.url, sensor, frames=3, timeout_s=1.0) as src:
+            got = []
+            for item in src:
+                got.append(item)
+                time.sleep(0.05)
+                assert len(got) < 20
+    received = [i for i in got if i.kind == "frame"]
+    lost = [i for i in got if i.event_kind == "lost"]
+    assert len(received) == 3 and lost
+    for before, after in zip(received, received[1:]):
+        gap = after.counter - before.counter - 1
+        between = [i.lost_frames for i in lost
+                   if got.index(before) < got.index(i) < got.index(after)]
+        assert between == ([gap] if gap else []), (gap, between)
+    assert all(i.lost_frames >= 1 and ("frames lost" in i.event or "frame lost" in i.event)
+               for i in lost)
