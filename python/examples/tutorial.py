@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """A short tour of the bragg package: load a sensor, simulate frames, reconstruct them,
-measure the error, and plot the shapes (when matplotlib is installed).
+measure the error, read frames live from a (simulated) interrogator, and plot the shapes
+(when matplotlib is installed).
 
     python3 python/examples/tutorial.py [--out DIR]
 
@@ -20,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def main():
-    parser = argparse.ArgumentParser(description="The bragg package in five steps.")
+    parser = argparse.ArgumentParser(description="The bragg package in six steps.")
     parser.add_argument("--out", type=Path, default=None, help="directory for the plot")
     args = parser.parse_args()
 
@@ -57,7 +58,25 @@ def main():
     print("mean shape error (mm):", errors["overall"]["shape_mean_mm"])
     print("mean tip error (mm):", errors["overall"]["tip_mean_mm"])
 
-    # 5. Plot, if matplotlib is there (Agg: no display needed).
+    # 5. Live: frames from an interrogator, one item at a time. Here the interrogator
+    #    is bragg.serve's simulator on loopback (in the lab: "sm130://10.0.0.5"); a frame
+    #    that cannot be used, or a dropped connection, is an item, never an exception.
+    #    (The two extreme S-curves move peaks out of the gratings' windows of the
+    #    description's `acquisition` section; the middle five stay inside. The server
+    #    drops a peak of every fourth frame.)
+    live = sim.wavelengths_nm[1:-1]
+    with bragg.serve(sensor, live, protocol="sm130", drop_every=4) as server:
+        with bragg.Interrogator(server.url, sensor, timeout_s=2.0, frames=len(live)) as src:
+            for item in src:
+                if item.ok:
+                    tip = sensor.reconstruct(item.wavelengths_nm[None, :]).tip_mm[0]
+                    print(f"live frame {item.counter}: tip {np.round(tip, 3)} mm")
+                elif item.kind == "rejected":
+                    print(f"live frame rejected: {item.error}")
+                else:
+                    print(f"live: {item.event}")
+
+    # 6. Plot, if matplotlib is there (Agg: no display needed).
     try:
         import matplotlib
 

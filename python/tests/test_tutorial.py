@@ -13,6 +13,9 @@ def test_the_tutorial_runs(tmp_path):
     )
     assert "mean tip error (mm):" in p.stdout
     assert "frame 3: column `f1.aa1`" in p.stdout
+    assert "live: connected to interrogator" in p.stdout
+    assert p.stdout.count("live frame rejected: channel 1") == 1  # the 4th of 5 frames
+    assert p.stdout.count("live frame ") == 5
     try:
         import matplotlib  # noqa: F401
     except ImportError:
