@@ -16,18 +16,22 @@ and zero); and with `centerline=False` (the tip, node values and diagnostics onl
 On a shared machine the load changes from second to second: `--rounds R` alternates the
 two, R times (`bragg bench`, then every Python configuration, then `bragg bench` again
 …), and each ratio is taken within its round; the summary gives each configuration's
-median ratio over the rounds. The load average is recorded with each round.
+median ratio over the rounds. The load average is recorded with each round, and how many
+cores the process got before and after it (two threads hashing against one: 2.0 means
+two free cores), without which no two-thread figure means anything.
 
 Prints one JSON object: per round the CLI's figure and per configuration the Python
 figure and its ratios to the CLI; then the summary.
 """
 
 import argparse
+import hashlib
 import json
 import os
 import statistics
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -67,6 +71,27 @@ def python_bench(sensor, frames, runs, threads, centerline, reuse=False):
     }
 
 
+def parallelism(threads=2, size=32 << 20):
+    """How many cores this process gets right now: `threads` threads hashing (hashlib
+    releases the GIL) against one, as a speedup (2.0: two free cores). A control for the
+    thread figures on a shared machine."""
+    data = b"\0" * size
+
+    def one():
+        hashlib.sha256(data).digest()
+
+    start = time.perf_counter()
+    one()
+    single = time.perf_counter() - start
+    pool = [threading.Thread(target=one) for _ in range(threads)]
+    start = time.perf_counter()
+    for t in pool:
+        t.start()
+    for t in pool:
+        t.join()
+    return threads * single / (time.perf_counter() - start)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sensor", default=str(ROOT / "sensors" / "reference-cdm.yaml"))
@@ -93,6 +118,7 @@ def main(argv=None):
         cli = cli_bench(args.bragg, args.sensor, args.frames, args.runs)
         round_ = {
             "load_average_1min": load_before,
+            "parallelism_before": parallelism(),
             "cli": {k: cli[k] for k in ("frames_per_s", "us_per_frame", "simd")},
             "python": [],
         }
@@ -102,6 +128,7 @@ def main(argv=None):
                 r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
                 r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
                 round_["python"].append(r)
+        round_["parallelism_after"] = parallelism()
         report["rounds"].append(round_)
     summary = []
     for i, first in enumerate(report["rounds"][0]["python"]):
