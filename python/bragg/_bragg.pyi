@@ -366,8 +366,13 @@ class Item:
     def event_kind(
         self,
     ) -> Optional[
-        Literal["connected", "connect_failed", "disconnected", "timeout", "lost", "counter_reset"]
-    ]: ...
+        Literal[
+            "connected", "connect_failed", "disconnected", "timeout", "lost", "counter_reset",
+            "other",
+        ]
+    ]:
+        """``other``: an event this version of the package does not name yet (its
+        ``event`` text says what happened)."""
     @property
     def lost_frames(self) -> Optional[int]:
         """A ``lost`` event: frames the interrogator acquired that never arrived."""
@@ -406,7 +411,9 @@ class Interrogator:
     live source: no frame for that long is a ``timeout`` event and the connection is
     reopened (with backoff 0.1 s doubling to 2 s; each attempt an event). Iteration
     ends at the end of a file, after ``frames`` frames (usable or rejected), after
-    ``duration_s`` seconds, or on ``close()``. Use it as a context manager::
+    ``duration_s`` seconds, or on ``close()``. Ctrl-C takes effect when the current wait
+    ends (at most about ``timeout_s``, or the reconnection backoff). Use it as a context
+    manager::
 
         with bragg.Interrogator("sm130://10.0.0.5", sensor, frames=1000) as src:
             for item in src:
