@@ -337,9 +337,7 @@ fn reused_outputs<'py>(
 ) -> PyResult<batch::Outputs<'py>> {
     let bind = |a: &Py<PyAny>| Some(a.bind(py).clone());
     let diagnostics = r.diagnostics.bind(py);
-    let diag = |key: &'static str| -> PyResult<(&'static str, Option<Bound<'py, PyAny>>)> {
-        Ok((key, diagnostics.get_item(key).ok()))
-    };
+    let diag = |key: &'static str| (key, diagnostics.get_item(key).ok());
     let f = vec![
         ("tip_mm", bind(&r.tip_mm)),
         ("tip_angle_deg", bind(&r.tip_angle_deg)),
@@ -357,21 +355,21 @@ fn reused_outputs<'py>(
         ("temperature_term", bind(&r.temperature_term)),
         ("temperature_k", bind(&r.temperature_k)),
         ("twist_rate_rad_per_mm", bind(&r.twist_rate_rad_per_mm)),
-        diag("max_strain")?,
-        diag("profile_max_curvature_per_mm")?,
-        diag("extrapolated_proximal_mm")?,
-        diag("extrapolated_distal_mm")?,
-        diag("max_out_of_plane_per_mm")?,
+        diag("max_strain"),
+        diag("profile_max_curvature_per_mm"),
+        diag("extrapolated_proximal_mm"),
+        diag("extrapolated_distal_mm"),
+        diag("max_out_of_plane_per_mm"),
         ("tip_std_mm", r.tip_std_mm.as_ref().and_then(bind)),
         ("point_std_mm", r.point_std_mm.as_ref().and_then(bind)),
     ];
     let b = vec![
         ("ok", bind(&r.ok)),
         ("in_segment", bind(&r.in_segment)),
-        diag("strain_exceeded")?,
-        diag("profile_strain_exceeded")?,
+        diag("strain_exceeded"),
+        diag("profile_strain_exceeded"),
     ];
-    let (_, max_strain_column) = diag("max_strain_column")?;
+    let (_, max_strain_column) = diag("max_strain_column");
     batch::Outputs::reuse(py, layout, frames, f, b, max_strain_column)
 }
 
