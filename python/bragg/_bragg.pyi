@@ -422,7 +422,8 @@ class Interrogator:
 
     Raises ``ValueError`` for a URL that does not parse, a sensor without an
     ``acquisition`` section (for an interrogator), a non-positive ``timeout_s`` or
-    ``duration_s``; ``OSError`` for an unreadable file or header. Connection problems
+    ``duration_s``, a file whose header is not the sensor's columns; ``OSError`` for a
+    file that cannot be read. Connection problems
     never raise: they are events.
     """
 

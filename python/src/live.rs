@@ -213,10 +213,12 @@ impl Interrogator {
             timeout: seconds("timeout_s", Some(timeout_s))?,
         };
         let source = Source::open(&spec, columns, map, limits).map_err(|e| {
-            if spec.is_live() {
-                PyValueError::new_err(e)
-            } else {
+            // A file that cannot be read is an OSError; a header that is not the
+            // sensor's, or an unusable acquisition map, a ValueError.
+            if !spec.is_live() && e.starts_with("cannot read") {
                 PyOSError::new_err(e)
+            } else {
+                PyValueError::new_err(e)
             }
         })?;
         Ok(Interrogator {

@@ -173,6 +173,10 @@ def test_source_errors_say_what_to_fix(sensor, frames, tmp_path):
         bragg.Interrogator("-", sensor)
     with pytest.raises(OSError, match="cannot read"):
         bragg.Interrogator(str(tmp_path / "missing.csv"), sensor)
+    other = tmp_path / "other.csv"
+    other.write_text("frame,a,b\n0,1,2\n")
+    with pytest.raises(ValueError, match="unknown column `a`.*expected the grating columns f1.aa1"):
+        bragg.Interrogator(str(other), sensor)
     with pytest.raises(OverflowError):
         bragg.Interrogator("sm130://127.0.0.1:1", sensor, frames=-1)
 
