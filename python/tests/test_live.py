@@ -2,7 +2,9 @@
 items) against bragg.serve (the simulator servers of bragg-acq), over loopback only,
 each test bounded in frames and seconds."""
 
+import re
 import socket
+import subprocess
 import threading
 import time
 
@@ -237,3 +239,29 @@ def test_frames_missed_by_a_slow_reader_are_counted(sensor, frames):
         assert between == ([gap] if gap else []), (gap, between)
     assert all(i.lost_frames >= 1 and ("frames lost" in i.event or "frame lost" in i.event)
                for i in lost)
+
+
+@pytest.mark.parametrize("protocol", ["sm130", "hyperion"])
+def test_the_command_lines_server_too(sensor, frames, protocol, bragg_bin, tmp_path):
+    """The package's client against `bragg serve` (a separate process), streaming sm130
+    included: the same frames as from the in-process simulator."""
+    path = tmp_path / "frames.csv"
+    write_frames(path, sensor.columns, frames)
+    server = subprocess.Popen(
+        [str(bragg_bin), "serve", protocol, str(REFERENCE), str(path), "--bind", "127.0.0.1:0"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        line = server.stdout.readline()  # `listening on 127.0.0.1:PORT …`
+        ports = re.findall(r"127\.0\.0\.1:(\d+)", line)
+        assert line.startswith("listening on") and ports, line
+        url = (f"hyperion://127.0.0.1:{ports[0]}?stream_port={ports[1]}"
+               if protocol == "hyperion" else f"sm130://127.0.0.1:{ports[0]}?streaming=1")
+        with bragg.Interrogator(url, sensor, timeout_s=2.0, frames=len(frames)) as src:
+            got = [i for i in items(src) if i.kind == "frame"]
+    finally:
+        server.kill()
+        server.wait(timeout=10)
+    w = np.stack([i.wavelengths_nm for i in got])
+    np.testing.assert_allclose(w, fm(frames) if protocol == "sm130" else frames, rtol=0,
+                               atol=1e-9)
