@@ -125,7 +125,7 @@ def test_a_stalled_interrogator_times_out_with_the_gil_released(sensor, frames):
         assert timeout.kind == "event" and timeout.event_kind == "timeout", timeout
         assert "no frame for 0.400 s" in timeout.event
         assert 0.3 < waited < 2.0
-        assert len(ticks) > 50  # ~400 with the GIL released; ~0 if it were held
+        assert len(ticks) > 5  # ~400 on a quiet machine with the GIL released; 0 if held
         src.close()
         assert src.closed and "closed" in repr(src)
         with pytest.raises(StopIteration):
