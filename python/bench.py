@@ -6,22 +6,32 @@ sweeping the tip angle from −90° to +90° at ΔT = 0.5 K), made before the cl
 Each figure is the median of `--runs` passes over the batch, as `bragg bench` reports
 its own. A pass is one `Sensor.reconstruct` call: frames in, every output array out
 (tip, centreline, node values, diagnostics) — the conversions to NumPy arrays included,
-which `bragg bench` (the engine alone, results discarded) does not pay — and again with
-`centerline=False` (the tip, node values and diagnostics only).
+which `bragg bench` (the engine alone, results discarded) does not pay —; again writing
+into the arrays of an earlier result (`out=`: no fresh memory for the kernel to fault in
+and zero); and with `centerline=False` (the tip, node values and diagnostics only).
 
     python3 python/bench.py [--sensor sensors/reference-cdm.yaml] [--frames 10000]
-        [--runs 7] [--threads 1,2] [--bragg target/release/bragg]
+        [--runs 7] [--threads 1,2] [--rounds 1] [--bragg target/release/bragg]
 
-Prints one JSON object: the CLI's figure, then per thread count the Python figure and
-its ratios to the CLI.
+On a shared machine the load changes from second to second: `--rounds R` alternates the
+two, R times (`bragg bench`, then every Python configuration, then `bragg bench` again
+…), and each ratio is taken within its round; the summary gives each configuration's
+median ratio over the rounds. The load average is recorded with each round, and how many
+cores the process got before and after it (two threads hashing against one: 2.0 means
+two free cores), without which no two-thread figure means anything.
+
+Prints one JSON object: per round the CLI's figure and per configuration the Python
+figure and its ratios to the CLI; then the summary.
 """
 
 import argparse
+import hashlib
 import json
 import os
 import statistics
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -42,21 +52,44 @@ def cli_bench(binary, sensor, frames, runs):
     return json.loads(out)
 
 
-def python_bench(sensor, frames, runs, threads, centerline):
+def python_bench(sensor, frames, runs, threads, centerline, reuse=False):
     sensor.reconstruct(frames[: min(len(frames), 1000)], threads=threads)  # warm up
+    out = sensor.reconstruct(frames, threads=threads, centerline=centerline) if reuse else None
     times = []
     for _ in range(runs):
         start = time.perf_counter()
-        result = sensor.reconstruct(frames, threads=threads, centerline=centerline)
+        result = sensor.reconstruct(frames, threads=threads, centerline=centerline, out=out)
         times.append(time.perf_counter() - start)
         assert result.ok.all()
     median = statistics.median(times)
     return {
         "threads": threads,
         "centerline": centerline,
+        "out": reuse,
         "frames_per_s": len(frames) / median,
         "us_per_frame": median / len(frames) * 1e6,
     }
+
+
+def parallelism(threads=2, size=32 << 20):
+    """How many cores this process gets right now: `threads` threads hashing (hashlib
+    releases the GIL) against one, as a speedup (2.0: two free cores). A control for the
+    thread figures on a shared machine."""
+    data = b"\0" * size
+
+    def one():
+        hashlib.sha256(data).digest()
+
+    start = time.perf_counter()
+    one()
+    single = time.perf_counter() - start
+    pool = [threading.Thread(target=one) for _ in range(threads)]
+    start = time.perf_counter()
+    for t in pool:
+        t.start()
+    for t in pool:
+        t.join()
+    return threads * single / (time.perf_counter() - start)
 
 
 def main(argv=None):
@@ -65,27 +98,50 @@ def main(argv=None):
     p.add_argument("--frames", type=int, default=10_000)
     p.add_argument("--runs", type=int, default=7)
     p.add_argument("--threads", default="1,2")
+    p.add_argument("--rounds", type=int, default=1)
     p.add_argument("--bragg", default=os.environ.get("BRAGG_BIN", str(ROOT / "target" / "release" / "bragg")))
     args = p.parse_args(argv)
 
     sensor = bragg.load(args.sensor)
     frames = bragg.sweep(sensor, args.frames)
-    cli = cli_bench(args.bragg, args.sensor, args.frames, args.runs)
+    threads = [int(t) for t in args.threads.split(",")]
     report = {
         "sensor": sensor.name,
         "frames": args.frames,
         "samples": sensor.samples,
         "runs": args.runs,
         "cpus": os.cpu_count(),
-        "cli": {k: cli[k] for k in ("frames_per_s", "us_per_frame", "simd")},
-        "python": [],
+        "rounds": [],
     }
-    for centerline in (True, False):
-        for threads in (int(t) for t in args.threads.split(",")):
-            r = python_bench(sensor, frames, args.runs, threads, centerline)
-            r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
-            r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
-            report["python"].append(r)
+    for _ in range(args.rounds):
+        load_before = os.getloadavg()[0]
+        cli = cli_bench(args.bragg, args.sensor, args.frames, args.runs)
+        round_ = {
+            "load_average_1min": load_before,
+            "parallelism_before": parallelism(),
+            "cli": {k: cli[k] for k in ("frames_per_s", "us_per_frame", "simd")},
+            "python": [],
+        }
+        for centerline, reuse in ((True, False), (True, True), (False, False)):
+            for t in threads:
+                r = python_bench(sensor, frames, args.runs, t, centerline, reuse)
+                r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
+                r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
+                round_["python"].append(r)
+        round_["parallelism_after"] = parallelism()
+        report["rounds"].append(round_)
+    summary = []
+    for i, first in enumerate(report["rounds"][0]["python"]):
+        ratios = [r["python"][i]["time_vs_cli"] for r in report["rounds"]]
+        summary.append({
+            "threads": first["threads"],
+            "centerline": first["centerline"],
+            "out": first["out"],
+            "median_time_vs_cli": statistics.median(ratios),
+            "median_speedup_vs_cli": statistics.median(1 / x for x in ratios),
+            "best_time_vs_cli": min(ratios),
+        })
+    report["summary"] = summary
     json.dump(report, sys.stdout, indent=2)
     print()
 
