@@ -36,10 +36,8 @@ fn main() {
         .unwrap_or(60.0);
     let text = include_str!("../sensors/reference-cdm.yaml");
     let desc = bragg_desc::parse(text.as_bytes()).expect("the reference sensor parses");
-    let map = bragg_model::acquisition::peak_map(&desc)
-        .expect("valid")
-        .expect("an acquisition section");
     let sensor = bragg_model::validate(&desc).expect("valid").sensor;
+    let map = sensor.acquisition().expect("an acquisition section");
     let plan = bragg_compile::compile(&sensor);
     let reference = [1535.0, 1540.0, 1545.0, 1550.0, 1555.0, 1560.0];
     // Plan order: by node, fibers within (f1.aa1, f2.aa1, ...).
@@ -59,7 +57,7 @@ fn main() {
         })
         .collect();
     for (name, rate) in [("sm130", 1000.0), ("hyperion", 5000.0)] {
-        let peaks = Peaks::new(&map, &plan.columns, &rows).expect("laid out");
+        let peaks = Peaks::new(map, &plan.columns, &rows).expect("laid out");
         let options = ServeOptions {
             bind: SocketAddr::from(([127, 0, 0, 1], 0)),
             rate_hz: Some(rate),
@@ -84,7 +82,7 @@ fn main() {
             duration: Some(Duration::from_secs_f64(seconds)),
             timeout: Some(Duration::from_secs(2)),
         };
-        let mut source = Source::open(&spec, &plan.columns, Some(&map), limits).expect("opens");
+        let mut source = Source::open(&spec, &plan.columns, Some(map), limits).expect("opens");
         let mut engine = bragg_engine::Engine::new(plan.clone());
         let mut sink = std::io::sink();
         let mut line = Vec::with_capacity(16 * 1024);

@@ -10,7 +10,6 @@ use bragg_acq::server::{self, Peaks, ServeOptions};
 use bragg_acq::{Item, Limits, Source, SourceSpec};
 use bragg_engine::Engine;
 use bragg_io::{AtomicFile, FrameReader, STAMP_COLUMNS};
-use bragg_model::acquisition::PeakMap;
 
 use crate::reconstruct::{self, Fatal, OutputFormat, Request};
 use crate::{Failure, diag};
@@ -53,25 +52,6 @@ fn seconds(what: &str, s: Option<f64>) -> Result<Option<Duration>, Fatal> {
     .transpose()
 }
 
-/// The sensor's `acquisition` map (the description is re-read; `load_plan` validated it).
-fn peak_map(sensor: &Path) -> Result<Option<PeakMap>, Fatal> {
-    let bytes = std::fs::read(sensor)
-        .map_err(|e| Fatal(format!("cannot read {}: {e}", sensor.display())))?;
-    let d = bragg_desc::parse(&bytes).map_err(|d| {
-        let first = d
-            .first()
-            .map_or_else(String::new, |d| d.message().to_owned());
-        Fatal(format!("{}: {first}", sensor.display()))
-    })?;
-    bragg_model::acquisition::peak_map(&d).map_err(|p| {
-        Fatal(format!(
-            "{}: {}",
-            sensor.display(),
-            p.first().map_or("", |d| d.message.as_str())
-        ))
-    })
-}
-
 /// `bragg reconstruct SENSOR URL`.
 ///
 /// # Errors
@@ -99,14 +79,15 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
         outputs.push(("the record", path));
     }
     bragg_io::distinct_outputs(&outputs)?;
-    let plan = crate::load_plan(&request.sensor, request.samples)?;
-    let map = peak_map(&request.sensor)?;
+    let sensor = crate::load_sensor(&request.sensor, request.samples)?;
+    let plan = bragg_compile::compile(&sensor);
+    let map = sensor.acquisition();
     let limits = Limits {
         frames: request.live.frames,
         duration: seconds("--duration-s", request.live.duration_s)?,
         timeout: seconds("--timeout-s", request.live.timeout_s)?,
     };
-    let mut source = Source::open(spec, &plan.columns, map.as_ref(), limits).map_err(Fatal)?;
+    let mut source = Source::open(spec, &plan.columns, map, limits).map_err(Fatal)?;
     let mut engine = Engine::new(plan);
     let mut record = match &request.live.record {
         Some(path) => Some((
@@ -308,8 +289,9 @@ pub struct ServeRequest {
 /// # Errors
 /// An unusable sensor or frames file, an address that cannot be bound.
 pub fn serve(request: &ServeRequest) -> Result<u8, Failure> {
-    let plan = crate::load_plan(&request.sensor, None)?;
-    let map = peak_map(&request.sensor)?.ok_or_else(|| {
+    let sensor = crate::load_sensor(&request.sensor, None)?;
+    let plan = bragg_compile::compile(&sensor);
+    let map = sensor.acquisition().ok_or_else(|| {
         Fatal(format!(
             "{}: the sensor has no `acquisition` section: it says which channel each fiber is on",
             request.sensor.display()
@@ -339,7 +321,7 @@ pub fn serve(request: &ServeRequest) -> Result<u8, Failure> {
             ),
         }
     }
-    let peaks = Peaks::new(&map, &plan.columns, &rows)
+    let peaks = Peaks::new(map, &plan.columns, &rows)
         .map_err(|e| Fatal(format!("{}: {e}", request.frames.display())))?;
     let running = if request.hyperion {
         server::serve_hyperion(peaks, &request.options)

@@ -32,9 +32,19 @@ pub struct Sensor {
     /// Strain-free temperature-reference gratings (`reference_grating` compensation), in
     /// fiber order; their columns follow the nodes' in a frame.
     pub reference_gratings: Vec<ReferenceGrating>,
+    /// The `acquisition` section, checked and resolved: each column's interrogator
+    /// channel and peak window (`None` without the section). Read it with
+    /// [`Sensor::acquisition`].
+    pub(crate) acquisition: Option<crate::acquisition::PeakMap>,
 }
 
 impl Sensor {
+    /// Which interrogator channel carries each frame column's peak, in which wavelength
+    /// window: the validated `acquisition` section, `None` when the description has none.
+    pub fn acquisition(&self) -> Option<&crate::acquisition::PeakMap> {
+        self.acquisition.as_ref()
+    }
+
     /// The same sensor with `samples` output samples: the only part of a validated model
     /// that a sample count changes.
     pub fn with_samples(mut self, samples: Samples) -> Sensor {

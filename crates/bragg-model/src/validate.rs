@@ -34,14 +34,18 @@ pub fn validate(d: &desc::SensorDescription) -> Result<Validated, Vec<Diagnostic
     let mut v = Validator::default();
     let sensor = v.run(d);
     // The `acquisition` section (channels and peak windows), checked on its own.
-    if let Err(problems) = crate::acquisition::peak_map(d) {
+    let acquisition = crate::acquisition::peak_map(d).unwrap_or_else(|problems| {
         v.diagnostics.extend(problems);
-    }
+        None
+    });
     match sensor {
-        Some(sensor) if !v.has_errors() => Ok(Validated {
-            sensor,
-            warnings: v.diagnostics,
-        }),
+        Some(mut sensor) if !v.has_errors() => {
+            sensor.acquisition = acquisition;
+            Ok(Validated {
+                sensor,
+                warnings: v.diagnostics,
+            })
+        }
         _ => {
             // Errors first, then warnings, each in the order found.
             v.diagnostics.sort_by_key(|d| std::cmp::Reverse(d.severity));
@@ -211,6 +215,7 @@ impl Validator {
             manipulator: manipulator?,
             reconstruction: reconstruction?,
             reference_gratings: reference_gratings?,
+            acquisition: None,
         })
     }
 

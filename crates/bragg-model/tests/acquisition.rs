@@ -46,8 +46,10 @@ fn the_shipped_sensor_puts_f1_on_channel_1_and_f2_on_channel_2() {
     );
     let (ch, w) = map.window_of("f2.aa3").expect("mapped");
     assert_eq!((ch, w.low_nm, w.high_nm), (2, 1555.0, 1565.0));
-    // And the whole validation accepts it.
-    assert!(bragg_model::validate(&d).is_ok());
+    // And the whole validation accepts it, the validated sensor carrying the same map
+    // (what the CLI and the Python package read, rather than the description again).
+    let sensor = bragg_model::validate(&d).expect("valid").sensor;
+    assert_eq!(sensor.acquisition(), Some(&map));
 }
 
 #[test]
@@ -55,6 +57,8 @@ fn no_section_is_no_map() {
     let base = REFERENCE.split("\nacquisition:").next().expect("split");
     let d = bragg_desc::parse(base.as_bytes()).expect("parses");
     assert_eq!(peak_map(&d), Ok(None));
+    let sensor = bragg_model::validate(&d).expect("valid").sensor;
+    assert_eq!(sensor.acquisition(), None);
 }
 
 #[test]
