@@ -132,9 +132,9 @@ reconstruction:
   extrapolation: extend          # end polynomial extended (RM step 8)
   samples: 351                   # every 0.1 mm over 35 mm (RM step 12)
 
-# Interrogator channels (a four-channel sm130 or a Hyperion): fiber 1 on channel 1, fiber
-# 2 on channel 2. Peak windows are the defaults: midpoints between a fiber's reference
-# wavelengths, so f1's gratings look in [1530, 1540), [1540, 1550), [1550, 1560) nm.
+# Channels (sm130 or Hyperion): f1 on 1, f2 on 2. Default windows λ₀ ± λ₀·K_ε·ε_max, cut
+# at midpoints between a fiber's gratings, 10 nm apart here: f1 in [1517.04, 1540),
+# [1540, 1550), [1550, 1573.19) nm, 0.41 % strain inside, not 1.5 % (bragg check warns).
 acquisition:
   channels:
     - { fiber: f1, channel: 1 }

@@ -65,10 +65,20 @@ fn load(text: &str) -> Validated {
 
 fn reference() -> Sensor {
     let v = load(REFERENCE);
-    // One warning, and it is the reference model's known limit: nodes at 5, 15, 25 mm
-    // leave the proximal 35 − 25 = 10 mm (29 % > 25 %) to extrapolation.
+    // Three warnings, the reference model's known limits: nodes at 5, 15, 25 mm leave the
+    // proximal 35 − 25 = 10 mm (29 % > 25 %) to extrapolation; each fiber's nominal
+    // gratings, 10 nm apart, leave peak windows narrower than the strain limit's shift.
     let paths: Vec<&str> = v.warnings.iter().map(|w| w.path.as_str()).collect();
-    assert_eq!(paths, ["nodes[2].arc_position_mm"], "{:#?}", v.warnings);
+    assert_eq!(
+        paths,
+        [
+            "nodes[2].arc_position_mm",
+            "acquisition.channels[0]",
+            "acquisition.channels[1]"
+        ],
+        "{:#?}",
+        v.warnings
+    );
     assert!(
         v.warnings[0]
             .message

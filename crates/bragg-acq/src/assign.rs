@@ -254,7 +254,7 @@ mod tests {
         );
         assert_eq!(
             r.faults[1].to_string(),
-            "channel 2, grating `f2.aa1`: 2 peaks in its window [1535, 1545) nm"
+            "channel 2, grating `f2.aa1`: 2 peaks in its window [1521.982, 1545) nm"
         );
     }
 

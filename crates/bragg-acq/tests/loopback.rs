@@ -159,7 +159,7 @@ fn dropped_and_ghost_peaks_become_records_and_counts() {
     assert!(
         rejected[0]
             .1
-            .starts_with("channel 1, grating `f1.aa1`: no peak in its window [1530, 1540) nm"),
+            .starts_with("channel 1, grating `f1.aa1`: no peak in its window [1517.04"),
         "{}",
         rejected[0].1
     );

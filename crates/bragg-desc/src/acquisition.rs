@@ -7,12 +7,11 @@ use serde::{Deserialize, Serialize};
 /// of a multicore fiber) is spliced to, and which wavelength window each grating's peak
 /// is looked for in.
 ///
-/// Default windows (a grating without an entry in `windows`) come from the reference
-/// wavelengths of the gratings in the same fiber or core, sorted: the boundary between
-/// two neighbours is the midpoint of their reference wavelengths, and the outer edge of
-/// the first and last grating lies as far from its reference as its inner boundary. A
-/// fiber or core with a single grating gets ± the shift of the strain limit,
-/// λ₀·K_ε·ε_max.
+/// Default windows (a grating without an entry in `windows`) are λ₀ ± λ₀·K_ε·ε_max, the
+/// shift of the strain limit, so that every shape within the strain limit keeps each
+/// peak in its window; where two gratings of the same fiber or core are closer than that
+/// allows, the boundary between them is the midpoint of their reference wavelengths
+/// (`bragg check` then warns with the strain their windows admit).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Acquisition {

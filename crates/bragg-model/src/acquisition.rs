@@ -135,23 +135,31 @@ fn strain_shift_fraction(d: &desc::SensorDescription) -> f64 {
     k * d.optics.strain_limit_percent / 100.0
 }
 
-/// Default windows of one core's gratings (sorted by λ₀): midpoints between neighbours,
-/// outer edges mirrored, a lone grating ± λ₀·K_ε·ε_max.
+/// Default windows of one core's gratings (sorted by λ₀): each grating λ₀ ± λ₀·K_ε·ε_max,
+/// the shift of the strain limit, so that every strain the sensor may see keeps its peak
+/// in its window; where two neighbours' windows would overlap, both stop at the midpoint
+/// of their reference wavelengths (the window then admits less than the strain limit,
+/// which [`peak_map_with_warnings`] reports). Without a usable shift (an invalid strain
+/// limit or coefficient, reported elsewhere) the midpoints alone, outer edges mirrored.
 fn default_windows(sorted: &[(&str, f64)], shift_fraction: f64) -> Vec<(f64, f64)> {
     let n = sorted.len();
+    let usable = shift_fraction.is_finite() && shift_fraction > 0.0;
     (0..n)
         .map(|i| {
             let l0 = sorted[i].1;
             let below = (i > 0).then(|| 0.5 * (sorted[i - 1].1 + l0));
             let above = (i + 1 < n).then(|| 0.5 * (l0 + sorted[i + 1].1));
+            if usable {
+                let h = (l0 * shift_fraction).abs();
+                let low = below.map_or(l0 - h, |b| b.max(l0 - h));
+                let high = above.map_or(l0 + h, |a| a.min(l0 + h));
+                return (low, high);
+            }
             match (below, above) {
                 (Some(b), Some(a)) => (b, a),
                 (Some(b), None) => (b, l0 + (l0 - b)),
                 (None, Some(a)) => (l0 - (a - l0), a),
-                (None, None) => {
-                    let h = (l0 * shift_fraction).abs();
-                    (l0 - h, l0 + h)
-                }
+                (None, None) => (l0, l0),
             }
         })
         .collect()
@@ -171,10 +179,23 @@ fn finite(x: f64) -> bool {
 /// contain its reference wavelength, overlapping windows in one fiber, and two fibers on
 /// one channel whose windows collide.
 pub fn peak_map(d: &desc::SensorDescription) -> Result<Option<PeakMap>, Vec<Diagnostic>> {
+    peak_map_with_warnings(d).map(|(map, _)| map)
+}
+
+/// [`peak_map`], with the warnings of a valid section: a fiber or core whose gratings lie
+/// so close that their default windows, cut at the midpoints, admit less than the strain
+/// limit (a larger bend moves a peak out of its window: its frames are rejected).
+///
+/// # Errors
+/// As [`peak_map`].
+pub fn peak_map_with_warnings(
+    d: &desc::SensorDescription,
+) -> Result<(Option<PeakMap>, Vec<Diagnostic>), Vec<Diagnostic>> {
     let Some(acq) = &d.acquisition else {
-        return Ok(None);
+        return Ok((None, Vec::new()));
     };
     let mut errors = Vec::new();
+    let mut warnings = Vec::new();
     let all = cores(d);
     let shift = strain_shift_fraction(d);
     let mut assigned: Vec<Option<usize>> = vec![None; all.len()];
@@ -329,6 +350,9 @@ pub fn peak_map(d: &desc::SensorDescription) -> Result<Option<PeakMap>, Vec<Diag
         if !explicit_ok {
             continue;
         }
+        if let Some(w) = narrow_default(&windows, shift, d.optics.strain_limit_percent) {
+            warnings.push(w.at(&path, &core.id));
+        }
         windows.sort_by(|a, b| a.low_nm.total_cmp(&b.low_nm));
         for pair in windows.windows(2) {
             if pair[1].low_nm < pair[0].high_nm {
@@ -390,10 +414,58 @@ pub fn peak_map(d: &desc::SensorDescription) -> Result<Option<PeakMap>, Vec<Diag
         }
     }
     if errors.is_empty() {
-        Ok(Some(PeakMap { channels }))
+        Ok((Some(PeakMap { channels }), warnings))
     } else {
         Err(errors)
     }
+}
+
+/// A core whose default windows admit less strain than the limit.
+struct Narrow {
+    /// The least admitted strain, %, and the grating it belongs to.
+    admitted_percent: f64,
+    grating: String,
+    limit_percent: f64,
+    /// The strain limit's shift at that grating, nm.
+    shift_nm: f64,
+}
+
+impl Narrow {
+    fn at(&self, path: &str, core: &str) -> Diagnostic {
+        Diagnostic::warning(
+            path,
+            format!(
+                "the default peak windows of `{core}` admit a strain of only {:.2} % (grating `{}`: its window reaches the midpoint to its neighbour), below the strain limit {} % (a shift of ±{:.1} nm): a larger bend moves a peak out of its window and its frames are rejected",
+                self.admitted_percent, self.grating, self.limit_percent, self.shift_nm
+            ),
+            Some(&format!(
+                "to read every shape within the strain limit, space this fiber's reference wavelengths at least {:.1} nm apart (twice the shift); or give explicit windows for the smaller range",
+                2.0 * self.shift_nm
+            )),
+        )
+    }
+}
+
+/// The narrowest default window of a core, if it admits less than the strain limit.
+fn narrow_default(windows: &[GratingWindow], shift: f64, limit_percent: f64) -> Option<Narrow> {
+    if !(shift.is_finite() && shift > 0.0) {
+        return None;
+    }
+    windows
+        .iter()
+        .filter(|w| !w.explicit)
+        .map(|w| {
+            let reach = (w.reference_nm - w.low_nm).min(w.high_nm - w.reference_nm);
+            (w, reach / (w.reference_nm * shift) * limit_percent)
+        })
+        .filter(|(_, admitted)| *admitted < limit_percent * (1.0 - 1e-9))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(w, admitted)| Narrow {
+            admitted_percent: admitted,
+            grating: w.grating.clone(),
+            limit_percent,
+            shift_nm: w.reference_nm * shift,
+        })
 }
 
 fn fiber_of<'a>(column: &'a str, grating: &str) -> &'a str {

@@ -34,10 +34,16 @@ pub fn validate(d: &desc::SensorDescription) -> Result<Validated, Vec<Diagnostic
     let mut v = Validator::default();
     let sensor = v.run(d);
     // The `acquisition` section (channels and peak windows), checked on its own.
-    let acquisition = crate::acquisition::peak_map(d).unwrap_or_else(|problems| {
-        v.diagnostics.extend(problems);
-        None
-    });
+    let acquisition = match crate::acquisition::peak_map_with_warnings(d) {
+        Ok((map, warnings)) => {
+            v.diagnostics.extend(warnings);
+            map
+        }
+        Err(problems) => {
+            v.diagnostics.extend(problems);
+            None
+        }
+    };
     match sensor {
         Some(mut sensor) if !v.has_errors() => {
             sensor.acquisition = acquisition;

@@ -30,22 +30,34 @@ fn the_shipped_sensor_puts_f1_on_channel_1_and_f2_on_channel_2() {
     assert_eq!(channels.len(), 2);
     assert_eq!(channels[0].channel, 1);
     assert_eq!(channels[1].channel, 2);
-    // Midpoints of 1535/1545/1555 nm, the outer edges mirrored: 1530–1560 in 10 nm steps.
+    // Each grating λ₀ ± λ₀·K_ε·ε_max (K_ε = 1 − 0.22, ε_max = 1.5 %), cut at the midpoints
+    // between a fiber's neighbours 10 nm apart: only the outer edges keep the full shift.
+    let h = |l0: f64| l0 * 0.78 * 0.015;
     let f1: Vec<(&str, f64, f64)> = channels[0]
         .windows
         .iter()
         .map(|w| (w.column.as_str(), w.low_nm, w.high_nm))
         .collect();
-    assert_eq!(
-        f1,
-        vec![
-            ("f1.aa1", 1530.0, 1540.0),
-            ("f1.aa2", 1540.0, 1550.0),
-            ("f1.aa3", 1550.0, 1560.0)
-        ]
-    );
+    assert_eq!(f1.len(), 3);
+    let want = [
+        ("f1.aa1", 1535.0 - h(1535.0), 1540.0),
+        ("f1.aa2", 1540.0, 1550.0),
+        ("f1.aa3", 1550.0, 1555.0 + h(1555.0)),
+    ];
+    for (got, want) in f1.iter().zip(want) {
+        assert_eq!(got.0, want.0);
+        assert!(
+            (got.1 - want.1).abs() < 1e-9 && (got.2 - want.2).abs() < 1e-9,
+            "{got:?} vs {want:?}"
+        );
+    }
     let (ch, w) = map.window_of("f2.aa3").expect("mapped");
-    assert_eq!((ch, w.low_nm, w.high_nm), (2, 1555.0, 1565.0));
+    assert_eq!((ch, w.low_nm), (2, 1555.0));
+    assert!(
+        (w.high_nm - (1560.0 + h(1560.0))).abs() < 1e-9,
+        "{}",
+        w.high_nm
+    );
     // And the whole validation accepts it, the validated sensor carrying the same map
     // (what the CLI and the Python package read, rather than the description again).
     let sensor = bragg_model::validate(&d).expect("valid").sensor;
@@ -73,7 +85,64 @@ fn an_explicit_window_replaces_only_its_own_default() {
     assert_eq!((w.low_nm, w.high_nm), (1542.0, 1548.0));
     let (_, w) = map.window_of("f1.aa1").expect("mapped");
     assert!(!w.explicit);
-    assert_eq!((w.low_nm, w.high_nm), (1530.0, 1540.0));
+    assert_eq!(w.high_nm, 1540.0);
+    assert!((w.low_nm - (1535.0 - 1535.0 * 0.78 * 0.015)).abs() < 1e-9);
+}
+
+/// The warnings of the `acquisition` section when the whole reference sensor validates.
+fn acquisition_warnings(text: &str) -> Vec<String> {
+    let d = bragg_desc::parse(text.as_bytes()).expect("parses");
+    bragg_model::validate(&d)
+        .expect("valid")
+        .warnings
+        .into_iter()
+        .filter(|w| w.path.starts_with("acquisition"))
+        .map(|w| w.message)
+        .collect()
+}
+
+#[test]
+fn windows_narrower_than_the_strain_limit_are_reported_and_wide_spacing_is_not() {
+    // Gratings 10 nm apart: each inner window reaches 5 nm, the strain
+    // 5 / (λ₀·K_ε) — at f1.aa3 (λ₀ 1555, its inner edge 1550): 5/(1555·0.78) = 0.41 %.
+    let w = acquisition_warnings(REFERENCE);
+    assert_eq!(w.len(), 2, "{w:?}");
+    assert!(
+        w[0].contains("`f1` admit a strain of only 0.41 %"),
+        "{}",
+        w[0]
+    );
+    assert!(w[0].contains("grating `aa3`"), "{}", w[0]);
+    assert!(w[0].contains("±18.2 nm"), "{}", w[0]);
+    // 40 nm apart (more than twice the largest shift, 2 · 1595 · 0.78 · 0.015 = 37.3 nm):
+    // every window the full λ₀ ± λ₀·K_ε·ε_max, no warning.
+    let mut wide = REFERENCE.to_owned();
+    // In an order that touches each grating once: f1 1510/1550/1590, f2 1515/1555/1595.
+    for (from, to) in [
+        ("1555", "1590"),
+        ("1560", "1595"),
+        ("1550", "1555"),
+        ("1545", "1550"),
+        ("1540", "1515"),
+        ("1535", "1510"),
+    ] {
+        let key = |nm: &str| format!("reference_wavelength_nm: {nm}.0");
+        assert_eq!(wide.matches(&key(from)).count(), 1, "{from}");
+        wide = wide.replace(&key(from), &key(to));
+    }
+    assert_eq!(acquisition_warnings(&wide), Vec::<String>::new());
+    let d = bragg_desc::parse(wide.as_bytes()).expect("parses");
+    let map = peak_map(&d).expect("valid").expect("present");
+    for c in map.channels() {
+        for w in &c.windows {
+            let h = w.reference_nm * 0.78 * 0.015;
+            assert!(
+                (w.low_nm - (w.reference_nm - h)).abs() < 1e-9
+                    && (w.high_nm - (w.reference_nm + h)).abs() < 1e-9,
+                "{w:?}"
+            );
+        }
+    }
 }
 
 #[test]
