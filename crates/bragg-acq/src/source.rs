@@ -4,6 +4,8 @@ use std::collections::VecDeque;
 use std::fmt;
 use std::fs::File;
 use std::io::{self, BufRead, BufReader};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use bragg_io::{FrameId, FrameReader, Stamp, TimeS};
@@ -157,6 +159,14 @@ pub struct Limits {
 const BACKOFF_START: Duration = Duration::from_millis(100);
 const BACKOFF_MAX: Duration = Duration::from_secs(2);
 const DEFAULT_TIMEOUT: Duration = Duration::from_secs(2);
+/// A poll that finds the frame already seen waits 1/8 of the instrument's frame period
+/// (as measured between new frames), between 20 µs and 1 ms: a handful of polls per frame
+/// rather than a spinning core, and at most an eighth of a period of added latency.
+const REPOLL_FRACTION: u32 = 8;
+const REPOLL_MIN: Duration = Duration::from_micros(20);
+const REPOLL_MAX: Duration = Duration::from_millis(1);
+/// How often a backoff sleep looks at the stop flag.
+const STOP_POLL: Duration = Duration::from_millis(20);
 
 struct Live {
     client: Box<dyn Interrogator>,
@@ -167,6 +177,9 @@ struct Live {
     ever_connected: bool,
     backoff: Duration,
     timeout: Duration,
+    /// When the last new frame arrived, and the smoothed time between new frames.
+    last_new: Option<Instant>,
+    period: Duration,
 }
 
 enum Inner {
@@ -204,6 +217,7 @@ pub struct Source {
     frames_seen: u64,
     pending: VecDeque<Item>,
     name: String,
+    stop: Option<Arc<AtomicBool>>,
 }
 
 impl Source {
@@ -270,6 +284,8 @@ impl Source {
                     ever_connected: false,
                     backoff: BACKOFF_START,
                     timeout,
+                    last_new: None,
+                    period: Duration::ZERO,
                 }))
             }
         };
@@ -282,7 +298,23 @@ impl Source {
             frames_seen: 0,
             pending: VecDeque::new(),
             name,
+            stop: None,
         })
+    }
+
+    /// End the run, as a [`Limits`] would, once `flag` is set (by a Ctrl-C handler, say):
+    /// `next_item` then returns `None` — at once between frames, within the read timeout
+    /// while it waits for one, within a backoff step while reconnecting. Items already
+    /// received are still handed out first.
+    pub fn stop_on(&mut self, flag: Arc<AtomicBool>) {
+        self.stop = Some(flag);
+    }
+
+    /// Was the run ended by the [`Source::stop_on`] flag?
+    pub fn stopped(&self) -> bool {
+        self.stop
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
     }
 
     /// The source as named in messages (`frames.csv`, `<stdin>`, the URL).
@@ -310,7 +342,8 @@ impl Source {
     }
 
     fn done(&self) -> bool {
-        self.limits.frames.is_some_and(|n| self.frames_seen >= n)
+        self.stopped()
+            || self.limits.frames.is_some_and(|n| self.frames_seen >= n)
             || self.remaining().is_some_and(|r| r.is_zero())
     }
 
@@ -384,15 +417,48 @@ impl Source {
                             retry_in: live.backoff,
                         };
                         live.backoff = (live.backoff * 2).min(BACKOFF_MAX);
-                        std::thread::sleep(wait);
+                        // In steps, so that a stop flag is heard.
+                        let until = Instant::now() + wait;
+                        while let Some(left) = until.checked_duration_since(Instant::now()) {
+                            if left.is_zero()
+                                || self
+                                    .stop
+                                    .as_ref()
+                                    .is_some_and(|f| f.load(Ordering::Relaxed))
+                            {
+                                break;
+                            }
+                            std::thread::sleep(left.min(STOP_POLL));
+                        }
                         return Some(Item::Event(event));
                     }
                 }
             }
             match live.client.next_frame() {
                 Ok(acquired) => {
-                    if let Some(item) = self.accept(acquired) {
-                        return Some(item);
+                    let item = self.accept(acquired);
+                    let Inner::Live(live) = &mut self.inner else {
+                        return item;
+                    };
+                    let now = Instant::now();
+                    match item {
+                        Some(item) => {
+                            if let Some(t) = live.last_new {
+                                let d = now - t;
+                                live.period = if live.period.is_zero() {
+                                    d
+                                } else {
+                                    (live.period * 7 + d) / 8
+                                };
+                            }
+                            live.last_new = Some(now);
+                            return Some(item);
+                        }
+                        // A poll faster than the instrument acquires: wait a fraction of
+                        // its frame period before the next, rather than spin.
+                        None => std::thread::sleep(
+                            (live.period / REPOLL_FRACTION).clamp(REPOLL_MIN, REPOLL_MAX),
+                        ),
                     }
                 }
                 Err(ClientError::Malformed(e)) => {
@@ -409,6 +475,7 @@ impl Source {
                     };
                     live.client.disconnect();
                     live.disconnected_at = Some(Instant::now());
+                    live.last_new = None;
                     return Some(Item::Event(event));
                 }
             }

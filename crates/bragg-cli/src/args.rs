@@ -59,7 +59,8 @@ pub enum Command {
         /// interrogator needs the sensor's `acquisition` section.
         frames: Option<PathBuf>,
         /// Reference wavelengths CSV (same columns): the mean of its rows replaces the
-        /// description's reference wavelengths.
+        /// description's reference wavelengths; or an interrogator URL: the mean of 200
+        /// frames, captured (and refused when the sensor moved) as `bragg reference` does.
         #[arg(long)]
         reference: Option<PathBuf>,
         /// Interrogator: stop after N frames (good or rejected).
@@ -177,12 +178,15 @@ pub enum Command {
     Evaluate {
         /// Sensor description (YAML) to reconstruct with.
         sensor: PathBuf,
-        /// Frames CSV (from `bragg simulate`).
+        /// Frames CSV (from `bragg simulate`), `-` for stdin, or an interrogator URL (as
+        /// for `reconstruct`; `bragg serve` serving the simulated frames): as many frames
+        /// as the truth has, matched to it by their index.
         frames: PathBuf,
         /// Truth JSON (from `bragg simulate --truth`).
         #[arg(long)]
         truth: PathBuf,
-        /// Reference wavelengths CSV: the mean of its rows replaces the description's.
+        /// Reference wavelengths CSV: the mean of its rows replaces the description's; or
+        /// an interrogator URL (the mean of 200 frames, as `bragg reference` captures).
         #[arg(long)]
         reference: Option<PathBuf>,
         /// Report format.
@@ -268,11 +272,47 @@ pub enum Command {
         /// Sensor description (YAML).
         sensor: PathBuf,
         /// Frames CSV, replayed at its recorded rate (`time_s`; 100 frames/s without
-        /// it), or `-` for stdin as it comes.
+        /// it), `-` for stdin as it comes, or an interrogator (`sm130://HOST[:PORT]`,
+        /// `hyperion://HOST[:PORT]`, as for `reconstruct`).
         source: PathBuf,
         /// Port on 127.0.0.1 (0 picks a free one).
         #[arg(long, default_value_t = 0)]
         port: u16,
+    },
+    /// Capture a straight reference: the per-grating mean of N frames of the sensor held
+    /// straight and still, in the format `--reference` reads, and their spread (the
+    /// standard deviation per grating, on stderr and in `--report`).
+    ///
+    /// The capture is refused (exit 1, nothing written) when any grating's spread
+    /// exceeds 5 × the interrogator's noise σ (`--noise-pm`): the sensor moved or the
+    /// temperature drifted; when a frame is rejected; or when fewer frames than asked
+    /// arrived. Exit status: 0 written; 1 refused or unusable input; 2 usage; 4 the
+    /// output could not be written.
+    Reference {
+        /// Sensor description (YAML).
+        sensor: PathBuf,
+        /// Frames CSV, `-` for stdin, or an interrogator (`sm130://HOST[:PORT]`,
+        /// `hyperion://HOST[:PORT]`, as for `reconstruct`).
+        source: PathBuf,
+        /// Frames to average [default: 200 from an interrogator; every row of a file].
+        #[arg(long = "frames", id = "frame_count", value_name = "N", value_parser = parse_reference_frames)]
+        frame_count: Option<u64>,
+        /// Interrogator: stop after T seconds (fewer frames than asked is a refusal).
+        #[arg(long, value_name = "T")]
+        duration_s: Option<f64>,
+        /// Interrogator: no frame for T seconds is reported and the connection reopened
+        /// [default: 2].
+        #[arg(long, value_name = "T")]
+        timeout_s: Option<f64>,
+        /// The interrogator's wavelength noise σ, pm: a spread above 5 σ refuses.
+        #[arg(long, default_value_t = bragg_acq::reference::DEFAULT_NOISE_PM, value_parser = parse_noise)]
+        noise_pm: f64,
+        /// The reference wavelengths CSV to write (one row: the means); stdout if absent.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Also write the capture's statistics as JSON (written when refused too).
+        #[arg(long, value_name = "REPORT.json")]
+        report: Option<PathBuf>,
     },
     /// Write one self-contained HTML page of a recording: shape snapshots, the tip
     /// trajectory, curvature per node over time, and error statistics against a truth.
@@ -489,7 +529,8 @@ pub struct CalibrateArgs {
     /// groove are averaged.
     pub jig: PathBuf,
     /// Reference wavelengths CSV (the straight sensor: a frame file with the same grating
-    /// columns, optionally `frame` and `time_s`): the mean of its rows; default the
+    /// columns, optionally `frame` and `time_s`): the mean of its rows; or an interrogator
+    /// URL: the mean of 200 frames captured as `bragg reference` does; default the
     /// description's reference wavelengths.
     #[arg(long)]
     pub reference: Option<PathBuf>,
@@ -534,4 +575,14 @@ pub enum ServeProtocol {
     Sm130,
     /// Luna Hyperion x55: commands and a peak stream.
     Hyperion,
+}
+
+/// `bragg reference --frames`: at least [`bragg_acq::reference::MIN_FRAMES`].
+fn parse_reference_frames(text: &str) -> Result<u64, String> {
+    let min = bragg_acq::reference::MIN_FRAMES;
+    match text.parse::<u64>() {
+        Ok(n) if n >= min => Ok(n),
+        Ok(_) => Err(format!("a spread needs at least {min} frames")),
+        Err(e) => Err(format!("not a whole number: {e}")),
+    }
 }

@@ -4,8 +4,9 @@
 //! The jig CSV is [`bragg_eval::jig_file`]'s (one row per trial: `groove_deg`,
 //! `arc_length_mm`, optionally `direction_deg` and `trial`, and the grating columns). The
 //! reference wavelengths are the mean of the `--reference` rows (a frame file: the same
-//! grating columns, optionally `frame` and `time_s`; [`bragg_io::mean_rows`]), else the
-//! description's.
+//! grating columns, optionally `frame` and `time_s`; [`bragg_io::mean_rows`]) or of
+//! [`bragg_acq::reference::DEFAULT_FRAMES`] frames captured from an interrogator URL (as
+//! `bragg reference` captures them), else the description's.
 //!
 //! The written file is the input description with the fitted values in place and a
 //! provenance note appended; it is validated before it is written, written to a temporary
@@ -82,7 +83,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         .ok_or_else(|| Fatal(format!("{}: cannot parse", request.sensor.display())))?;
     let columns: Vec<String> = Jig::columns(&sensor).into_iter().map(|c| c.name).collect();
     let reference = match &request.reference {
-        Some(path) => crate::input::mean_reference(path, &columns)?,
+        Some(path) => crate::reference::wavelengths(path, &sensor, &columns)?,
         None => Jig::reference_wavelengths(&sensor),
     };
     let fit = read_jig(&request.jig, &sensor, &reference)?;

@@ -32,10 +32,11 @@ use bragg_eval::truth_file::Truth;
 use bragg_sim::FrameMetrics;
 use serde::Serialize;
 
-use bragg_io::{FrameId, FrameReader};
+use bragg_acq::{Item, Limits, Source, SourceSpec};
+use bragg_io::FrameId;
 
 use crate::reconstruct::{EXIT_SOME_REJECTED, Fatal};
-use crate::{Failure, diag, input};
+use crate::{Failure, diag};
 
 /// Report format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,16 +103,26 @@ struct Report {
 
 /// Run the command; returns the exit status.
 pub fn run(request: &Request) -> Result<u8, Failure> {
+    let spec = crate::reference::source_spec(&request.frames)?;
     let mut inputs = bragg_io::Inputs::new();
     inputs
         .add("the sensor", &request.sensor)
-        .add("the frames", &request.frames)
         .add("the truth", &request.truth);
+    match &spec {
+        SourceSpec::File(path) => {
+            inputs.add("the frames", path);
+        }
+        SourceSpec::Stdin => {
+            inputs.add_stdin();
+        }
+        _ => {}
+    }
     if let Some(path) = &request.reference {
         inputs.add("the reference", path);
     }
     inputs.check_stdout()?;
-    let plan = crate::load_plan(&request.sensor, None)?;
+    let sensor = crate::load_sensor(&request.sensor, None)?;
+    let plan = bragg_compile::compile(&sensor);
     let truth = read_truth(&request.truth)?;
     let truth_where = request.truth.display();
     // A truth file names its sensor's gratings: another sensor's truth is refused.
@@ -133,7 +144,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     }
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
-        let reference = input::mean_reference(path, &engine.plan().columns)?;
+        let reference = crate::reference::wavelengths(path, &sensor, &engine.plan().columns)?;
         engine.set_reference(&reference).map_err(|e| {
             Fatal(format!(
                 "{}: {}",
@@ -143,17 +154,29 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         })?;
     }
     let plan = engine.plan().clone();
-    let where_ = request.frames.display();
-    let file = std::fs::File::open(&request.frames)
-        .map_err(|e| Fatal(format!("cannot read {where_}: {e}")))?;
-    let mut frames = FrameReader::new(std::io::BufReader::new(file), &plan.columns)
-        .map_err(|e| Fatal(format!("{where_}: {e}")))?;
-    let mut wavelengths = vec![0.0; plan.columns.len()];
+    // An interrogator (the simulator serving the simulated frames) gives as many frames
+    // as the truth has, numbered from 0 as `bragg simulate` numbers them.
+    let limits = Limits {
+        frames: spec.is_live().then_some(truth.len() as u64),
+        ..Limits::default()
+    };
+    let mut source =
+        Source::open(&spec, &plan.columns, sensor.acquisition(), limits).map_err(Fatal)?;
+    if spec.is_live() {
+        source.stop_on(crate::live::interrupt_flag());
+    }
+    let where_ = source.name().to_owned();
     let mut out = Vec::new();
     let mut good: Vec<FrameMetrics> = Vec::new();
-    while let Some(row) = frames.next_row(&mut wavelengths) {
-        let line = row.line;
-        let id = row.id;
+    while let Some(item) = source.next_item() {
+        let (line, id, values) = match item {
+            Item::Event(e) => {
+                diag!("{where_}: {e}");
+                continue;
+            }
+            Item::Frame(f) => (f.line, f.id, Ok(f.wavelengths_nm)),
+            Item::Rejected(r) => (r.line, r.id, Err(r.message)),
+        };
         let expected = match &id {
             FrameId::None => None,
             id => match truth.frame(&id.to_string()) {
@@ -167,7 +190,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
                 }
             },
         };
-        let outcome = row.outcome.map_err(|e| e.0).and_then(|()| {
+        let outcome = values.and_then(|wavelengths| {
             let expected =
                 expected.ok_or_else(|| "the row has no frame id to match the truth".to_owned())?;
             engine

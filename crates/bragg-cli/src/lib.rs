@@ -16,6 +16,7 @@ pub mod igtl;
 mod input;
 pub mod live;
 pub mod reconstruct;
+pub mod reference;
 mod render;
 pub mod report_html;
 pub mod simulate;
@@ -402,6 +403,25 @@ pub fn run(cli: Cli) -> u8 {
                 Ok(EXIT_OK)
             })())
         }
+        Command::Reference {
+            sensor,
+            source,
+            frame_count,
+            duration_s,
+            timeout_s,
+            noise_pm,
+            output,
+            report: report_path,
+        } => report(reference::run(&reference::Request {
+            sensor,
+            source,
+            frames: frame_count,
+            duration_s,
+            timeout_s,
+            noise_pm,
+            output,
+            report: report_path,
+        })),
         Command::Report {
             recording,
             truth,

@@ -4,6 +4,8 @@
 
 use std::io::{self, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 use bragg_acq::server::{self, Peaks, ServeOptions};
@@ -42,7 +44,7 @@ pub fn live_spec(source: Option<&Path>) -> Result<Option<SourceSpec>, Fatal> {
     Ok(spec.is_live().then_some(spec))
 }
 
-fn seconds(what: &str, s: Option<f64>) -> Result<Option<Duration>, Fatal> {
+pub(crate) fn seconds(what: &str, s: Option<f64>) -> Result<Option<Duration>, Fatal> {
     s.map(|s| {
         Duration::try_from_secs_f64(s)
             .ok()
@@ -57,15 +59,11 @@ fn seconds(what: &str, s: Option<f64>) -> Result<Option<Duration>, Fatal> {
 /// # Errors
 /// An unusable sensor or source, an output that is an input, a failed write.
 pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> {
-    if request.reference.is_some() {
-        return Err(Fatal(
-            "--reference with an interrogator source is not supported yet; capture one with a file"
-                .to_owned(),
-        )
-        .into());
-    }
     let mut inputs = bragg_io::Inputs::new();
     inputs.add("the sensor", &request.sensor);
+    if let Some(path) = &request.reference {
+        inputs.add("the reference", path);
+    }
     let mut outputs: Vec<(&str, &Path)> = Vec::new();
     match &request.output {
         Some(path) => {
@@ -87,8 +85,15 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
         duration: seconds("--duration-s", request.live.duration_s)?,
         timeout: seconds("--timeout-s", request.live.timeout_s)?,
     };
-    let mut source = Source::open(spec, &plan.columns, map, limits).map_err(Fatal)?;
     let mut engine = Engine::new(plan);
+    reconstruct::set_reference(&mut engine, request.reference.as_deref(), &sensor)?;
+    let mut source = Source::open(spec, &engine.plan().columns, map, limits).map_err(Fatal)?;
+    source.stop_on(interrupt_flag());
+    // Started once the inputs are known to be usable, as for a file.
+    let mut igtl = match &request.igtl {
+        Some(config) => Some(crate::igtl::start(config.clone()).map_err(Fatal)?),
+        None => None,
+    };
     let mut record = match &request.live.record {
         Some(path) => Some((
             AtomicFile::create(path)
@@ -119,6 +124,7 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
             "standard output",
             request,
             record.as_mut(),
+            igtl.as_mut(),
         )?,
         Some(path) => {
             let mut file = AtomicFile::create(path)
@@ -131,6 +137,7 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
                 &what,
                 request,
                 record.as_mut(),
+                igtl.as_mut(),
             )?;
             file.commit().map_err(Failure::write(&what))?;
             status
@@ -139,7 +146,32 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
     if let Some((file, what)) = record {
         file.commit().map_err(Failure::write(&what))?;
     }
+    if let (Some(live), Some(config)) = (igtl, &request.igtl) {
+        crate::igtl::summary(&live.finish(), config.rate.hz());
+    }
     Ok(status)
+}
+
+/// Set by the first Ctrl-C (SIGINT) once a live session has installed the handler: the
+/// session ends as `--frames` would end it, its outputs complete. A second Ctrl-C exits
+/// at once with status 130 (what a shell reports for SIGINT), outputs incomplete. If the
+/// handler cannot be installed, Ctrl-C keeps its default (the process ends; files under
+/// construction are left under their temporary names, never half-written final ones).
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let seen = Arc::clone(&flag);
+        if let Err(e) = ctrlc::set_handler(move || {
+            if seen.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        }) {
+            diag!("warning: cannot handle Ctrl-C ({e}); it will end the session abruptly");
+        }
+        flag
+    })
+    .clone()
 }
 
 fn run_live(
@@ -149,6 +181,7 @@ fn run_live(
     what: &str,
     request: &Request,
     mut record: Option<&mut (AtomicFile, String)>,
+    mut igtl: Option<&mut bragg_igtl::Publisher>,
 ) -> Result<u8, Failure> {
     let plan = engine.plan().clone();
     let write_err = Failure::write(what);
@@ -159,8 +192,15 @@ fn run_live(
     if request.format == OutputFormat::Csv {
         writer
             .write_all(match plan.geometry {
-                bragg_compile::Geometry::Planar => b"frame,s_mm,x_mm,y_mm\n".as_slice(),
-                bragg_compile::Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm\n",
+                bragg_compile::Geometry::Planar => b"frame,s_mm,x_mm,y_mm".as_slice(),
+                bragg_compile::Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm",
+            })
+            .and_then(|()| {
+                writer.write_all(if request.uncertainty_pm.is_some() {
+                    b",std_mm\n".as_slice()
+                } else {
+                    b"\n"
+                })
             })
             .map_err(&write_err)?;
     }
@@ -213,15 +253,22 @@ fn run_live(
         }
         buffer.clear();
         let outcome = match (values, rejection) {
-            (Some(v), _) => engine
-                .reconstruct(&v)
-                .map(|_| ())
-                .map_err(|e| (0, reconstruct::frame_error(&e, &plan))),
+            (Some(v), _) => match request.uncertainty_pm {
+                None => engine.reconstruct(&v).map(|_| None),
+                // Reconstructs the frame too (engine.frame() below).
+                Some(sigma) => engine.uncertainty(&v, sigma).map(Some),
+            }
+            .map_err(|e| (0, reconstruct::frame_error(&e, &plan))),
             (None, Some((line, message))) => Err((line, bragg_io::RowError(message))),
             (None, None) => continue,
         };
         match outcome {
-            Ok(()) => {
+            Ok(spread) => {
+                let spread = spread.as_ref();
+                if let Some(live) = igtl.as_deref_mut() {
+                    let frame = engine.frame();
+                    live.publish(&frame.centerline, frame.tip, frame.tip_tangent);
+                }
                 match request.format {
                     OutputFormat::Jsonl => reconstruct::write_json(
                         &mut buffer,
@@ -230,10 +277,10 @@ fn run_live(
                         &id,
                         time.as_ref(),
                         stamp.as_ref(),
-                        None,
+                        spread,
                     ),
                     OutputFormat::Csv => {
-                        reconstruct::write_csv(&mut buffer, &plan, engine.frame(), &id, None)
+                        reconstruct::write_csv(&mut buffer, &plan, engine.frame(), &id, spread)
                     }
                 }
                 writer.write_all(&buffer).map_err(&write_err)?;
@@ -250,6 +297,9 @@ fn run_live(
         writer.flush().map_err(&write_err)?;
     }
     writer.flush().map_err(&write_err)?;
+    if source.stopped() {
+        diag!("{name}: interrupted (Ctrl-C) after {count} frames; the outputs are complete");
+    }
     if ghosts > 0 {
         diag!(
             "{name}: {ghosts} ghost peak(s) outside every window in {ghost_frames} of {count} frames"

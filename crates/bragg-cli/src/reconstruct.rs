@@ -95,23 +95,9 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         Some(path) => inputs.check_output("the output", path)?,
         None => inputs.check_stdout()?,
     }
-    let plan = crate::load_plan(&request.sensor, request.samples)?;
-    let mut engine = Engine::new(plan);
-    if let Some(path) = &request.reference {
-        let reference = crate::input::mean_reference(path, &engine.plan().columns)?;
-        engine.set_reference(&reference).map_err(|e| {
-            let message = match e {
-                // Name the column, as frame errors do (the engine only knows its index).
-                FrameError::BadReference { column, value_nm } => format!(
-                    "column `{}`: the mean reference wavelength {} nm is not a finite positive number",
-                    engine.plan().columns.get(column).map_or("?", String::as_str),
-                    number(value_nm)
-                ),
-                other => other.to_string(),
-            };
-            Fatal(format!("{}: {message}", path.display()))
-        })?;
-    }
+    let sensor = crate::load_sensor(&request.sensor, request.samples)?;
+    let mut engine = Engine::new(bragg_compile::compile(&sensor));
+    set_reference(&mut engine, request.reference.as_deref(), &sensor)?;
     let reader: Box<dyn Read> = if from_stdin {
         Box::new(io::stdin().lock())
     } else {
@@ -170,6 +156,36 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         crate::igtl::summary(&live.finish(), config.rate.hz());
     }
     status
+}
+
+/// `--reference`: a reference file's mean or a capture from an interrogator
+/// ([`crate::reference::wavelengths`]) replaces the description's λ₀.
+pub(crate) fn set_reference(
+    engine: &mut Engine,
+    reference: Option<&Path>,
+    sensor: &bragg_model::Sensor,
+) -> Result<(), Fatal> {
+    let Some(path) = reference else {
+        return Ok(());
+    };
+    let reference = crate::reference::wavelengths(path, sensor, &engine.plan().columns)?;
+    engine.set_reference(&reference).map_err(|e| {
+        let message = match e {
+            // Name the column, as frame errors do (the engine only knows its index).
+            FrameError::BadReference { column, value_nm } => format!(
+                "column `{}`: the mean reference wavelength {} nm is not a finite positive number",
+                engine
+                    .plan()
+                    .columns
+                    .get(column)
+                    .map_or("?", String::as_str),
+                number(value_nm)
+            ),
+            other => other.to_string(),
+        };
+        Fatal(format!("{}: {message}", path.display()))
+    })?;
+    Ok(())
 }
 
 /// How frames are written.

@@ -3,18 +3,20 @@
 //!
 //! The first stdout line is `listening on http://HOST:PORT/`. A frames file is replayed
 //! at its recorded rate (its `time_s` column; 100 frames/s without one); `-` reads stdin
-//! as it comes. When the source ends the page keeps the last shape until the command is
-//! interrupted. Another source (an interrogator) plugs in where the frame reader is: any
-//! producer of wavelength rows feeds the same loop.
+//! as it comes; an interrogator (`sm130://…`, `hyperion://…`, as for `reconstruct`, through
+//! [`bragg_acq::Source`] and the sensor's `acquisition` section) as it acquires. When the
+//! source ends the page keeps the last shape until the command is interrupted (Ctrl-C:
+//! exit 0).
 
-use std::fs::File;
-use std::io::{self, BufReader, Read, Write};
+use std::io::{self, Write};
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
+use bragg_acq::{Item, Limits, Source, SourceSpec};
 use bragg_engine::Engine;
-use bragg_io::FrameReader;
 use bragg_view::Viewer;
 
 use crate::reconstruct::{Fatal, describe_frame_error};
@@ -27,33 +29,28 @@ pub const DEFAULT_REPLAY_HZ: f64 = 100.0;
 pub struct Request {
     /// The sensor description.
     pub sensor: PathBuf,
-    /// Frames file, or `-` for stdin.
+    /// Frames file, `-` for stdin, or an interrogator URL.
     pub source: PathBuf,
     /// Port on 127.0.0.1 (0: any free one).
     pub port: u16,
 }
 
-/// Run until interrupted (or until the source fails to open).
+/// Run until interrupted (or until the source fails to open). Ctrl-C ends the command
+/// with status 0 (the page stops updating).
 pub fn run(request: &Request) -> Result<u8, Failure> {
-    let plan = crate::load_plan(&request.sensor, None)?;
-    let mut engine = Engine::new(plan);
-    let from_stdin = request.source.as_os_str() == "-";
-    let reader: Box<dyn Read> = if from_stdin {
-        Box::new(io::stdin().lock())
-    } else {
-        Box::new(
-            File::open(&request.source)
-                .map_err(|e| Fatal(format!("cannot read {}: {e}", request.source.display())))?,
-        )
-    };
-    let name = if from_stdin {
-        "<stdin>".to_owned()
-    } else {
-        request.source.display().to_string()
-    };
+    let sensor = crate::load_sensor(&request.sensor, None)?;
+    let mut engine = Engine::new(bragg_compile::compile(&sensor));
+    let spec = crate::reference::source_spec(&request.source)?;
     let plan = engine.plan().clone();
-    let mut frames = FrameReader::new(BufReader::new(reader), &plan.columns)
-        .map_err(|e| Fatal(format!("{name}: {e}")))?;
+    let mut source = Source::open(
+        &spec,
+        &plan.columns,
+        sensor.acquisition(),
+        Limits::default(),
+    )
+    .map_err(Fatal)?;
+    let replay = matches!(spec, SourceSpec::File(_));
+    let name = source.name().to_owned();
     let viewer = Viewer::start(SocketAddr::new(
         IpAddr::V4(Ipv4Addr::LOCALHOST),
         request.port,
@@ -64,6 +61,8 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         let _ = writeln!(out, "listening on http://{}/", viewer.local_addr());
         let _ = out.flush();
     }
+    let interrupted = crate::live::interrupt_flag();
+    source.stop_on(Arc::clone(&interrupted));
     let spatial = matches!(plan.geometry, bragg_compile::Geometry::Spatial { .. });
     let limit = plan
         .curvature_limit_per_mm
@@ -76,19 +75,27 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         s.nodes.clone_from(&nodes);
         s.curvature_limit_per_mm = limit;
     });
-    let mut wavelengths = vec![0.0; plan.columns.len()];
     let start = Instant::now();
     let mut first_time: Option<f64> = None;
     let (mut good, mut rejected) = (0u64, 0u64);
-    while let Some(row) = frames.next_row(&mut wavelengths) {
-        if !from_stdin {
+    while let Some(item) = source.next_item() {
+        let (id, line, time, outcome) = match item {
+            Item::Event(e) => {
+                diag!("{name}: {e}");
+                continue;
+            }
+            Item::Frame(f) => {
+                let outcome = engine
+                    .reconstruct(&f.wavelengths_nm)
+                    .map(|_| ())
+                    .map_err(|e| describe_frame_error(&e, &plan));
+                (f.id, f.line, f.time, outcome)
+            }
+            Item::Rejected(r) => (r.id, r.line, r.time, Err(r.message)),
+        };
+        if replay {
             // Replay at the recorded rate: this row is due at its time since the first.
-            let due = match row
-                .time
-                .as_ref()
-                .map(|t| t.value())
-                .filter(|t| t.is_finite())
-            {
+            let due = match time.as_ref().map(|t| t.value()).filter(|t| t.is_finite()) {
                 Some(t) => t - *first_time.get_or_insert(t),
                 None => (good + rejected) as f64 / DEFAULT_REPLAY_HZ,
             };
@@ -97,19 +104,13 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
                 std::thread::sleep(wait);
             }
         }
-        let outcome = row.outcome.map_err(|e| e.0).and_then(|()| {
-            engine
-                .reconstruct(&wavelengths)
-                .map(|_| ())
-                .map_err(|e| describe_frame_error(&e, &plan))
-        });
         match outcome {
             Ok(()) => {
                 good += 1;
                 let frame = engine.frame();
                 viewer.update(|s| {
-                    s.frame = row.id.to_string();
-                    s.time_s = row.time.as_ref().map(|t| t.value());
+                    s.frame = id.to_string();
+                    s.time_s = time.as_ref().map(|t| t.value());
                     s.centerline_mm.clone_from(&frame.centerline);
                     s.tip_mm = frame.tip;
                     s.curvature_per_mm.clear();
@@ -120,19 +121,23 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             }
             Err(message) => {
                 rejected += 1;
-                diag!("{name}: line {}: {message}", row.line);
+                diag!("{name}: line {line}: {message}");
                 viewer.update(|s| {
                     s.rejected = rejected;
-                    s.last_error = Some(format!("line {}: {message}", row.line));
+                    s.last_error = Some(format!("line {line}: {message}"));
                 });
             }
         }
     }
     viewer.update(|s| s.ended = true);
-    diag!(
-        "{name}: ended after {good} good and {rejected} rejected frames; serving the last shape until interrupted"
-    );
-    loop {
-        std::thread::sleep(Duration::from_secs(3600));
+    if !interrupted.load(Ordering::Relaxed) {
+        diag!(
+            "{name}: ended after {good} good and {rejected} rejected frames; serving the last shape until interrupted"
+        );
+        while !interrupted.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(100));
+        }
     }
+    diag!("{name}: interrupted (Ctrl-C) after {good} good and {rejected} rejected frames");
+    Ok(crate::EXIT_OK)
 }
