@@ -4,13 +4,14 @@
 
 use std::io::{self, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 use bragg_acq::server::{self, Peaks, ServeOptions};
 use bragg_acq::{Item, Limits, Source, SourceSpec};
 use bragg_engine::Engine;
 use bragg_io::{AtomicFile, FrameReader, STAMP_COLUMNS};
-use bragg_model::acquisition::PeakMap;
 
 use crate::reconstruct::{self, Fatal, OutputFormat, Request};
 use crate::{Failure, diag};
@@ -43,7 +44,7 @@ pub fn live_spec(source: Option<&Path>) -> Result<Option<SourceSpec>, Fatal> {
     Ok(spec.is_live().then_some(spec))
 }
 
-fn seconds(what: &str, s: Option<f64>) -> Result<Option<Duration>, Fatal> {
+pub(crate) fn seconds(what: &str, s: Option<f64>) -> Result<Option<Duration>, Fatal> {
     s.map(|s| {
         Duration::try_from_secs_f64(s)
             .ok()
@@ -53,39 +54,16 @@ fn seconds(what: &str, s: Option<f64>) -> Result<Option<Duration>, Fatal> {
     .transpose()
 }
 
-/// The sensor's `acquisition` map (the description is re-read; `load_plan` validated it).
-fn peak_map(sensor: &Path) -> Result<Option<PeakMap>, Fatal> {
-    let bytes = std::fs::read(sensor)
-        .map_err(|e| Fatal(format!("cannot read {}: {e}", sensor.display())))?;
-    let d = bragg_desc::parse(&bytes).map_err(|d| {
-        let first = d
-            .first()
-            .map_or_else(String::new, |d| d.message().to_owned());
-        Fatal(format!("{}: {first}", sensor.display()))
-    })?;
-    bragg_model::acquisition::peak_map(&d).map_err(|p| {
-        Fatal(format!(
-            "{}: {}",
-            sensor.display(),
-            p.first().map_or("", |d| d.message.as_str())
-        ))
-    })
-}
-
 /// `bragg reconstruct SENSOR URL`.
 ///
 /// # Errors
 /// An unusable sensor or source, an output that is an input, a failed write.
 pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> {
-    if request.reference.is_some() {
-        return Err(Fatal(
-            "--reference with an interrogator source is not supported yet; capture one with a file"
-                .to_owned(),
-        )
-        .into());
-    }
     let mut inputs = bragg_io::Inputs::new();
     inputs.add("the sensor", &request.sensor);
+    if let Some(path) = &request.reference {
+        inputs.add("the reference", path);
+    }
     let mut outputs: Vec<(&str, &Path)> = Vec::new();
     match &request.output {
         Some(path) => {
@@ -99,15 +77,23 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
         outputs.push(("the record", path));
     }
     bragg_io::distinct_outputs(&outputs)?;
-    let plan = crate::load_plan(&request.sensor, request.samples)?;
-    let map = peak_map(&request.sensor)?;
+    let sensor = crate::load_sensor(&request.sensor, request.samples)?;
+    let plan = bragg_compile::compile(&sensor);
+    let map = sensor.acquisition();
     let limits = Limits {
         frames: request.live.frames,
         duration: seconds("--duration-s", request.live.duration_s)?,
         timeout: seconds("--timeout-s", request.live.timeout_s)?,
     };
-    let mut source = Source::open(spec, &plan.columns, map.as_ref(), limits).map_err(Fatal)?;
     let mut engine = Engine::new(plan);
+    reconstruct::set_reference(&mut engine, request.reference.as_deref(), &sensor)?;
+    let mut source = Source::open(spec, &engine.plan().columns, map, limits).map_err(Fatal)?;
+    source.stop_on(interrupt_flag());
+    // Started once the inputs are known to be usable, as for a file.
+    let mut igtl = match &request.igtl {
+        Some(config) => Some(crate::igtl::start(config.clone()).map_err(Fatal)?),
+        None => None,
+    };
     let mut record = match &request.live.record {
         Some(path) => Some((
             AtomicFile::create(path)
@@ -138,6 +124,7 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
             "standard output",
             request,
             record.as_mut(),
+            igtl.as_mut(),
         )?,
         Some(path) => {
             let mut file = AtomicFile::create(path)
@@ -150,6 +137,7 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
                 &what,
                 request,
                 record.as_mut(),
+                igtl.as_mut(),
             )?;
             file.commit().map_err(Failure::write(&what))?;
             status
@@ -158,7 +146,32 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
     if let Some((file, what)) = record {
         file.commit().map_err(Failure::write(&what))?;
     }
+    if let (Some(live), Some(config)) = (igtl, &request.igtl) {
+        crate::igtl::summary(&live.finish(), config.rate.hz());
+    }
     Ok(status)
+}
+
+/// Set by the first Ctrl-C (SIGINT) once a live session has installed the handler: the
+/// session ends as `--frames` would end it, its outputs complete. A second Ctrl-C exits
+/// at once with status 130 (what a shell reports for SIGINT), outputs incomplete. If the
+/// handler cannot be installed, Ctrl-C keeps its default (the process ends; files under
+/// construction are left under their temporary names, never half-written final ones).
+pub fn interrupt_flag() -> Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let seen = Arc::clone(&flag);
+        if let Err(e) = ctrlc::set_handler(move || {
+            if seen.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        }) {
+            diag!("warning: cannot handle Ctrl-C ({e}); it will end the session abruptly");
+        }
+        flag
+    })
+    .clone()
 }
 
 fn run_live(
@@ -168,6 +181,7 @@ fn run_live(
     what: &str,
     request: &Request,
     mut record: Option<&mut (AtomicFile, String)>,
+    mut igtl: Option<&mut bragg_igtl::Publisher>,
 ) -> Result<u8, Failure> {
     let plan = engine.plan().clone();
     let write_err = Failure::write(what);
@@ -178,8 +192,15 @@ fn run_live(
     if request.format == OutputFormat::Csv {
         writer
             .write_all(match plan.geometry {
-                bragg_compile::Geometry::Planar => b"frame,s_mm,x_mm,y_mm\n".as_slice(),
-                bragg_compile::Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm\n",
+                bragg_compile::Geometry::Planar => b"frame,s_mm,x_mm,y_mm".as_slice(),
+                bragg_compile::Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm",
+            })
+            .and_then(|()| {
+                writer.write_all(if request.uncertainty_pm.is_some() {
+                    b",std_mm\n".as_slice()
+                } else {
+                    b"\n"
+                })
             })
             .map_err(&write_err)?;
     }
@@ -232,15 +253,22 @@ fn run_live(
         }
         buffer.clear();
         let outcome = match (values, rejection) {
-            (Some(v), _) => engine
-                .reconstruct(&v)
-                .map(|_| ())
-                .map_err(|e| (0, reconstruct::frame_error(&e, &plan))),
+            (Some(v), _) => match request.uncertainty_pm {
+                None => engine.reconstruct(&v).map(|_| None),
+                // Reconstructs the frame too (engine.frame() below).
+                Some(sigma) => engine.uncertainty(&v, sigma).map(Some),
+            }
+            .map_err(|e| (0, reconstruct::frame_error(&e, &plan))),
             (None, Some((line, message))) => Err((line, bragg_io::RowError(message))),
             (None, None) => continue,
         };
         match outcome {
-            Ok(()) => {
+            Ok(spread) => {
+                let spread = spread.as_ref();
+                if let Some(live) = igtl.as_deref_mut() {
+                    let frame = engine.frame();
+                    live.publish(&frame.centerline, frame.tip, frame.tip_tangent);
+                }
                 match request.format {
                     OutputFormat::Jsonl => reconstruct::write_json(
                         &mut buffer,
@@ -249,10 +277,10 @@ fn run_live(
                         &id,
                         time.as_ref(),
                         stamp.as_ref(),
-                        None,
+                        spread,
                     ),
                     OutputFormat::Csv => {
-                        reconstruct::write_csv(&mut buffer, &plan, engine.frame(), &id, None)
+                        reconstruct::write_csv(&mut buffer, &plan, engine.frame(), &id, spread)
                     }
                 }
                 writer.write_all(&buffer).map_err(&write_err)?;
@@ -269,6 +297,9 @@ fn run_live(
         writer.flush().map_err(&write_err)?;
     }
     writer.flush().map_err(&write_err)?;
+    if source.stopped() {
+        diag!("{name}: interrupted (Ctrl-C) after {count} frames; the outputs are complete");
+    }
     if ghosts > 0 {
         diag!(
             "{name}: {ghosts} ghost peak(s) outside every window in {ghost_frames} of {count} frames"
@@ -308,8 +339,9 @@ pub struct ServeRequest {
 /// # Errors
 /// An unusable sensor or frames file, an address that cannot be bound.
 pub fn serve(request: &ServeRequest) -> Result<u8, Failure> {
-    let plan = crate::load_plan(&request.sensor, None)?;
-    let map = peak_map(&request.sensor)?.ok_or_else(|| {
+    let sensor = crate::load_sensor(&request.sensor, None)?;
+    let plan = bragg_compile::compile(&sensor);
+    let map = sensor.acquisition().ok_or_else(|| {
         Fatal(format!(
             "{}: the sensor has no `acquisition` section: it says which channel each fiber is on",
             request.sensor.display()
@@ -339,7 +371,7 @@ pub fn serve(request: &ServeRequest) -> Result<u8, Failure> {
             ),
         }
     }
-    let peaks = Peaks::new(&map, &plan.columns, &rows)
+    let peaks = Peaks::new(map, &plan.columns, &rows)
         .map_err(|e| Fatal(format!("{}: {e}", request.frames.display())))?;
     let running = if request.hyperion {
         server::serve_hyperion(peaks, &request.options)

@@ -34,14 +34,24 @@ pub fn validate(d: &desc::SensorDescription) -> Result<Validated, Vec<Diagnostic
     let mut v = Validator::default();
     let sensor = v.run(d);
     // The `acquisition` section (channels and peak windows), checked on its own.
-    if let Err(problems) = crate::acquisition::peak_map(d) {
-        v.diagnostics.extend(problems);
-    }
+    let acquisition = match crate::acquisition::peak_map_with_warnings(d) {
+        Ok((map, warnings)) => {
+            v.diagnostics.extend(warnings);
+            map
+        }
+        Err(problems) => {
+            v.diagnostics.extend(problems);
+            None
+        }
+    };
     match sensor {
-        Some(sensor) if !v.has_errors() => Ok(Validated {
-            sensor,
-            warnings: v.diagnostics,
-        }),
+        Some(mut sensor) if !v.has_errors() => {
+            sensor.acquisition = acquisition;
+            Ok(Validated {
+                sensor,
+                warnings: v.diagnostics,
+            })
+        }
         _ => {
             // Errors first, then warnings, each in the order found.
             v.diagnostics.sort_by_key(|d| std::cmp::Reverse(d.severity));
@@ -211,6 +221,7 @@ impl Validator {
             manipulator: manipulator?,
             reconstruction: reconstruction?,
             reference_gratings: reference_gratings?,
+            acquisition: None,
         })
     }
 
