@@ -267,7 +267,7 @@ fn run_live(
                 let spread = spread.as_ref();
                 if let Some(live) = igtl.as_deref_mut() {
                     let frame = engine.frame();
-                    live.publish(&frame.centerline, frame.tip, frame.tip_tangent);
+                    live.publish(&frame.centerline, frame.tip, frame.tip_rotation);
                 }
                 match request.format {
                     OutputFormat::Jsonl => reconstruct::write_json(
