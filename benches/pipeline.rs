@@ -53,7 +53,7 @@ fn sensor(yaml: &str) -> Sensor {
 fn frames(s: &Sensor, count: usize) -> Vec<Vec<f64>> {
     match bragg::eval::frames::sweep(s, count) {
         Ok(frames) => frames,
-        Err(e) => panic!("{}: cannot synthesise frames: {e}", s.name),
+        Err(e) => panic!("{}: cannot synthesise frames: {e}", s.name()),
     }
 }
 
@@ -93,7 +93,7 @@ fn per_frame_spatial(c: &mut Criterion) {
     for samples in [351, 101] {
         let mut s = sensor(&yaml);
         assert!(matches!(
-            s.manipulator.kind,
+            s.manipulator().kind,
             bragg::model::ManipulatorKind::Spatial { .. }
         ));
         s = s.with_samples(bragg_model::Samples::new(samples).expect("a valid sample count"));

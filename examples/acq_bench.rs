@@ -46,7 +46,7 @@ fn main() {
     let rows: Vec<Vec<f64>> = (0..1000)
         .map(|i| {
             let p = (i as f64 / 1000.0 * std::f64::consts::TAU).sin();
-            plan.columns
+            plan.columns()
                 .iter()
                 .map(|c| {
                     let k = ["f1.aa1", "f2.aa1", "f1.aa2", "f2.aa2", "f1.aa3", "f2.aa3"]
@@ -59,7 +59,7 @@ fn main() {
         })
         .collect();
     for (name, rate) in [("sm130", 1000.0), ("hyperion", 5000.0)] {
-        let peaks = Peaks::new(&map, &plan.columns, &rows).expect("laid out");
+        let peaks = Peaks::new(&map, plan.columns(), &rows).expect("laid out");
         let options = ServeOptions {
             bind: SocketAddr::from(([127, 0, 0, 1], 0)),
             rate_hz: Some(rate),
@@ -84,7 +84,7 @@ fn main() {
             duration: Some(Duration::from_secs_f64(seconds)),
             timeout: Some(Duration::from_secs(2)),
         };
-        let mut source = Source::open(&spec, &plan.columns, Some(&map), limits).expect("opens");
+        let mut source = Source::open(&spec, plan.columns(), Some(&map), limits).expect("opens");
         let mut engine = bragg_engine::Engine::new(plan.clone());
         let mut sink = std::io::sink();
         let mut line = Vec::with_capacity(16 * 1024);

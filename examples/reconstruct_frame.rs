@@ -19,7 +19,7 @@ fn main() {
         }
     };
     let mut engine = Engine::new(bragg::compile::compile(&validated.sensor));
-    println!("columns: {}", engine.plan().columns.join(", "));
+    println!("columns: {}", engine.plan().columns().join(", "));
 
     // A frame in the plan's column order (f1.aa1, f2.aa1, f1.aa2, …), in nm: fiber 1's
     // gratings stretched and fiber 2's compressed by 0.1 nm — a positive deflection.
@@ -32,10 +32,10 @@ fn main() {
     match engine.reconstruct(&frame) {
         Ok(_) => {
             let shape = engine.frame();
-            for (plan, node) in engine.plan().nodes.iter().zip(&shape.nodes) {
+            for (plan, node) in engine.plan().nodes().iter().zip(&shape.nodes) {
                 println!(
                     "{}: κ = {:.6} 1/mm at φ = {:+.3}°, on the CDM at s' = {:.3} mm",
-                    plan.id,
+                    plan.id(),
                     node.curvature_per_mm,
                     node.direction_rad.to_degrees(),
                     node.cdm_arc_mm

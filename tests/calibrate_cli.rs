@@ -59,15 +59,15 @@ fn gratings() -> Vec<(String, f64, (f64, f64))> {
     let bytes = std::fs::read(repo("sensors/reference-cdm-design.yaml")).expect("read");
     let sensor = bragg_model::load(&bytes).expect("valid").sensor;
     sensor
-        .nodes
+        .nodes()
         .iter()
         .flat_map(|n| {
-            let fibers = &sensor.fibers;
-            n.cores.iter().map(move |c| {
+            let fibers = sensor.fibers();
+            n.cores().iter().map(move |c| {
                 (
-                    format!("{}.{}", fibers[c.fiber].id, n.id),
-                    c.reference_wavelength_nm,
-                    (c.lever_arm.x, c.lever_arm.y),
+                    format!("{}.{}", fibers[c.fiber()].id(), n.id()),
+                    c.reference_wavelength_nm(),
+                    (c.lever_arm().x, c.lever_arm().y),
                 )
             })
         })
@@ -155,18 +155,18 @@ fn gains_end_to_end() {
     let text = std::fs::read_to_string(&out).expect("written");
     assert_eq!(text.lines().next(), Some(SCHEMA_LINE));
     let validated = bragg_model::load(text.as_bytes()).expect("the written file validates");
-    for (node, (cp, cn)) in validated.sensor.nodes.iter().zip(table_iii()) {
+    for (node, (cp, cn)) in validated.sensor.nodes().iter().zip(table_iii()) {
         assert!(
-            (node.friction.positive - cp).abs() < 1e-6,
+            (node.friction().positive - cp).abs() < 1e-6,
             "{}: {:?}",
-            node.id,
-            node.friction
+            node.id(),
+            node.friction()
         );
         assert!(
-            (node.friction.negative - cn).abs() < 1e-6,
+            (node.friction().negative - cn).abs() < 1e-6,
             "{}: {:?}",
-            node.id,
-            node.friction
+            node.id(),
+            node.friction()
         );
     }
     // Otherwise the input: put the old gains back and drop the new note.
@@ -224,16 +224,16 @@ fn reference_file_replaces_the_description_reference() {
     ]);
     assert_eq!(run.code, 0, "stderr:\n{}", run.stderr);
     let validated = bragg_model::load(&std::fs::read(&out).expect("written")).expect("valid");
-    for (node, (cp, cn)) in validated.sensor.nodes.iter().zip(table_iii()) {
+    for (node, (cp, cn)) in validated.sensor.nodes().iter().zip(table_iii()) {
         assert!(
-            (node.friction.positive - cp).abs() < 1e-6,
+            (node.friction().positive - cp).abs() < 1e-6,
             "{:?}",
-            node.friction
+            node.friction()
         );
         assert!(
-            (node.friction.negative - cn).abs() < 1e-6,
+            (node.friction().negative - cn).abs() < 1e-6,
             "{:?}",
-            node.friction
+            node.friction()
         );
     }
     let note = bragg_desc::parse(&std::fs::read(&out).expect("written"))
@@ -357,18 +357,18 @@ fn simulated_jigs_calibrate_back_to_table_iii() {
     let calibrated = bragg_model::load(&std::fs::read(&out).expect("written"))
         .expect("valid")
         .sensor;
-    for (node, (cp, cn)) in calibrated.nodes.iter().zip(table_iii()) {
-        let g = node.friction;
+    for (node, (cp, cn)) in calibrated.nodes().iter().zip(table_iii()) {
+        let g = node.friction();
         assert!(
             (g.positive - cp).abs() < 1e-9,
             "{}: C_p {} vs {cp}",
-            node.id,
+            node.id(),
             g.positive
         );
         assert!(
             (g.negative - cn).abs() < 1e-9,
             "{}: C_n {} vs {cn}",
-            node.id,
+            node.id(),
             g.negative
         );
     }

@@ -12,21 +12,21 @@ fn a_thousand_nodes_compile_and_slide_off_where_the_closed_form_says() {
     let validated = bragg_model::load(description(N).as_bytes())
         .unwrap_or_else(|d| panic!("the 1000-node description is valid: {d:?}"));
     let sensor = validated.sensor;
-    assert_eq!(sensor.nodes.len(), N);
+    assert_eq!(sensor.nodes().len(), N);
     let plan = bragg_compile::compile(&sensor);
     // Linear in n: two columns per node, a 3×2 solve map each.
-    assert_eq!(plan.columns.len(), 2 * N);
-    assert_eq!(plan.nodes.len(), N);
-    let held: usize = plan.nodes.iter().map(|n| n.pseudo_inverse.len()).sum();
+    assert_eq!(plan.columns().len(), 2 * N);
+    assert_eq!(plan.nodes().len(), N);
+    let held: usize = plan.nodes().iter().map(|n| n.pseudo_inverse().len()).sum();
     assert_eq!(held, 6 * N);
     // A bend of constant curvature k at every node: Λ = A·(0, k, 0) per node (planar, no
     // twist offset, gains 1), so every node reads k.
     let k = 0.01;
     let mut wavelengths = Vec::with_capacity(2 * N);
-    for node in &sensor.nodes {
+    for node in sensor.nodes() {
         let a = node.matrix();
-        for (r, core) in node.cores.iter().enumerate() {
-            wavelengths.push(core.reference_wavelength_nm * (1.0 + a[(r, 1)] * k));
+        for (r, core) in node.cores().iter().enumerate() {
+            wavelengths.push(core.reference_wavelength_nm() * (1.0 + a[(r, 1)] * k));
         }
     }
     let mut engine = bragg_engine::Engine::new(plan);

@@ -33,15 +33,15 @@ fn core_position(k: usize) -> (f64, f64) {
 #[test]
 fn rows_are_the_cores_and_the_map_reads_temperature_from_the_centre() {
     let s = load(MCF);
-    assert_eq!(s.nodes.len(), 10);
-    let ids: Vec<&str> = s.fibers.iter().map(|f| f.id.as_str()).collect();
+    assert_eq!(s.nodes().len(), 10);
+    let ids: Vec<&str> = s.fibers().iter().map(|f| f.id()).collect();
     assert_eq!(ids, ["mcf.c0", "mcf.c1", "mcf.c2", "mcf.c3"]);
     let plan = bragg_compile::compile(&s);
     assert_eq!(
-        plan.columns[..4],
+        plan.columns()[..4],
         ["mcf.c0.aa1", "mcf.c1.aa1", "mcf.c2.aa1", "mcf.c3.aa1"]
     );
-    for node in &s.nodes {
+    for node in s.nodes() {
         let a = node.matrix();
         for k in 0..4 {
             let (x, z) = core_position(k);
@@ -55,12 +55,12 @@ fn rows_are_the_cores_and_the_map_reads_temperature_from_the_centre() {
                 assert!(
                     (a[(k, c)] - expected[c]).abs() < 1e-15,
                     "{} row {k}",
-                    node.id
+                    node.id()
                 );
             }
         }
         // The solve map is a left inverse of A, and B3 depends on the centre core alone.
-        let m = &node.system.pseudo_inverse;
+        let m = &node.system().pseudo_inverse;
         let identity = m * a;
         assert!((identity - bragg_model::math::DMat::identity(3, 3)).norm() < 1e-12);
         for k in 1..4 {
@@ -88,12 +88,12 @@ fn noise_gains_are_the_closed_forms() {
         ),
     ] {
         let s = load(&yaml);
-        let kt = s.optics.temperature_coefficient_per_k;
-        for node in &s.nodes {
-            let lambda = node.cores[0].reference_wavelength_nm; // one λ₀ per node here
+        let kt = s.optics().temperature_coefficient_per_k;
+        for node in s.nodes() {
+            let lambda = node.cores()[0].reference_wavelength_nm(); // one λ₀ per node here
             let sigma = 1e-3 / lambda;
             let bending = sigma / (K * R * 1.5_f64.sqrt()) * 2.0_f64.sqrt();
-            let g = node.noise;
+            let g = node.noise();
             assert!(
                 (g.curvature_per_mm_per_pm / bending - 1.0).abs() < 1e-12,
                 "{g:?}"
@@ -118,18 +118,18 @@ fn a_per_core_temperature_coefficient_is_used() {
     );
     let s = load(&yaml);
     let mut engine = Engine::new(bragg_compile::compile(&s));
-    let kt = s.optics.temperature_coefficient_per_k;
+    let kt = s.optics().temperature_coefficient_per_k;
     let frame: Vec<f64> = s
-        .nodes
+        .nodes()
         .iter()
-        .flat_map(|n| n.cores.iter())
+        .flat_map(|n| n.cores().iter())
         .map(|c| {
-            let k_t = if s.fibers[c.fiber].id == "mcf.c0" {
+            let k_t = if s.fibers()[c.fiber()].id() == "mcf.c0" {
                 8.0e-6
             } else {
                 kt
             };
-            c.reference_wavelength_nm * (1.0 + k_t * 20.0)
+            c.reference_wavelength_nm() * (1.0 + k_t * 20.0)
         })
         .collect();
     let f = engine.reconstruct(&frame).expect("frame");
@@ -148,20 +148,20 @@ fn a_per_core_temperature_coefficient_is_used() {
 fn a_heated_constant_bend_in_any_direction_is_the_circle() {
     let s = load(MCF);
     let mut engine = Engine::new(bragg_compile::compile(&s));
-    let kt = s.optics.temperature_coefficient_per_k;
+    let kt = s.optics().temperature_coefficient_per_k;
     for (kappa, psi_deg) in [(0.01, 30.0_f64), (0.005, -135.0), (0.02, 90.0)] {
         let psi = psi_deg.to_radians();
         let frame: Vec<f64> = s
-            .nodes
+            .nodes()
             .iter()
-            .flat_map(|n| n.cores.iter())
+            .flat_map(|n| n.cores().iter())
             .map(|c| {
-                let k = s.fibers[c.fiber].id[5..]
+                let k = s.fibers()[c.fiber()].id()[5..]
                     .parse::<usize>()
                     .expect("core index");
                 let (x, z) = core_position(k);
                 let strain = kappa * (x * psi.cos() - z * psi.sin());
-                c.reference_wavelength_nm * (1.0 + K * strain + kt * 15.0)
+                c.reference_wavelength_nm() * (1.0 + K * strain + kt * 15.0)
             })
             .collect();
         let f = engine.reconstruct(&frame).expect("frame");
@@ -193,10 +193,10 @@ fn a_heated_constant_bend_in_any_direction_is_the_circle() {
 fn helical_mean_lever_arm_is_the_sinc_closed_form() {
     // It estimates twist (tests/twist.rs), so it loads without the twist warning.
     let s = load(include_str!("../sensors/mcf-7core-helical.yaml"));
-    let core = s.nodes[3].cores[2].clone(); // mcf.c2 at node aa4
-    let h = core.helix.expect("a helical core");
+    let core = s.nodes()[3].cores()[2].clone(); // mcf.c2 at node aa4
+    let h = core.helix().expect("a helical core");
     assert!((h.rate_rad_per_mm - std::f64::consts::TAU / 15.0).abs() < 1e-15);
-    let (s_j, length) = (s.nodes[3].arc_position_mm, core.grating_length_mm);
+    let (s_j, length) = (s.nodes()[3].arc_position_mm(), core.grating_length_mm());
     let n = 200_000;
     let mut mean = bragg_model::math::Vec2::zeros();
     for i in 0..n {
@@ -204,11 +204,11 @@ fn helical_mean_lever_arm_is_the_sinc_closed_form() {
         mean += h.position(u) / n as f64;
     }
     assert!(
-        (core.lever_arm - mean).norm() < 1e-12,
+        (core.lever_arm() - mean).norm() < 1e-12,
         "{:?} vs {mean:?}",
-        core.lever_arm
+        core.lever_arm()
     );
     // 120° of helix under a 5 mm grating: |mean| = 0.035·sin(60°)/(π/3).
     let expected = 0.035 * (60.0_f64.to_radians().sin() / (std::f64::consts::PI / 3.0));
-    assert!((core.lever_arm.norm() - expected).abs() < 1e-12);
+    assert!((core.lever_arm().norm() - expected).abs() < 1e-12);
 }

@@ -352,12 +352,12 @@ fn cross_check(name: &str, yaml: &str, csv: &str, json: &str, tol: ShapeToleranc
     };
     let plan = bragg_compile::compile(&sensor);
     let gains: Vec<(f64, f64)> = plan
-        .nodes
+        .nodes()
         .iter()
-        .map(|n| (n.gain_positive, n.gain_negative))
+        .map(|n| (n.gain_positive(), n.gain_negative()))
         .collect();
-    let node_ids: Vec<String> = plan.nodes.iter().map(|n| n.id.clone()).collect();
-    let samples = plan.samples.get();
+    let node_ids: Vec<String> = plan.nodes().iter().map(|n| n.id().to_owned()).collect();
+    let samples = plan.samples().get();
     let mut engine = bragg_engine::Engine::new(plan);
 
     let frames = parse_csv(csv);
@@ -371,7 +371,7 @@ fn cross_check(name: &str, yaml: &str, csv: &str, json: &str, tol: ShapeToleranc
     assert!(!frames.rows.is_empty());
 
     // map the CSV's columns onto the plan's column order, by name
-    let plan_columns = engine.plan().columns.clone();
+    let plan_columns = engine.plan().columns();
     assert_eq!(frames.columns.len(), plan_columns.len(), "column count");
     let index: Vec<usize> = plan_columns
         .iter()

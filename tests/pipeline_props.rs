@@ -228,7 +228,7 @@ fn run(yaml: &str, shifts: &[Vec<f64>], bad: Option<(usize, f64)>, sigma_pm: f64
         return;
     };
     let mut sensor = validated.sensor;
-    if sensor.reconstruction.samples.get() > 401 {
+    if sensor.reconstruction().samples.get() > 401 {
         sensor = sensor.with_samples(Samples::new(401).expect("a valid sample count"));
     }
     let plan = bragg_compile::compile(&sensor);

@@ -123,7 +123,7 @@ fn d1_the_literal_100_um_diameter_gives_half_the_printed_neutral_axis() {
 fn d1_model_centroid_equals_eq2_for_both_readings() {
     // The file (r = 0.100 mm) through the whole validator.
     let s = reference();
-    let c = s.section.properties.centroid;
+    let c = s.section().properties.centroid;
     close(c.y, eq2(R_LUMEN), 1e-12, "model z_c vs eq. (2), r = 0.100");
     close(c.x, 0.0, 1e-15, "x_c by symmetry");
     // The literal reading (r = 0.050 mm): the validator rejects it, so build its elements
@@ -201,7 +201,7 @@ fn in_plane_bending_stiffness_matches_the_parallel_axis_sum() {
     let fibers = 2.0 * E_F * (i(D_F) + a(D_F) * x_f * x_f);
     let ei_z = 1000.0 * (tube + rod + fibers);
 
-    let b = reference().section.properties.bending;
+    let b = reference().section().properties.bending;
     close(b.about_z, ei_z, 1e-9, "EI in-plane (about z)");
     close(b.in_direction(0.0), ei_z, 1e-9, "EI at φ = 0");
     close(b.in_direction(PI), ei_z, 1e-9, "EI at φ = π");
@@ -241,10 +241,10 @@ fn table_ii_matrix(j: usize) -> [[f64; 3]; 2] {
 #[test]
 fn node_matrices_match_table_ii() {
     let s = reference();
-    close(s.optics.strain_coefficient, K_EPS, 1e-15, "K_ε = 1 − p_ε");
-    close(s.optics.strain_limit, STRAIN_LIMIT, 1e-15, "1.5 %");
-    assert_eq!(s.nodes.len(), 3);
-    for (j, node) in s.nodes.iter().enumerate() {
+    close(s.optics().strain_coefficient, K_EPS, 1e-15, "K_ε = 1 − p_ε");
+    close(s.optics().strain_limit, STRAIN_LIMIT, 1e-15, "1.5 %");
+    assert_eq!(s.nodes().len(), 3);
+    for (j, node) in s.nodes().iter().enumerate() {
         let expected = table_ii_matrix(j);
         let a = node.matrix();
         assert_eq!(a.shape(), (2, 3), "node {j}");
@@ -253,10 +253,10 @@ fn node_matrices_match_table_ii() {
                 close(a[(k, c)], value, 1e-12, &format!("A_{}[{k}][{c}]", j + 1));
             }
         }
-        assert_eq!(node.system.rank, 2, "node {j}");
+        assert_eq!(node.system().rank, 2, "node {j}");
         let (cp, cn) = table_iii(j);
-        close(node.friction.positive, cp, 0.0, "C_p (Table III)");
-        close(node.friction.negative, cn, 0.0, "C_n (Table III)");
+        close(node.friction().positive, cp, 0.0, "C_p (Table III)");
+        close(node.friction().negative, cn, 0.0, "C_n (Table III)");
     }
 }
 
@@ -284,9 +284,9 @@ fn right_inverse(a: &[[f64; 3]; 2]) -> ([[f64; 2]; 2], [[f64; 2]; 3]) {
 #[test]
 fn pseudo_inverses_are_minimum_norm_right_inverses() {
     let s = reference();
-    for (j, node) in s.nodes.iter().enumerate() {
+    for (j, node) in s.nodes().iter().enumerate() {
         let a = node.matrix();
-        let pinv = &node.system.pseudo_inverse;
+        let pinv = &node.system().pseudo_inverse;
         assert_eq!(pinv.shape(), (3, 2));
         // A A⁺ = I₂.
         let right = a * pinv;
@@ -322,13 +322,13 @@ fn pseudo_inverses_are_minimum_norm_right_inverses() {
         );
         let disc = (tr * tr / 4.0 - det).sqrt();
         let (l1, l2) = (tr / 2.0 + disc, tr / 2.0 - disc);
-        let sv = &node.system.singular_values;
+        let sv = &node.system().singular_values;
         assert_eq!(sv.len(), 2);
         close(sv[0], l1.sqrt(), 1e-12, "σ₁");
         close(sv[1], l2.sqrt(), 1e-12, "σ₂");
         let cond = (l1 / l2).sqrt();
         close(
-            node.system.condition_number / cond,
+            node.system().condition_number / cond,
             1.0,
             1e-9,
             "condition number",
@@ -340,11 +340,11 @@ fn pseudo_inverses_are_minimum_norm_right_inverses() {
 fn strain_limit_curvature_per_node() {
     // Planar manipulator: a core's strain is κ·ℓx in the bending plane, ℓx = σ_k·r_kj·sin θ_j,
     // so the limit is reached at κ = 0.015 / max_k |ℓx_k|.
-    for (j, node) in reference().nodes.iter().enumerate() {
+    for (j, node) in reference().nodes().iter().enumerate() {
         let t = table_ii_theta_deg(j).to_radians();
         let reach = table_ii_r(0, j).max(table_ii_r(1, j)) * t.sin();
         close(
-            node.max_curvature_per_mm,
+            node.max_curvature_per_mm(),
             STRAIN_LIMIT / reach,
             1e-12,
             "κ at the strain limit",
@@ -405,21 +405,21 @@ fn design_lever_arms_are_core_centre_minus_modulus_weighted_centroid() {
     let (xc, zc) = (eax / ea, eaz / ea);
 
     let s = load(HAND_MADE).sensor;
-    let c = s.section.properties.centroid;
+    let c = s.section().properties.centroid;
     close(c.x, xc, 1e-12, "x_c");
     close(c.y, zc, 1e-12, "z_c");
     close(
-        s.section.properties.axial_stiffness_n,
+        s.section().properties.axial_stiffness_n,
         1000.0 * ea,
         1e-9,
         "Σ E·A in N",
     );
 
-    let node = &s.nodes[0];
+    let node = &s.nodes()[0];
     let cores = [(0.22, 0.12), (-0.25, 0.05)];
     for (k, &(x, z)) in cores.iter().enumerate() {
         let (lx, lz) = (x - xc, z - zc);
-        let arm = node.cores[k].lever_arm;
+        let arm = node.cores()[k].lever_arm();
         close(arm.x, lx, 1e-12, "ℓx");
         close(arm.y, lz, 1e-12, "ℓz");
         close(node.matrix()[(k, 0)], -0.8 * lz, 1e-12, "−K_ε·ℓz");
@@ -432,7 +432,7 @@ fn design_lever_arms_are_core_centre_minus_modulus_weighted_centroid() {
         .map(|&(x, z)| (x - xc).hypot(z - zc))
         .fold(0.0, f64::max);
     close(
-        node.max_curvature_per_mm,
+        node.max_curvature_per_mm(),
         STRAIN_LIMIT / reach,
         1e-12,
         "κ at the strain limit",
@@ -447,7 +447,7 @@ fn design_lever_arms_are_core_centre_minus_modulus_weighted_centroid() {
         about_z += w * (i + a * (x - xc).powi(2));
         product += w * a * (x - xc) * (z - zc);
     }
-    let b = s.section.properties.bending;
+    let b = s.section().properties.bending;
     close(b.about_x, about_x, 1e-10, "EI about x");
     close(b.about_z, about_z, 1e-10, "EI about z");
     close(b.product, product, 1e-10, "EI product");
@@ -464,17 +464,17 @@ fn two_core_rod_fixture_matches_its_hand_derivation() {
     // total 1 − 2·0.024375 = 0.95125, so x_c = z_c = −0.024375·0.3/0.95125.
     let s = load(include_str!("fixtures/valid/two-core-rod.yaml")).sensor;
     let c = -0.024375 * 0.3 / 0.95125;
-    close(s.section.properties.centroid.x, c, 1e-14, "x_c");
-    close(s.section.properties.centroid.y, c, 1e-14, "z_c");
+    close(s.section().properties.centroid.x, c, 1e-14, "x_c");
+    close(s.section().properties.centroid.y, c, 1e-14, "z_c");
     // ℓ₁ = (0.3 − c, −c), ℓ₂ = (−c, 0.3 − c): A = K·[[c, 0.3 − c], [c − 0.3, −c]].
-    let a = s.nodes[0].matrix();
+    let a = s.nodes()[0].matrix();
     close(a[(0, 0)], 0.78 * c, 1e-14, "A[0][0]");
     close(a[(0, 1)], 0.78 * (0.3 - c), 1e-14, "A[0][1]");
     close(a[(1, 0)], -0.78 * (0.3 - c), 1e-14, "A[1][0]");
     close(a[(1, 1)], -0.78 * c, 1e-14, "A[1][1]");
     // Planar: κ_lim = 0.015 / max|ℓx| = 0.015 / (0.3 − c).
     close(
-        s.nodes[0].max_curvature_per_mm,
+        s.nodes()[0].max_curvature_per_mm(),
         0.015 / (0.3 - c),
         1e-14,
         "κ_lim",
@@ -485,7 +485,7 @@ fn two_core_rod_fixture_matches_its_hand_derivation() {
 fn ill_conditioned_fixture_has_the_condition_number_of_its_header() {
     // Orthogonal columns K·0.0001·(−1, −1) and K·0.101·(1, −1): cond = 0.101/0.0001.
     let v = load(include_str!("fixtures/warnings/ill-conditioned.yaml"));
-    let cond = v.sensor.nodes[0].system.condition_number;
+    let cond = v.sensor.nodes()[0].system().condition_number;
     close(cond / (0.101 / 0.0001), 1.0, 1e-9, "condition number");
     assert!(cond > bragg_model::math::ILL_CONDITIONED);
     assert_eq!(v.warnings.len(), 1);
@@ -495,5 +495,5 @@ fn ill_conditioned_fixture_has_the_condition_number_of_its_header() {
         v.warnings[0]
     );
     // The second node (design lever arms, symmetric about the diagonal) is well conditioned.
-    assert!(v.sensor.nodes[1].system.condition_number < 2.0);
+    assert!(v.sensor.nodes()[1].system().condition_number < 2.0);
 }

@@ -30,17 +30,17 @@ fn load(yaml: &str) -> bragg_model::Sensor {
 /// lever arms, the handle grating by temperature alone.
 fn frame(s: &bragg_model::Sensor, kappa: f64, psi: f64, dt: f64) -> Vec<f64> {
     let (k, kt) = (
-        s.optics.strain_coefficient,
-        s.optics.temperature_coefficient_per_k,
+        s.optics().strain_coefficient,
+        s.optics().temperature_coefficient_per_k,
     );
     let mut out: Vec<f64> = s
-        .nodes
+        .nodes()
         .iter()
-        .flat_map(|n| n.cores.iter())
+        .flat_map(|n| n.cores().iter())
         .map(|c| {
-            let l = c.lever_arm;
+            let l = c.lever_arm();
             let strain = kappa * (l.x * psi.cos() - l.y * psi.sin());
-            c.reference_wavelength_nm * (1.0 + k * strain + kt * dt)
+            c.reference_wavelength_nm() * (1.0 + k * strain + kt * dt)
         })
         .collect();
     out.push(1560.0 * (1.0 + kt * dt));
@@ -51,9 +51,9 @@ fn frame(s: &bragg_model::Sensor, kappa: f64, psi: f64, dt: f64) -> Vec<f64> {
 fn the_handle_grating_is_a_column_and_gives_the_temperature() {
     let s = load(&needle_with_handle_grating());
     let plan = bragg_compile::compile(&s);
-    assert_eq!(plan.columns.last().map(String::as_str), Some("f1.handle"));
-    assert_eq!(plan.reference_columns, 12..13);
-    let kt = s.optics.temperature_coefficient_per_k;
+    assert_eq!(plan.columns().last().map(String::as_str), Some("f1.handle"));
+    assert_eq!(plan.reference_columns(), 12..13);
+    let kt = s.optics().temperature_coefficient_per_k;
     let mut engine = Engine::new(plan);
     for (kappa, psi_deg, dt) in [
         (0.0, 0.0, 20.0),
@@ -96,7 +96,7 @@ fn the_handle_grating_is_a_column_and_gives_the_temperature() {
 #[test]
 fn the_temperature_noise_is_the_reference_gratings() {
     let s = load(&needle_with_handle_grating());
-    let kt = s.optics.temperature_coefficient_per_k;
+    let kt = s.optics().temperature_coefficient_per_k;
     let mut engine = Engine::new(bragg_compile::compile(&s));
     let straight = engine.reference_nm().to_vec();
     let j = engine.jacobian(&straight).expect("jacobian");

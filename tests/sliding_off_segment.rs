@@ -15,12 +15,12 @@ fn nodes_on_the_shaft_do_not_shape_the_profile() {
     let yaml = include_str!("../sensors/two-fiber-five-node.yaml")
         .replace("arc_position_mm: 29.0\n", "arc_position_mm: 31.5\n");
     let sensor = bragg::model::load(yaml.as_bytes()).expect("valid").sensor;
-    let (length, d) = (35.0, sensor.manipulator.channel_offset_mm);
+    let (length, d) = (35.0, sensor.manipulator().channel_offset_mm);
     let kappa = 90f64.to_radians() / length;
     // Where the last node sits, from the offset-curve metric ds = (1 − d·κ) ds': the
     // sensor covers the segment in L·(1 − d·κ) mm of its own length.
     let on_segment = length * (1.0 - d * kappa);
-    let s5 = sensor.nodes[4].arc_position_mm;
+    let s5 = sensor.nodes()[4].arc_position_mm();
     assert!(s5 > on_segment, "{s5} vs {on_segment}");
 
     let sim = bragg::sim::simulate(

@@ -67,26 +67,30 @@ fn six_outer(twist: &str) -> String {
 fn the_twist_column_is_the_helix_closed_form() {
     let s = seven("auto");
     let expected = K * R * R * OMEGA / (1.0 + (R * OMEGA).powi(2));
-    for node in &s.nodes {
-        assert!(node.estimates_twist, "{}", node.id);
+    for node in s.nodes() {
+        assert!(node.estimates_twist(), "{}", node.id());
         let a = node.matrix();
         assert_eq!(a.ncols(), 4, "κ sin φ, κ cos φ, K_T ΔT, τ");
-        for (row, core) in node.cores.iter().enumerate() {
-            let want = if core.temperature_only { 0.0 } else { expected };
+        for (row, core) in node.cores().iter().enumerate() {
+            let want = if core.temperature_only() {
+                0.0
+            } else {
+                expected
+            };
             assert!(
                 (a[(row, 3)] - want).abs() < 1e-18,
                 "{} row {row}: {} vs {want}",
-                node.id,
+                node.id(),
                 a[(row, 3)]
             );
         }
-        let gain = node.noise.twist_rad_per_mm_per_pm.expect("twist noise");
+        let gain = node.noise().twist_rad_per_mm_per_pm.expect("twist noise");
         // Six outer cores see τ alike (their bending terms cancel in the sum) after the
         // centre core's temperature is taken off: σ_τ² = (σ₀² + σ²/6)/c², σ = 1 pm/λ.
         let lambda: Vec<f64> = node
-            .cores
+            .cores()
             .iter()
-            .map(|c| c.reference_wavelength_nm)
+            .map(|c| c.reference_wavelength_nm())
             .collect();
         let sigma = 1e-3 / lambda[1];
         let sigma0 = 1e-3 / lambda[0];
@@ -198,7 +202,7 @@ fn an_untwisted_fiber_reads_no_twist() {
 #[test]
 fn a_layout_that_cannot_tell_twist_from_temperature_does_not_estimate_it() {
     let (s, warnings) = load(&six_outer("auto")).expect("valid");
-    assert!(s.nodes.iter().all(|n| !n.estimates_twist));
+    assert!(s.nodes().iter().all(|n| !n.estimates_twist()));
     assert_eq!(warnings.len(), 1, "{warnings:#?}");
     assert_eq!(warnings[0].path, "fibers[0]");
     assert!(

@@ -32,25 +32,25 @@ fn load_sensor() -> bragg::model::Sensor {
 /// by the strain law (eqs. 3–7) with the sensor's gains, in plan column order.
 fn fixture_rows() -> Vec<Vec<f64>> {
     let s = load_sensor();
-    let d = s.manipulator.channel_offset_mm;
-    let k_eps = s.optics.strain_coefficient;
+    let d = s.manipulator().channel_offset_mm;
+    let k_eps = s.optics().strain_coefficient;
     [0.0_f64, 60.0, -60.0, 3.0]
         .iter()
         .map(|tip_deg| {
-            let kappa_cm = tip_deg.to_radians() / s.manipulator.flexible_length_mm;
+            let kappa_cm = tip_deg.to_radians() / s.manipulator().flexible_length_mm;
             let k = kappa_cm / (1.0 - d * kappa_cm);
             let mut w = Vec::new();
-            for node in &s.nodes {
+            for node in s.nodes() {
                 let gain = if k >= 0.0 {
-                    node.friction.positive
+                    node.friction().positive
                 } else {
-                    node.friction.negative
+                    node.friction().negative
                 };
                 // Raw in-plane reading κ' = |k|/C at φ' = 0 or π.
                 let signed = k / gain;
-                for core in &node.cores {
-                    let ratio = k_eps * signed * core.lever_arm.x;
-                    w.push(core.reference_wavelength_nm * (1.0 + ratio));
+                for core in node.cores() {
+                    let ratio = k_eps * signed * core.lever_arm().x;
+                    w.push(core.reference_wavelength_nm() * (1.0 + ratio));
                 }
             }
             w

@@ -64,12 +64,12 @@ impl Layout {
     /// The layout of `plan`'s frames.
     pub fn of(plan: &Plan, uncertainty: bool, centerline: bool) -> Layout {
         Layout {
-            points: plan.samples.get(),
-            dim: match plan.geometry {
+            points: plan.samples().get(),
+            dim: match plan.geometry() {
                 Geometry::Planar => 2,
                 Geometry::Spatial { .. } => 3,
             },
-            nodes: plan.nodes.len(),
+            nodes: plan.nodes().len(),
             uncertainty,
             centerline,
         }
@@ -274,7 +274,7 @@ pub fn reference_error(e: &FrameError, plan: &Plan) -> String {
     match *e {
         FrameError::BadReference { column, value_nm } => format!(
             "column `{}`: the reference wavelength {value_nm} nm is not a finite positive number",
-            plan.columns.get(column).map_or("?", String::as_str),
+            plan.columns().get(column).map_or("?", String::as_str),
         ),
         ref other => other.to_string(),
     }
@@ -300,7 +300,7 @@ pub fn engine(batch: &Batch<'_>) -> Result<Engine, String> {
 /// A reference the engine refuses (nothing reconstructed). Bad frames are not errors:
 /// they are recorded in the outputs and the batch goes on.
 pub fn run(batch: &Batch<'_>, wavelengths: &[f64]) -> Result<Outputs, String> {
-    let columns = batch.plan.columns.len().max(1);
+    let columns = batch.plan.columns().len().max(1);
     let frames = wavelengths.len() / columns;
     let layout = Layout::of(batch.plan, batch.uncertainty_pm.is_some(), batch.centerline);
     let mut out = Outputs::new(&layout, frames);
@@ -342,9 +342,9 @@ fn degrees(rad: f64) -> f64 {
 }
 
 fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], mut out: Chunk<'_>) {
-    let columns = batch.plan.columns.len().max(1);
+    let columns = batch.plan.columns().len().max(1);
     let plan = batch.plan;
-    let kt = plan.temperature_coefficient_per_k;
+    let kt = plan.temperature_coefficient_per_k();
     let d = layout.dim;
     for (i, frame_nm) in w.chunks_exact(columns).enumerate() {
         let spread = match batch.uncertainty_pm {
@@ -383,7 +383,7 @@ fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], mut 
             out.row(layout, F::RawCurvature, i)[j] = n.raw_curvature_per_mm;
             out.row(layout, F::RawDirectionDeg, i)[j] = degrees(n.raw_direction_rad);
             out.row(layout, F::TemperatureTerm, i)[j] = n.temperature_term + 0.0;
-            out.row(layout, F::TemperatureK, i)[j] = if plan.temperature && kt != 0.0 {
+            out.row(layout, F::TemperatureK, i)[j] = if plan.temperature() && kt != 0.0 {
                 n.temperature_term / kt
             } else {
                 f64::NAN

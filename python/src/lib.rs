@@ -86,7 +86,7 @@ impl PySensor {
     }
 
     fn is_spatial(&self) -> bool {
-        matches!(self.plan.geometry, Geometry::Spatial { .. })
+        matches!(self.plan.geometry(), Geometry::Spatial { .. })
     }
 }
 
@@ -124,7 +124,7 @@ fn frames_matrix<'py>(
             .collect::<PyResult<_>>()?;
         let missing: Vec<&str> = sensor
             .plan
-            .columns
+            .columns()
             .iter()
             .filter(|c| !have.contains(c))
             .map(String::as_str)
@@ -134,10 +134,10 @@ fn frames_matrix<'py>(
                 "{what}: the DataFrame lacks the column{} {}; the sensor's columns are {}",
                 if missing.len() == 1 { "" } else { "s" },
                 missing.join(", "),
-                sensor.plan.columns.join(", ")
+                sensor.plan.columns().join(", ")
             )));
         }
-        let selected = data.get_item(PyList::new(py, &sensor.plan.columns)?)?;
+        let selected = data.get_item(PyList::new(py, sensor.plan.columns())?)?;
         selected.call_method("to_numpy", (), Some(&kwargs))?
     } else {
         np.call_method("ascontiguousarray", (data,), Some(&kwargs))?
@@ -147,7 +147,7 @@ fn frames_matrix<'py>(
     if array.ndim() != 2 {
         return Err(PyValueError::new_err(format!(
             "{what}: expected a 2-D array (n_frames, {}), got shape {:?}{}",
-            sensor.plan.columns.len(),
+            sensor.plan.columns().len(),
             array.shape(),
             if array.ndim() == 1 {
                 "; for one frame use x[None, :]"
@@ -156,11 +156,11 @@ fn frames_matrix<'py>(
             }
         )));
     }
-    if array.shape()[1] != sensor.plan.columns.len() {
+    if array.shape()[1] != sensor.plan.columns().len() {
         return Err(PyValueError::new_err(format!(
             "{what}: expected {} columns ({}), got shape {:?}",
-            sensor.plan.columns.len(),
-            sensor.plan.columns.join(", "),
+            sensor.plan.columns().len(),
+            sensor.plan.columns().join(", "),
             array.shape()
         )));
     }
@@ -183,11 +183,11 @@ fn reference_vector<'py>(
         let values = np.call_method("ascontiguousarray", (data,), Some(&kwargs))?;
         if let Ok(v) = values.extract::<PyReadonlyArray1<'_, f64>>() {
             let v = v.as_slice()?.to_vec();
-            if v.len() != sensor.plan.columns.len() {
+            if v.len() != sensor.plan.columns().len() {
                 return Err(PyValueError::new_err(format!(
                     "reference_nm: expected {} values ({}), got {}",
-                    sensor.plan.columns.len(),
-                    sensor.plan.columns.join(", "),
+                    sensor.plan.columns().len(),
+                    sensor.plan.columns().join(", "),
                     v.len()
                 )));
             }
@@ -196,7 +196,7 @@ fn reference_vector<'py>(
     }
     // Rows: their mean, summed in row order as `bragg reconstruct --reference` does.
     let rows = frames_matrix(py, sensor, data, "reference_nm")?;
-    let m = sensor.plan.columns.len();
+    let m = sensor.plan.columns().len();
     let values = rows.as_slice()?;
     let count = values.len() / m.max(1);
     if count == 0 {
@@ -329,7 +329,7 @@ fn reconstruction(
         "max_strain_column",
         array(py, &[n], std::mem::take(&mut out.max_strain_column))?,
     )?;
-    diagnostics.set_item("strain_limit", sensor.plan.strain_limit)?;
+    diagnostics.set_item("strain_limit", sensor.plan.strain_limit())?;
     diagnostics.set_item(
         "strain_exceeded",
         array(py, &[n], out.take_bool(B::StrainExceeded))?,
@@ -358,7 +358,7 @@ fn reconstruction(
     let arc: Vec<f64> = (0..p)
         .map(|i| {
             if i + 1 == p {
-                sensor.plan.length_mm
+                sensor.plan.length_mm()
             } else {
                 i as f64 * h
             }
@@ -379,7 +379,12 @@ fn reconstruction(
             None
         },
         arc_mm: array(py, &[p], arc)?,
-        node_ids: sensor.plan.nodes.iter().map(|n| n.id.clone()).collect(),
+        node_ids: sensor
+            .plan
+            .nodes()
+            .iter()
+            .map(|n| n.id().to_owned())
+            .collect(),
         curvature_per_mm: f(&mut out, F::Curvature, &[n, k])?,
         direction_deg: f(&mut out, F::DirectionDeg, &[n, k])?,
         curvature_vector_per_mm: f(&mut out, F::CurvatureVector, &[n, k, 2])?,
@@ -402,7 +407,7 @@ fn reconstruction(
         } else {
             None
         },
-        columns: sensor.plan.columns.clone(),
+        columns: sensor.plan.columns().to_vec(),
         frames: n,
         rejected,
     })
@@ -413,7 +418,7 @@ impl PySensor {
     /// The description's name.
     #[getter]
     fn name(&self) -> &str {
-        &self.sensor.name
+        self.sensor.name()
     }
 
     /// The file it was loaded from (or the name given to `loads`).
@@ -425,38 +430,47 @@ impl PySensor {
     /// The frame columns `<fiber id>.<node id>`, in the order `reconstruct` expects.
     #[getter]
     fn columns(&self) -> Vec<String> {
-        self.plan.columns.clone()
+        self.plan.columns().to_vec()
     }
 
     /// Node ids, from the sensor tip.
     #[getter]
     fn node_ids(&self) -> Vec<String> {
-        self.plan.nodes.iter().map(|n| n.id.clone()).collect()
+        self.plan
+            .nodes()
+            .iter()
+            .map(|n| n.id().to_owned())
+            .collect()
     }
 
     /// Node arc positions from the sensor's distal tip, mm, shape (n_nodes,).
     #[getter]
     fn node_arc_positions_mm(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let v: Vec<f64> = self.plan.nodes.iter().map(|n| n.arc_position_mm).collect();
+        let v: Vec<f64> = self
+            .plan
+            .nodes()
+            .iter()
+            .map(|n| n.arc_position_mm())
+            .collect();
         array(py, &[v.len()], v)
     }
 
     /// The manipulator's flexible length L, mm (the centreline runs over [0, L]).
     #[getter]
     fn length_mm(&self) -> f64 {
-        self.plan.length_mm
+        self.plan.length_mm()
     }
 
     /// The sensing unit's length from its distal tip, mm.
     #[getter]
     fn sensor_length_mm(&self) -> f64 {
-        self.sensor.sensor_length_mm
+        self.sensor.sensor_length_mm()
     }
 
     /// Centreline points per frame.
     #[getter]
     fn samples(&self) -> usize {
-        self.plan.samples.get()
+        self.plan.samples().get()
     }
 
     /// Is the manipulator spatial (3-D points) rather than planar (2-D)?
@@ -470,8 +484,8 @@ impl PySensor {
     fn reference_nm(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         array(
             py,
-            &[self.plan.reference_nm.len()],
-            self.plan.reference_nm.clone(),
+            &[self.plan.reference_nm().len()],
+            self.plan.reference_nm().to_vec(),
         )
     }
 
@@ -578,10 +592,10 @@ impl PySensor {
     fn __repr__(&self) -> String {
         format!(
             "Sensor(name={:?}, file={:?}, columns={}, nodes={}, {})",
-            self.sensor.name,
+            self.sensor.name(),
             self.file,
-            self.plan.columns.len(),
-            self.plan.nodes.len(),
+            self.plan.columns().len(),
+            self.plan.nodes().len(),
             if self.is_spatial() {
                 "spatial"
             } else {
@@ -714,7 +728,7 @@ fn simulate(
     let arc = truth_points
         .first()
         .map(|_| {
-            let l = truth.manipulator.flexible_length_mm;
+            let l = truth.manipulator().flexible_length_mm;
             (0..p)
                 .map(|i| l * i as f64 / (p.max(2) - 1) as f64)
                 .collect::<Vec<_>>()
@@ -734,7 +748,12 @@ fn simulate(
         tip_angle_deg: array(py, &[n], angles)?,
         centerline_mm: array(py, &[n, p, d], centerlines)?,
         arc_mm: array(py, &[p], arc)?,
-        node_ids: sensor.plan.nodes.iter().map(|n| n.id.clone()).collect(),
+        node_ids: sensor
+            .plan
+            .nodes()
+            .iter()
+            .map(|n| n.id().to_owned())
+            .collect(),
         sensor_arc_mm: array(py, &[n, k], next())?,
         cdm_arc_mm: array(py, &[n, k], next())?,
         cdm_curvature_per_mm: array(py, &[n, k], next())?,
@@ -757,11 +776,11 @@ fn evaluate<'py>(
     simulation: &Simulation,
     reference_nm: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if simulation.columns != sensor.plan.columns {
+    if simulation.columns != sensor.plan.columns() {
         return Err(PyValueError::new_err(format!(
             "the simulation's columns [{}] are not the sensor's [{}]",
             simulation.columns.join(", "),
-            sensor.plan.columns.join(", ")
+            sensor.plan.columns().join(", ")
         )));
     }
     let frames = frames_matrix(py, sensor, simulation.wavelengths_nm.bind(py), "simulation")?;
@@ -777,7 +796,7 @@ fn evaluate<'py>(
         centerline: false,
     };
     let values = frames.as_slice()?;
-    let m = sensor.plan.columns.len().max(1);
+    let m = sensor.plan.columns().len().max(1);
     let truth = &simulation.truth;
     let result = py.detach(|| -> Result<_, String> {
         let mut engine = batch::engine(&batch)?;
@@ -847,7 +866,7 @@ fn sweep(py: Python<'_>, sensor: &PySensor, count: usize) -> PyResult<Py<PyAny>>
     let frames = py
         .detach(|| bragg::eval::frames::sweep(&sensor.sensor, count))
         .map_err(|e| PyValueError::new_err(format!("cannot synthesise the frames: {e}")))?;
-    let m = sensor.plan.columns.len();
+    let m = sensor.plan.columns().len();
     array(py, &[frames.len(), m], frames.concat())
 }
 

@@ -63,6 +63,15 @@ pub enum CalibrationError {
         /// What is degenerate.
         why: String,
     },
+    /// A fitted value that the model's rules refuse (a friction gain not greater than
+    /// zero, a non-finite twist offset).
+    #[error("node `{node}`: the fitted value is not a valid model ({why})")]
+    Refused {
+        /// Node id.
+        node: String,
+        /// The rules it breaks.
+        why: String,
+    },
     /// A node whose minimum-norm solution cannot reproduce out-of-plane grooves.
     #[error(
         "node `{node}`: with {cores} cores and {unknowns} unknowns (the common-mode temperature column), B = A⁺Λ is a minimum-norm solution that reads most of an out-of-plane bend as temperature, so no lever arms reproduce this jig's out-of-plane grooves"
@@ -107,6 +116,9 @@ impl CalibrationError {
             ),
             CalibrationError::Degenerate { .. } => Some(
                 "the grooves cannot support this fit; check the jig data, or start from other lever arms",
+            ),
+            CalibrationError::Refused { .. } => Some(
+                "the grooves cannot support this fit; check the jig data (groove signs and angles)",
             ),
             CalibrationError::Underdetermined { .. } => Some(
                 "fit the geometry from in-plane grooves only (two of the four parameters per node are then fixed, and reported), fit the node matrix instead (`bragg calibrate matrix`), or add a core",

@@ -11,7 +11,7 @@ use bragg_model::{FrictionGains, Sensor};
 use crate::error::CalibrationError;
 use crate::jig::Jig;
 use crate::linalg::read;
-use crate::{Calibration, Fitted, Kind, finish};
+use crate::{Calibration, Fitted, Kind, finish, problems};
 
 /// One sign's gain.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,11 +74,11 @@ pub fn gains(
     validation: Option<&Jig>,
 ) -> Result<Calibration, CalibrationError> {
     jig.check_columns(sensor)?;
-    let d = sensor.manipulator.channel_offset_mm;
+    let d = sensor.manipulator().channel_offset_mm;
     let mut calibrated = sensor.clone();
-    let mut fitted = Vec::with_capacity(sensor.nodes.len());
+    let mut fitted = Vec::with_capacity(sensor.nodes().len());
     let mut notes = Vec::new();
-    for (j, node) in sensor.nodes.iter().enumerate() {
+    for (j, node) in sensor.nodes().iter().enumerate() {
         let (mut pos, mut neg) = (Sums::default(), Sums::default());
         let mut sign_mismatches = 0;
         for o in jig.observations() {
@@ -89,7 +89,7 @@ pub fn gains(
                 continue;
             }
             let reading = read(node, jig.node_strain(o, j));
-            let positive = reading.twisted(node.twist_offset_rad).cos() >= 0.0;
+            let positive = reading.twisted(node.twist_offset_rad()).cos() >= 0.0;
             if positive != (truth.direction_rad == 0.0) {
                 sign_mismatches += 1;
             }
@@ -102,7 +102,7 @@ pub fn gains(
         let (positive, negative) = (pos.fit(), neg.fit());
         if positive.is_none() && negative.is_none() {
             return Err(CalibrationError::NoUsableGrooves {
-                node: node.id.clone(),
+                node: node.id().to_owned(),
                 why: "no in-plane groove with a non-zero bend angle".to_owned(),
             });
         }
@@ -110,23 +110,28 @@ pub fn gains(
             if fit.is_none() {
                 notes.push(format!(
                     "node `{}`: no grooves read with {which} deflection; that gain is kept",
-                    node.id
+                    node.id()
                 ));
             }
         }
         if sign_mismatches > 0 {
             notes.push(format!(
                 "node `{}`: {sign_mismatches} groove(s) read with the other deflection sign than the groove's; their gain follows the model's sign (step 6)",
-                node.id
+                node.id()
             ));
         }
         let gains = FrictionGains {
-            positive: positive.map_or(node.friction.positive, |f| f.gain),
-            negative: negative.map_or(node.friction.negative, |f| f.gain),
+            positive: positive.map_or(node.friction().positive, |f| f.gain),
+            negative: negative.map_or(node.friction().negative, |f| f.gain),
         };
-        calibrated.nodes[j].friction = gains;
+        calibrated = calibrated
+            .with_friction(j, gains)
+            .map_err(|d| CalibrationError::Refused {
+                node: node.id().to_owned(),
+                why: problems(&d),
+            })?;
         fitted.push(Fitted::Gains(GainsFit {
-            previous: node.friction,
+            previous: node.friction(),
             gains,
             positive,
             negative,

@@ -385,20 +385,20 @@ pub fn geometry(
     validation: Option<&Jig>,
 ) -> Result<Calibration, CalibrationError> {
     jig.check_columns(sensor)?;
-    let zc = sensor.section.properties.centroid.y;
+    let zc = sensor.section().properties.centroid.y;
     let mut calibrated = sensor.clone();
-    let mut fitted = Vec::with_capacity(sensor.nodes.len());
+    let mut fitted = Vec::with_capacity(sensor.nodes().len());
     let mut notes = Vec::new();
     let out_of_plane = jig
         .observations()
         .iter()
         .any(|o| !o.groove.is_in_plane() && o.groove.curvature_per_mm() != 0.0);
-    for (j, node) in sensor.nodes.iter().enumerate() {
-        let unknowns = node.system.matrix.ncols();
-        if out_of_plane && node.cores.len() < unknowns {
+    for (j, node) in sensor.nodes().iter().enumerate() {
+        let unknowns = node.system().matrix.ncols();
+        if out_of_plane && node.cores().len() < unknowns {
             return Err(CalibrationError::Underdetermined {
-                node: node.id.clone(),
-                cores: node.cores.len(),
+                node: node.id().to_owned(),
+                cores: node.cores().len(),
                 unknowns,
             });
         }
@@ -411,28 +411,28 @@ pub fn geometry(
             })
             .collect();
         let model = Model {
-            k: sensor.optics.strain_coefficient,
+            k: sensor.optics().strain_coefficient,
             zc,
-            temperature: sensor.optics.temperature,
-            twist: node.twist_offset_rad,
+            temperature: sensor.optics().temperature,
+            twist: node.twist_offset_rad(),
         };
         let start: Vec<PolarArm> = node
-            .cores
+            .cores()
             .iter()
-            .map(|c| PolarArm::from_lever_arm(c.fiber, c.lever_arm, zc))
+            .map(|c| PolarArm::from_lever_arm(c.fiber(), c.lever_arm(), zc))
             .collect();
         let params = DVector::from_iterator(
             2 * start.len(),
             start.iter().flat_map(|a| [a.radius_mm, a.angle_rad]),
         );
         let start_arms: Vec<f64> = node
-            .cores
+            .cores()
             .iter()
-            .flat_map(|c| [c.lever_arm.x, c.lever_arm.y])
+            .flat_map(|c| [c.lever_arm().x, c.lever_arm().y])
             .collect();
         let solved = solve(model, &samples, params, start_arms).map_err(|reason| {
             CalibrationError::Solver {
-                node: node.id.clone(),
+                node: node.id().to_owned(),
                 reason,
             }
         })?;
@@ -441,7 +441,7 @@ pub fn geometry(
         if !converged {
             notes.push(format!(
                 "node `{}`: the solver stopped at its iteration limit before converging",
-                node.id
+                node.id()
             ));
         }
         // Normalise to r > 0, α in (−π, π].
@@ -449,7 +449,7 @@ pub fn geometry(
             .params
             .as_slice()
             .chunks_exact(2)
-            .zip(&node.cores)
+            .zip(node.cores())
             .map(|(rc, core)| {
                 let (r, a) = if rc[0] < 0.0 {
                     (-rc[0], rc[1] + std::f64::consts::PI)
@@ -457,7 +457,7 @@ pub fn geometry(
                     (rc[0], rc[1])
                 };
                 PolarArm {
-                    fiber: core.fiber,
+                    fiber: core.fiber(),
                     radius_mm: r,
                     angle_rad: wrap_angle(a),
                 }
@@ -465,30 +465,30 @@ pub fn geometry(
             .collect();
         let lever_arms: Vec<Vec2> = arms.iter().map(|a| a.lever_arm(zc)).collect();
         let names: Vec<String> = node
-            .cores
+            .cores()
             .iter()
             .flat_map(|c| {
-                let f = &sensor.fibers[c.fiber].id;
+                let f = &sensor.fibers()[c.fiber()].id();
                 [format!("ℓx[{f}]"), format!("ℓz[{f}]")]
             })
             .collect();
         let analysis = analyse(&model, &samples, &arms, &lever_arms, names).ok_or_else(|| {
             CalibrationError::Degenerate {
-                node: node.id.clone(),
+                node: node.id().to_owned(),
                 why: "the fitted lever arms give no usable pseudo-inverse".to_owned(),
             }
         })?;
         if !analysis.identifiability.is_identifiable() {
             notes.push(format!(
                 "node `{}`: these grooves fix {} of the {} lever-arm parameters (Jacobian rank {} of {}); the fit reproduces the jig with the lever arms nearest the starting ones, and the free combinations are not measured — add grooves in a second direction to fix them",
-                node.id,
+                node.id(),
                 analysis.identifiability.structural_rank,
                 analysis.identifiability.parameters,
                 analysis.identifiability.structural_rank,
                 analysis.identifiability.parameters
             ));
         }
-        set_lever_arms(&mut calibrated, j, &lever_arms, LeverArmForm::Polar)?;
+        calibrated = set_lever_arms(calibrated, j, &lever_arms, LeverArmForm::Polar)?;
         fitted.push(Fitted::Geometry(GeometryFit {
             start,
             arms,

@@ -195,15 +195,18 @@ impl Jig {
     /// node, and within a node the cores in fiber order (the rows of A_j).
     pub fn columns(sensor: &Sensor) -> Vec<Column> {
         sensor
-            .nodes
+            .nodes()
             .iter()
             .enumerate()
             .flat_map(|(j, node)| {
-                node.cores.iter().enumerate().map(move |(k, core)| Column {
-                    node: j,
-                    core: k,
-                    name: format!("{}.{}", sensor.fibers[core.fiber].id, node.id),
-                })
+                node.cores()
+                    .iter()
+                    .enumerate()
+                    .map(move |(k, core)| Column {
+                        node: j,
+                        core: k,
+                        name: format!("{}.{}", sensor.fibers()[core.fiber()].id(), node.id()),
+                    })
             })
             .collect()
     }
@@ -211,9 +214,9 @@ impl Jig {
     /// The description's reference wavelengths λ₀, nm, in [`Jig::columns`] order.
     pub fn reference_wavelengths(sensor: &Sensor) -> Vec<f64> {
         sensor
-            .nodes
+            .nodes()
             .iter()
-            .flat_map(|n| n.cores.iter().map(|c| c.reference_wavelength_nm))
+            .flat_map(|n| n.cores().iter().map(|c| c.reference_wavelength_nm()))
             .collect()
     }
 
@@ -353,11 +356,11 @@ impl Jig {
 }
 
 fn offsets(sensor: &Sensor) -> Vec<usize> {
-    let mut out = Vec::with_capacity(sensor.nodes.len() + 1);
+    let mut out = Vec::with_capacity(sensor.nodes().len() + 1);
     let mut at = 0;
     out.push(0);
-    for n in &sensor.nodes {
-        at += n.cores.len();
+    for n in sensor.nodes() {
+        at += n.cores().len();
         out.push(at);
     }
     out

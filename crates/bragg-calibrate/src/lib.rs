@@ -180,7 +180,7 @@ pub(crate) fn finish(
             .transpose()?;
         nodes.push(NodeCalibration {
             node: j,
-            id: sensor.nodes[j].id.clone(),
+            id: sensor.nodes()[j].id().to_owned(),
             fitted,
             fit,
             validation,
@@ -199,42 +199,37 @@ pub(crate) fn finish(
     })
 }
 
-/// Put lever arms `arms` (fiber order) into node `j` of `sensor` and re-analyse its
-/// matrix exactly as the validator does (so the model equals the written-back file's).
+/// Put lever arms `arms` (fiber order) into node `j` of `sensor` through
+/// [`Sensor::with_lever_arms`]: the validator's rules rebuild the node (per-core K_ε and
+/// K_T, temperature-reference cores, the twist column, reference gratings), so the model
+/// equals the written-back file's; a node they refuse is [`CalibrationError::Degenerate`].
 pub(crate) fn set_lever_arms(
-    sensor: &mut Sensor,
+    sensor: Sensor,
     j: usize,
     arms: &[bragg_model::math::Vec2],
     form: bragg_model::LeverArmForm,
-) -> Result<(), CalibrationError> {
-    use bragg_model::node_matrix::{analyse, node_matrix};
-    let optics = sensor.optics;
-    let kind = sensor.manipulator.kind;
-    let node = &mut sensor.nodes[j];
-    let degenerate = |why: &str| CalibrationError::Degenerate {
-        node: node.id.clone(),
-        why: why.to_owned(),
-    };
-    if arms.len() != node.cores.len() || arms.iter().any(|a| !(a.x.is_finite() && a.y.is_finite()))
-    {
-        return Err(degenerate("non-finite lever arms"));
-    }
-    let bending = analyse(linalg::bending_matrix(arms, optics.strain_coefficient))
-        .ok_or_else(|| degenerate("no SVD"))?;
-    if bending.rank < 2 {
-        return Err(degenerate("bending rank below 2"));
-    }
-    let system = analyse(node_matrix(
-        arms,
-        optics.strain_coefficient,
-        optics.temperature,
-    ))
-    .ok_or_else(|| degenerate("no SVD"))?;
-    for (core, arm) in node.cores.iter_mut().zip(arms) {
-        core.lever_arm = *arm;
-    }
-    node.lever_arm_form = form;
-    node.system = system;
-    node.max_curvature_per_mm = bragg_model::max_curvature(arms, optics.strain_limit, Some(kind));
-    Ok(())
+) -> Result<Sensor, CalibrationError> {
+    let node = node_id(&sensor, j);
+    sensor
+        .with_lever_arms(j, arms, form)
+        .map_err(|d| CalibrationError::Degenerate {
+            node,
+            why: problems(&d),
+        })
+}
+
+/// The id of node `j` (empty if there is none).
+pub(crate) fn node_id(sensor: &Sensor, j: usize) -> String {
+    sensor
+        .nodes()
+        .get(j)
+        .map_or_else(String::new, |n| n.id().to_owned())
+}
+
+/// The errors of a refused edit, in one line.
+pub(crate) fn problems(d: &bragg_model::Diagnostics) -> String {
+    d.errors()
+        .map(|e| format!("{}: {}", e.path, e.message))
+        .collect::<Vec<_>>()
+        .join("; ")
 }

@@ -36,7 +36,7 @@ impl Reading {
 
 /// B = A⁺Λ for one node of the model, with the pseudo-inverse the model took by SVD.
 pub fn read(node: &Node, strain: &[f64]) -> Reading {
-    let p = &node.system.pseudo_inverse;
+    let p = &node.system().pseudo_inverse;
     let row = |i: usize| -> f64 { (0..p.ncols()).map(|k| p[(i, k)] * strain[k]).sum() };
     Reading::from_bending(row(0), row(1))
 }

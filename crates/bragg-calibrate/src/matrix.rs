@@ -47,7 +47,6 @@ pub fn matrix(
     validation: Option<&Jig>,
 ) -> Result<Calibration, CalibrationError> {
     jig.check_columns(sensor)?;
-    let k_eps = sensor.optics.strain_coefficient;
     let observations = jig.observations();
     let n = observations.len();
     let truths: Vec<[f64; 2]> = observations
@@ -60,8 +59,8 @@ pub fn matrix(
         message: "the groove curvatures are not finite".to_owned(),
     })?;
     let mut calibrated = sensor.clone();
-    let mut fitted = Vec::with_capacity(sensor.nodes.len());
-    for (j, node) in sensor.nodes.iter().enumerate() {
+    let mut fitted = Vec::with_capacity(sensor.nodes().len());
+    for (j, node) in sensor.nodes().iter().enumerate() {
         if svd.rank() < 2 {
             let direction_deg = observations
                 .iter()
@@ -69,11 +68,11 @@ pub fn matrix(
                 .find(|t| t.curvature_per_mm > 0.0)
                 .map_or(0.0, |t| t.direction_rad.to_degrees().rem_euclid(180.0));
             return Err(CalibrationError::OneDirection {
-                node: node.id.clone(),
+                node: node.id().to_owned(),
                 direction_deg,
             });
         }
-        let m = node.cores.len();
+        let m = node.cores().len();
         let g = faer::Mat::<f64>::from_fn(n, 2, |i, c| design[(i, c)]);
         let rhs = faer::Mat::<f64>::from_fn(n, m, |i, k| jig.node_strain(&observations[i], j)[k]);
         let solution = g.qr().solve_lstsq(&rhs);
@@ -99,16 +98,20 @@ pub fn matrix(
             }
         }
         let lever_arms: Vec<Vec2> = (0..m)
-            .map(|k| Vec2::new(solution[(1, k)] / k_eps, -solution[(0, k)] / k_eps))
+            .map(|k| {
+                // A row's bending entries are its own core's K_ε times its lever arm.
+                let k_eps = node.cores()[k].strain_coefficient();
+                Vec2::new(solution[(1, k)] / k_eps, -solution[(0, k)] / k_eps)
+            })
             .collect();
-        set_lever_arms(&mut calibrated, j, &lever_arms, LeverArmForm::Cartesian)?;
-        let mut matrix = calibrated.nodes[j].system.matrix.clone();
+        calibrated = set_lever_arms(calibrated, j, &lever_arms, LeverArmForm::Cartesian)?;
+        let mut matrix = calibrated.nodes()[j].system().matrix.clone();
         for k in 0..m {
             matrix[(k, 0)] = solution[(0, k)];
             matrix[(k, 1)] = solution[(1, k)];
         }
         fitted.push(Fitted::Matrix(MatrixFit {
-            previous: node.system.matrix.clone(),
+            previous: node.system().matrix.clone(),
             matrix,
             lever_arms,
             standard_errors: (n > 2).then_some(errors),
@@ -122,13 +125,13 @@ pub fn matrix(
     let out_of_plane = observations
         .iter()
         .any(|o| !o.groove.is_in_plane() && o.groove.curvature_per_mm() != 0.0);
-    for node in &sensor.nodes {
-        let unknowns = node.system.matrix.ncols();
-        if out_of_plane && node.cores.len() < unknowns {
+    for node in sensor.nodes() {
+        let unknowns = node.system().matrix.ncols();
+        if out_of_plane && node.cores().len() < unknowns {
             notes.push(format!(
                 "node `{}`: the matrix fits the jig, but with {} cores and {unknowns} unknowns B = A⁺Λ reads most of an out-of-plane bend as temperature: the errors on out-of-plane grooves are the model's (minimum-norm projection), not the fit's",
-                node.id,
-                node.cores.len()
+                node.id(),
+                node.cores().len()
             ));
         }
     }

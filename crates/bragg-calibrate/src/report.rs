@@ -132,7 +132,7 @@ pub(crate) fn truth(
 ) -> Result<Option<Truth>, CalibrationError> {
     match setup {
         Setup::SensorAlone => Ok(Some(groove.sensor_truth())),
-        Setup::InManipulator => groove.manipulator_truth(sensor.manipulator.channel_offset_mm),
+        Setup::InManipulator => groove.manipulator_truth(sensor.manipulator().channel_offset_mm),
     }
 }
 
@@ -144,21 +144,21 @@ pub(crate) fn evaluate(
     jig: &Jig,
     setup: Setup,
 ) -> Result<Evaluation, CalibrationError> {
-    let node = &sensor.nodes[j];
+    let node = &sensor.nodes()[j];
     let mut grooves = Vec::with_capacity(jig.observations().len());
     for o in jig.observations() {
         let Some(truth) = truth(sensor, &o.groove, setup)? else {
             continue;
         };
         let reading = read(node, jig.node_strain(o, j));
-        let direction = reading.twisted(node.twist_offset_rad);
+        let direction = reading.twisted(node.twist_offset_rad());
         let curvature = match setup {
             Setup::SensorAlone => reading.curvature,
             Setup::InManipulator => {
                 let gain = if direction.cos() >= 0.0 {
-                    node.friction.positive
+                    node.friction().positive
                 } else {
-                    node.friction.negative
+                    node.friction().negative
                 };
                 gain * reading.curvature
             }

@@ -13,7 +13,7 @@ use bragg_model::math::wrap_angle;
 use crate::error::CalibrationError;
 use crate::jig::Jig;
 use crate::linalg::{Reading, bending_matrix, read};
-use crate::{Calibration, Fitted, Kind, finish};
+use crate::{Calibration, Fitted, Kind, finish, problems};
 
 /// Below this sensitivity dφ'/dφ a note says the offset is not a physical twist.
 const LOW_SENSITIVITY: f64 = 0.5;
@@ -38,9 +38,9 @@ pub struct TwistFit {
 /// How far the model's φ' moves per radian of bending direction at φ = 0, with the
 /// node's own lever arms as the truth.
 fn sensitivity(sensor: &Sensor, j: usize) -> f64 {
-    let node = &sensor.nodes[j];
-    let arms: Vec<_> = node.cores.iter().map(|c| c.lever_arm).collect();
-    let a = bending_matrix(&arms, sensor.optics.strain_coefficient);
+    let node = &sensor.nodes()[j];
+    let arms: Vec<_> = node.cores().iter().map(|c| c.lever_arm()).collect();
+    let a = bending_matrix(&arms, sensor.optics().strain_coefficient);
     let at = |b1: f64, b2: f64| -> Vec<f64> {
         (0..a.nrows())
             .map(|k| a[(k, 0)] * b1 + a[(k, 1)] * b2)
@@ -60,9 +60,9 @@ pub fn twist(
 ) -> Result<Calibration, CalibrationError> {
     jig.check_columns(sensor)?;
     let mut calibrated = sensor.clone();
-    let mut fitted = Vec::with_capacity(sensor.nodes.len());
+    let mut fitted = Vec::with_capacity(sensor.nodes().len());
     let mut notes = Vec::new();
-    for (j, node) in sensor.nodes.iter().enumerate() {
+    for (j, node) in sensor.nodes().iter().enumerate() {
         let (mut s, mut c, mut n) = (0.0, 0.0, 0usize);
         for o in jig.observations() {
             let truth = o.groove.sensor_truth();
@@ -77,7 +77,7 @@ pub fn twist(
         }
         if n == 0 {
             return Err(CalibrationError::NoUsableGrooves {
-                node: node.id.clone(),
+                node: node.id().to_owned(),
                 why: "no in-plane groove with a non-zero bend angle".to_owned(),
             });
         }
@@ -87,12 +87,17 @@ pub fn twist(
         if sensitivity.abs() < LOW_SENSITIVITY {
             notes.push(format!(
                 "node `{}`: a twist of the sensor moves φ' by only {sensitivity:.4} of itself here (minimum-norm projection with the temperature column), so the offset corrects the model's own direction error rather than measuring a twist",
-                node.id
+                node.id()
             ));
         }
-        calibrated.nodes[j].twist_offset_rad = offset_rad;
+        calibrated = calibrated
+            .with_twist_offset_rad(j, offset_rad)
+            .map_err(|d| CalibrationError::Refused {
+                node: node.id().to_owned(),
+                why: problems(&d),
+            })?;
         fitted.push(Fitted::Twist(TwistFit {
-            previous_rad: node.twist_offset_rad,
+            previous_rad: node.twist_offset_rad(),
             offset_rad,
             grooves: n,
             circular_std_rad: (-2.0 * r.ln()).max(0.0).sqrt(),

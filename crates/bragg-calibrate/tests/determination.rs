@@ -12,19 +12,19 @@ use common::*;
 #[test]
 fn geometry_from_straight_grooves_only_is_refused() {
     let start = sensor(DESIGN, |_| {});
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let straight: Vec<Groove> = (0..5)
         .map(|k| Groove::new(0.0, ARC_MM).with_direction(f64::from(k) * 30.0))
         .collect();
     let rows = wavelength_rows(&start, &table_ii_arms(zc), &straight, &alone(0.0), 0.0, 0);
     let cal = geometry(&start, &jig(&start, rows), None).expect("the fit runs");
     let refusals = cal.refusals();
-    assert_eq!(refusals.len(), start.nodes.len(), "{refusals:?}");
-    for (r, node) in refusals.iter().zip(&start.nodes) {
+    assert_eq!(refusals.len(), start.nodes().len(), "{refusals:?}");
+    for (r, node) in refusals.iter().zip(start.nodes()) {
         assert_eq!(
             *r,
             Refusal::NothingDetermined {
-                node: node.id.clone(),
+                node: node.id().to_owned(),
                 rank: 0,
                 parameters: 4
             }
@@ -40,7 +40,7 @@ fn geometry_from_straight_grooves_only_is_refused() {
 #[test]
 fn geometry_from_in_plane_grooves_is_partial_and_written() {
     let start = sensor(DESIGN, |_| {});
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let rows = wavelength_rows(
         &start,
         &table_ii_arms(zc),
@@ -60,7 +60,7 @@ fn geometry_from_in_plane_grooves_is_partial_and_written() {
 #[test]
 fn gains_from_a_sign_flipped_jig_are_refused_unless_allowed() {
     let start = sensor(DESIGN, |_| {});
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let rows = wavelength_rows(
         &start,
         &design_arms(zc),
@@ -78,12 +78,12 @@ fn gains_from_a_sign_flipped_jig_are_refused_unless_allowed() {
         .collect();
     let cal = gains(&start, &jig(&start, flipped), None).expect("the fit runs");
     let refusals = cal.refusals();
-    assert_eq!(refusals.len(), start.nodes.len(), "{refusals:?}");
-    for (r, node) in refusals.iter().zip(&start.nodes) {
+    assert_eq!(refusals.len(), start.nodes().len(), "{refusals:?}");
+    for (r, node) in refusals.iter().zip(start.nodes()) {
         assert_eq!(
             *r,
             Refusal::SignFlipped {
-                node: node.id.clone(),
+                node: node.id().to_owned(),
                 mismatched: 18,
                 grooves: 18
             }

@@ -48,7 +48,7 @@ fn print(cal: &bragg_calibrate::Calibration) {
         let id = &fit.identifiability;
         eprintln!(
             "{} {}: rms {:.3e}, {} after {} evals; sv {:?} rank {} cond {:.3e}; structural sv {:?} rank {}",
-            cal.sensor.name,
+            cal.sensor.name(),
             node.id,
             fit.residual_rms_per_mm,
             fit.termination,
@@ -98,7 +98,7 @@ fn run(
             without_temperature(d);
         }
     });
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let truth = table_ii_arms(zc);
     let g: Vec<_> = directions.iter().flat_map(|d| fit_grooves(*d)).collect();
     let v: Vec<_> = directions
@@ -158,10 +158,10 @@ fn in_plane_grooves_fix_two_combinations_per_node() {
                 id.describe(c)
             );
         }
-        let start_arms: Vec<f64> = start.nodes[j]
-            .cores
+        let start_arms: Vec<f64> = start.nodes()[j]
+            .cores()
             .iter()
-            .flat_map(|c| [c.lever_arm.x, c.lever_arm.y])
+            .flat_map(|c| [c.lever_arm().x, c.lever_arm().y])
             .collect();
         for c in &id.free {
             let at_start: f64 = c
@@ -193,7 +193,7 @@ fn in_plane_grooves_fix_two_combinations_per_node() {
         cal.notes
     );
     // The written-back form: polar arms reproduce the fitted lever arms.
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     for fit in fits(&cal) {
         for (a, l) in fit.arms.iter().zip(&fit.lever_arms) {
             assert!(a.radius_mm > 0.0 && (a.lever_arm(zc) - l).norm() < 1e-15);
@@ -224,9 +224,14 @@ fn in_plane_grooves_without_temperature_fix_each_lx() {
                 c.coefficients
             );
         }
-        for (k, (arm, core)) in fit.lever_arms.iter().zip(&start.nodes[j].cores).enumerate() {
+        for (k, (arm, core)) in fit
+            .lever_arms
+            .iter()
+            .zip(start.nodes()[j].cores())
+            .enumerate()
+        {
             assert!((arm.x - truth[j][k].x).abs() < 1e-12);
-            let dz = arm.y - core.lever_arm.y;
+            let dz = arm.y - core.lever_arm().y;
             // The first stage's pull leaves a second-order trace along the free
             // directions (its data residual, ~w², turns them slightly): ~10⁻⁷ mm here.
             assert!(dz.abs() < 1e-6, "node {j} core {k}: ℓz moved by {dz:e}");

@@ -65,7 +65,7 @@ fn jig_averages_trials() {
 #[test]
 fn matrix_recovers_table_ii_noise_free() {
     let start = sensor(DESIGN, |_| {});
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let truth = table_ii_arms(zc);
     for second in [90.0, 45.0, -30.0] {
         let grooves = two_directions(second);
@@ -84,7 +84,7 @@ fn matrix_recovers_table_ii_noise_free() {
                         "direction {second}: node {j} row {k} col {c}: {got} vs {e}"
                     );
                     // The calibrated model carries the same matrix.
-                    let model = cal.sensor.nodes[j].system.matrix[(k, c)];
+                    let model = cal.sensor.nodes()[j].system().matrix[(k, c)];
                     assert!((model - e).abs() < 1e-9);
                 }
                 assert!((fit.lever_arms[k] - arm).norm() < 1e-9);
@@ -98,7 +98,7 @@ fn matrix_recovers_table_ii_noise_free() {
 #[test]
 fn matrix_needs_two_directions() {
     let s = sensor(DESIGN, |_| {});
-    let zc = s.section.properties.centroid.y;
+    let zc = s.section().properties.centroid.y;
     let rows = wavelength_rows(
         &s,
         &table_ii_arms(zc),
@@ -124,7 +124,7 @@ fn matrix_needs_two_directions() {
 #[test]
 fn matrix_under_noise_stays_within_its_standard_errors() {
     let start = sensor(REFERENCE, |_| {});
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let truth = table_ii_arms(zc);
     let grooves = two_directions(90.0);
     let rows = wavelength_rows(&start, &truth, &grooves, &alone(0.0), 1.0, 7);
@@ -139,7 +139,7 @@ fn matrix_under_noise_stays_within_its_standard_errors() {
         };
         let se = fit.standard_errors.as_ref().expect("standard errors");
         for (k, arm) in truth[j].iter().enumerate() {
-            let l0 = start.nodes[j].cores[k].reference_wavelength_nm;
+            let l0 = start.nodes()[j].cores()[k].reference_wavelength_nm();
             let expected_se = 1e-3 / l0 / sum_k2.sqrt();
             let expected = [-K_EPS * arm.y, K_EPS * arm.x];
             for c in 0..2 {
@@ -173,7 +173,7 @@ fn matrix_under_noise_stays_within_its_standard_errors() {
 #[test]
 fn gains_recover_table_iii_noise_free() {
     let start = sensor(DESIGN, |_| {});
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let arms = design_arms(zc);
     let rows = wavelength_rows(
         &start,
@@ -212,7 +212,7 @@ fn gains_recover_table_iii_noise_free() {
         assert_eq!(fit.positive.map(|p| p.grooves), Some(9));
         assert_eq!(fit.negative.map(|p| p.grooves), Some(9));
         assert_eq!(fit.sign_mismatches, 0);
-        assert_eq!(cal.sensor.nodes[j].friction, fit.gains);
+        assert_eq!(cal.sensor.nodes()[j].friction(), fit.gains);
     }
     let v = cal.validation.expect("validation");
     assert_eq!(v.grooves, 3 * 18);
@@ -225,7 +225,7 @@ fn gains_recover_table_iii_noise_free() {
 #[test]
 fn gains_absorb_the_projection_error_of_table_ii() {
     let start = sensor(REFERENCE, |_| {});
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let arms = table_ii_arms(zc);
     let rows = wavelength_rows(
         &start,
@@ -260,7 +260,7 @@ fn gains_absorb_the_projection_error_of_table_ii() {
 #[test]
 fn gains_under_noise_stay_within_their_standard_errors() {
     let start = sensor(DESIGN, |_| {});
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let rows = wavelength_rows(
         &start,
         &design_arms(zc),
@@ -307,11 +307,11 @@ fn twist_recovers_a_known_offset() {
     let twist_rad = 2.5f64.to_radians();
     for yaml in [DESIGN, REFERENCE] {
         let start = sensor(yaml, without_temperature);
-        let zc = start.section.properties.centroid.y;
+        let zc = start.section().properties.centroid.y;
         let arms: Vec<Vec<Vec2>> = start
-            .nodes
+            .nodes()
             .iter()
-            .map(|n| n.cores.iter().map(|c| c.lever_arm).collect())
+            .map(|n| n.cores().iter().map(|c| c.lever_arm()).collect())
             .collect();
         // The arms the model holds are the truth here (design or Table II).
         let expected = if yaml == DESIGN {
@@ -368,7 +368,7 @@ fn twist_with_common_mode_is_the_projection_direction() {
         (REFERENCE, twist_rad),
     ] {
         let start = sensor(yaml, |_| {});
-        let zc = start.section.properties.centroid.y;
+        let zc = start.section().properties.centroid.y;
         let arms = if yaml == DESIGN {
             design_arms(zc)
         } else {
@@ -398,7 +398,7 @@ fn twist_with_common_mode_is_the_projection_direction() {
             }
             eprintln!(
                 "twist common-mode: {} twist {:.1}° node {j}: offset {:.5}°, sensitivity {:.5}",
-                start.name,
+                start.name(),
                 twisted.to_degrees(),
                 fit.offset_rad.to_degrees(),
                 fit.sensitivity
@@ -415,7 +415,7 @@ fn twist_with_common_mode_is_the_projection_direction() {
 fn twist_under_noise() {
     let twist_rad = 2.5f64.to_radians();
     let start = sensor(DESIGN, without_temperature);
-    let zc = start.section.properties.centroid.y;
+    let zc = start.section().properties.centroid.y;
     let arms = design_arms(zc);
     let rows = wavelength_rows(&start, &arms, &fit_grooves(0.0), &alone(twist_rad), 1.0, 5);
     let cal = twist(&start, &jig(&start, rows), None).expect("twist");

@@ -63,9 +63,9 @@ pub fn run(sensor: &Sensor, count: usize, runs: usize) -> Result<BenchReport, Fa
     per_frame.sort_by(f64::total_cmp);
     let median = per_frame[per_frame.len() / 2];
     Ok(BenchReport {
-        sensor: sensor.name.clone(),
+        sensor: sensor.name().to_owned(),
         frames: frames.len(),
-        samples: sensor.reconstruction.samples.get(),
+        samples: sensor.reconstruction().samples.get(),
         runs: per_frame.len(),
         frames_per_s: 1.0 / median,
         us_per_frame: median * 1e6,

@@ -244,7 +244,7 @@ fn geometry_lines(out: &mut String, sensor: &Sensor, g: &GeometryFit) {
         let _ = writeln!(
             out,
             "  {}: r {:.6} → {:.6} mm, α {:.4}° → {:.4}°{se}",
-            sensor.fibers[a.fiber].id,
+            sensor.fibers()[a.fiber].id(),
             s.radius_mm,
             a.radius_mm,
             s.angle_deg(),
@@ -308,22 +308,22 @@ fn geometry_lines(out: &mut String, sensor: &Sensor, g: &GeometryFit) {
 }
 
 fn matrix_lines(out: &mut String, sensor: &Sensor, j: usize, m: &MatrixFit) {
-    let node = &sensor.nodes[j];
-    for (k, core) in node.cores.iter().enumerate() {
+    let node = &sensor.nodes()[j];
+    for (k, core) in node.cores().iter().enumerate() {
         let se = m.standard_errors.as_ref().map_or_else(String::new, |e| {
             format!(" ± ({:.2e}, {:.2e})", e[(k, 0)], e[(k, 1)])
         });
         let _ = writeln!(
             out,
             "  {}: row [{:+.6}, {:+.6}] → [{:+.6}, {:+.6}]{se}; ℓ = ({:+.6}, {:+.6}) mm; residual RMS {:.3} pm",
-            sensor.fibers[core.fiber].id,
+            sensor.fibers()[core.fiber()].id(),
             m.previous[(k, 0)],
             m.previous[(k, 1)],
             m.matrix[(k, 0)],
             m.matrix[(k, 1)],
             m.lever_arms[k].x,
             m.lever_arms[k].y,
-            m.residual_rms[k] * core.reference_wavelength_nm * 1e3
+            m.residual_rms[k] * core.reference_wavelength_nm() * 1e3
         );
     }
     let _ = writeln!(
@@ -343,7 +343,7 @@ fn render_report(request: &Request, cal: &Calibration, jig: &Jig, rows: usize) -
         out,
         "bragg calibrate {}: {} — {} from {} ({} grooves, {rows} rows){}",
         cal.kind.name(),
-        cal.sensor.name,
+        cal.sensor.name(),
         bragg_eval::writeback::what(cal.kind),
         request.jig.display(),
         jig.observations().len(),

@@ -70,8 +70,8 @@ impl Checked {
             }
             Ok(v) => {
                 let s = &v.sensor;
-                let p = &s.section.properties;
-                let _ = writeln!(out, "{}: `{}` is valid", self.file, s.name);
+                let p = &s.section().properties;
+                let _ = writeln!(out, "{}: `{}` is valid", self.file, s.name());
                 let _ = writeln!(
                     out,
                     "  neutral axis      x = {:.6} mm, z = {:.6} mm",
@@ -85,30 +85,30 @@ impl Checked {
                     p.bending.about_z,
                     p.bending.product
                 );
-                for n in &s.nodes {
-                    let sys = &n.system;
+                for n in s.nodes() {
+                    let sys = &n.system();
                     let _ = writeln!(
                         out,
                         "  node {} at s = {} mm: rank {}, condition number {}, strain limit reached at κ = {} 1/mm",
-                        n.id,
-                        n.arc_position_mm,
+                        n.id(),
+                        n.arc_position_mm(),
                         sys.rank,
                         fmt_num(sys.condition_number, 4),
-                        fmt_num(n.max_curvature_per_mm, 6)
+                        fmt_num(n.max_curvature_per_mm(), 6)
                     );
                     let temperature = n
-                        .noise
+                        .noise()
                         .temperature_k_per_pm
                         .map(|t| format!(", ΔT {} K", fmt_sci(t)))
                         .unwrap_or_default()
-                        + &n.noise
+                        + &n.noise()
                             .twist_rad_per_mm_per_pm
                             .map(|t| format!(", twist rate {} rad/mm", fmt_sci(t)))
                             .unwrap_or_default();
                     let _ = writeln!(
                         out,
                         "    noise gain per pm: curvature {} 1/mm{temperature}; scaled condition number {}",
-                        fmt_sci(n.noise.curvature_per_mm_per_pm),
+                        fmt_sci(n.noise().curvature_per_mm_per_pm),
                         fmt_num(sys.scaled_condition_number, 4),
                     );
                     write_matrix(
@@ -121,7 +121,7 @@ impl Checked {
                     write_matrix(
                         &mut out,
                         // With `reference_core` the solve map is not the pseudo-inverse.
-                        if s.optics.temperature == bragg_model::TemperatureModel::ReferenceCore {
+                        if s.optics().temperature == bragg_model::TemperatureModel::ReferenceCore {
                             "M"
                         } else {
                             "A⁺"
@@ -170,19 +170,19 @@ fn fmt_num(x: f64, digits: usize) -> String {
 }
 
 fn row_labels(s: &Sensor, n: &bragg_model::Node) -> Vec<String> {
-    n.cores
+    n.cores()
         .iter()
-        .map(|c| format!("{}.{}", s.fibers[c.fiber].id, n.id))
+        .map(|c| format!("{}.{}", s.fibers()[c.fiber()].id(), n.id()))
         .collect()
 }
 
 /// The unknowns of node `n`: κ·sin φ, κ·cos φ, then K_T·ΔT and τ where modelled.
 fn column_labels(s: &Sensor, n: &bragg_model::Node) -> Vec<String> {
     let mut labels = vec!["κ·sin φ".to_owned(), "κ·cos φ".to_owned()];
-    if s.optics.temperature.has_column() {
+    if s.optics().temperature.has_column() {
         labels.push("K_T·ΔT".to_owned());
     }
-    if n.estimates_twist {
+    if n.estimates_twist() {
         labels.push("τ".to_owned());
     }
     labels

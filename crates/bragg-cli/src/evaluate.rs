@@ -117,7 +117,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     // A truth file names its sensor's gratings: another sensor's truth is refused.
     if let Some(columns) = truth.columns() {
         let mut theirs = columns.to_vec();
-        let mut ours = plan.columns.clone();
+        let mut ours = plan.columns().to_vec();
         theirs.sort();
         ours.sort();
         if theirs != ours {
@@ -125,15 +125,15 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
                 "{truth_where}: the truth is of a sensor{} with the gratings [{}], but `{}` has [{}]; evaluate frames against the truth simulated with them",
                 truth.sensor().map(|s| format!(" `{s}`")).unwrap_or_default(),
                 columns.join(", "),
-                plan.name,
-                plan.columns.join(", ")
+                plan.name(),
+                plan.columns().join(", ")
             ))
             .into());
         }
     }
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
-        let reference = input::mean_reference(path, &engine.plan().columns)?;
+        let reference = input::mean_reference(path, engine.plan().columns())?;
         engine.set_reference(&reference).map_err(|e| {
             Fatal(format!(
                 "{}: {}",
@@ -146,9 +146,9 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let where_ = request.frames.display();
     let file = std::fs::File::open(&request.frames)
         .map_err(|e| Fatal(format!("cannot read {where_}: {e}")))?;
-    let mut frames = FrameReader::new(std::io::BufReader::new(file), &plan.columns)
+    let mut frames = FrameReader::new(std::io::BufReader::new(file), plan.columns())
         .map_err(|e| Fatal(format!("{where_}: {e}")))?;
-    let mut wavelengths = vec![0.0; plan.columns.len()];
+    let mut wavelengths = vec![0.0; plan.columns().len()];
     let mut out = Vec::new();
     let mut good: Vec<FrameMetrics> = Vec::new();
     while let Some(row) = frames.next_row(&mut wavelengths) {
@@ -236,7 +236,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             text.push('\n');
             text
         }
-        ReportFormat::Markdown => markdown(&report, &plan.name, &request.frames, &good),
+        ReportFormat::Markdown => markdown(&report, plan.name(), &request.frames, &good),
     };
     crate::print_product(text.as_bytes())?;
     if rejected > 0 {

@@ -140,11 +140,11 @@ pub fn load_sensor(
                     .map_err(|e| reconstruct::Fatal(format!("--samples {n}: {e}")))?;
                 sensor = sensor.with_samples(count);
                 let kappa = sensor
-                    .nodes
+                    .nodes()
                     .iter()
-                    .map(|node| node.max_curvature_per_mm)
+                    .map(|node| node.max_curvature_per_mm())
                     .fold(0.0, f64::max);
-                let length = sensor.manipulator.flexible_length_mm;
+                let length = sensor.manipulator().flexible_length_mm;
                 if let Some(g) = bragg_io::coarse_grid(length, n, kappa) {
                     diag!(
                         "warning: --samples {n}: the output step of {} mm turns the tangent by up to {:.1}° at the sensor's largest readable curvature {} 1/mm; the centreline (and the tip) is a coarse approximation — use at least {} samples for at most {:.1}° per step",

@@ -106,7 +106,7 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
         duration: seconds("--duration-s", request.live.duration_s)?,
         timeout: seconds("--timeout-s", request.live.timeout_s)?,
     };
-    let mut source = Source::open(spec, &plan.columns, map.as_ref(), limits).map_err(Fatal)?;
+    let mut source = Source::open(spec, plan.columns(), map.as_ref(), limits).map_err(Fatal)?;
     let mut engine = Engine::new(plan);
     let mut record = match &request.live.record {
         Some(path) => Some((
@@ -122,7 +122,7 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
             header.push(',');
             header.push_str(c);
         }
-        for c in &engine.plan().columns {
+        for c in engine.plan().columns() {
             header.push(',');
             header.push_str(c);
         }
@@ -177,7 +177,7 @@ fn run_live(
     let name = source.name().to_owned();
     if request.format == OutputFormat::Csv {
         writer
-            .write_all(match plan.geometry {
+            .write_all(match plan.geometry() {
                 bragg_compile::Geometry::Planar => b"frame,s_mm,x_mm,y_mm\n".as_slice(),
                 bragg_compile::Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm\n",
             })
@@ -218,7 +218,7 @@ fn run_live(
                 }
                 None => line.push_str(",,,"),
             }
-            for c in 0..plan.columns.len() {
+            for c in 0..plan.columns().len() {
                 match &values {
                     Some(v) => {
                         let _ = write!(line, ",{}", v[c]);
@@ -325,10 +325,10 @@ pub fn serve(request: &ServeRequest) -> Result<u8, Failure> {
     }
     let file = std::fs::File::open(&request.frames)
         .map_err(|e| Fatal(format!("cannot read {}: {e}", request.frames.display())))?;
-    let mut reader = FrameReader::new(BufReader::new(file), &plan.columns)
+    let mut reader = FrameReader::new(BufReader::new(file), plan.columns())
         .map_err(|e| Fatal(format!("{}: {e}", request.frames.display())))?;
     let mut rows = Vec::new();
-    let mut values = vec![0.0; plan.columns.len()];
+    let mut values = vec![0.0; plan.columns().len()];
     while let Some(row) = reader.next_row(&mut values) {
         match row.outcome {
             Ok(()) => rows.push(values.clone()),
@@ -339,7 +339,7 @@ pub fn serve(request: &ServeRequest) -> Result<u8, Failure> {
             ),
         }
     }
-    let peaks = Peaks::new(&map, &plan.columns, &rows)
+    let peaks = Peaks::new(&map, plan.columns(), &rows)
         .map_err(|e| Fatal(format!("{}: {e}", request.frames.display())))?;
     let running = if request.hyperion {
         server::serve_hyperion(peaks, &request.options)

@@ -98,13 +98,13 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let plan = crate::load_plan(&request.sensor, request.samples)?;
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
-        let reference = crate::input::mean_reference(path, &engine.plan().columns)?;
+        let reference = crate::input::mean_reference(path, engine.plan().columns())?;
         engine.set_reference(&reference).map_err(|e| {
             let message = match e {
                 // Name the column, as frame errors do (the engine only knows its index).
                 FrameError::BadReference { column, value_nm } => format!(
                     "column `{}`: the mean reference wavelength {} nm is not a finite positive number",
-                    engine.plan().columns.get(column).map_or("?", String::as_str),
+                    engine.plan().columns().get(column).map_or("?", String::as_str),
                     number(value_nm)
                 ),
                 other => other.to_string(),
@@ -207,14 +207,14 @@ pub fn stream(
     let plan = engine.plan().clone();
     let plan = &plan;
     let mut frames =
-        FrameReader::new(reader, &plan.columns).map_err(|e| Fatal(format!("{source}: {e}")))?;
-    let mut wavelengths = vec![0.0; plan.columns.len()];
+        FrameReader::new(reader, plan.columns()).map_err(|e| Fatal(format!("{source}: {e}")))?;
+    let mut wavelengths = vec![0.0; plan.columns().len()];
     let mut buffer = Vec::with_capacity(64 * 1024);
     let mut rejected = 0usize;
     let mut count = 0usize;
     let write_err = Failure::write(what);
     if format == OutputFormat::Csv {
-        let header: &[u8] = match plan.geometry {
+        let header: &[u8] = match plan.geometry() {
             Geometry::Planar => b"frame,s_mm,x_mm,y_mm",
             Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm",
         };
@@ -286,8 +286,8 @@ pub(crate) fn describe_frame_error(e: &FrameError, plan: &Plan) -> String {
 }
 
 pub(crate) fn frame_error(e: &FrameError, plan: &Plan) -> RowError {
-    let name = |c: usize| plan.columns.get(c).map_or("?", String::as_str).to_owned();
-    let node = |j: usize| plan.nodes.get(j).map_or("?", |n| n.id.as_str()).to_owned();
+    let name = |c: usize| plan.columns().get(c).map_or("?", String::as_str).to_owned();
+    let node = |j: usize| plan.nodes().get(j).map_or("?", |n| n.id()).to_owned();
     let text = match *e {
         FrameError::NonFinite { column, value } => {
             format!(
@@ -469,13 +469,13 @@ pub(crate) fn write_json(
     stamp: Option<&Stamp>,
     spread: Option<&Spread>,
 ) {
-    let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
+    let spatial = matches!(plan.geometry(), Geometry::Spatial { .. });
     let nodes = plan
-        .nodes
+        .nodes()
         .iter()
         .zip(&frame.nodes)
         .map(|(p, n)| NodeOut {
-            id: &p.id,
+            id: p.id(),
             curvature_per_mm: n.curvature_per_mm + 0.0,
             direction_deg: degrees(n.direction_rad),
             signed_curvature_per_mm: (!spatial).then_some(n.curvature_vector[0] + 0.0),
@@ -490,7 +490,7 @@ pub(crate) fn write_json(
             in_segment: n.in_segment,
         })
         .collect();
-    let kt = plan.temperature_coefficient_per_k;
+    let kt = plan.temperature_coefficient_per_k();
     let out = FrameOut {
         frame: id,
         time_s: time,
@@ -512,7 +512,7 @@ pub(crate) fn write_json(
         diagnostics: Diagnostics {
             max_strain: frame.diagnostics.max_strain,
             max_strain_column: plan
-                .columns
+                .columns()
                 .get(frame.diagnostics.max_strain_column)
                 .map_or("", String::as_str),
             strain_limit: frame.diagnostics.strain_limit,
@@ -525,7 +525,7 @@ pub(crate) fn write_json(
             temperature_k: frame
                 .nodes
                 .iter()
-                .map(|n| (plan.temperature && kt != 0.0).then(|| n.temperature_term / kt))
+                .map(|n| (plan.temperature() && kt != 0.0).then(|| n.temperature_term / kt))
                 .collect(),
         },
     };
@@ -544,7 +544,7 @@ pub(crate) fn write_csv(
     spread: Option<&Spread>,
 ) {
     let h = plan.step_mm();
-    let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
+    let spatial = matches!(plan.geometry(), Geometry::Spatial { .. });
     let id = id.to_string();
     let mut w = csv::WriterBuilder::new()
         .has_headers(false)
@@ -553,7 +553,7 @@ pub(crate) fn write_csv(
     let mut fields: Vec<String> = Vec::with_capacity(6);
     for (i, p) in frame.centerline.iter().enumerate() {
         let s = if i + 1 == frame.centerline.len() {
-            plan.length_mm
+            plan.length_mm()
         } else {
             i as f64 * h
         };

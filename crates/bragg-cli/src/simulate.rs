@@ -293,7 +293,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let simulation = bragg_eval::simulate::run(&sensor, &truth_sensor, &settings)
         .map_err(|e| Fatal(e.to_string()))?;
     let columns = simulation.columns;
-    let length = truth_sensor.manipulator.flexible_length_mm;
+    let length = truth_sensor.manipulator().flexible_length_mm;
     let spatial = simulation.spatial;
     let point = |p: [f64; 3]| -> Vec<f64> {
         if spatial {
@@ -343,7 +343,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
 
     if let (Some(path), Some(out)) = (&request.truth, truth_out.as_mut()) {
         let file = TruthFile {
-            sensor: truth_sensor.name.clone(),
+            sensor: truth_sensor.name().to_owned(),
             columns: columns.clone(),
             shape: family.clone(),
             steps: request.steps,
@@ -353,7 +353,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             grating_average: request.grating_average,
             twist_rate_rad_per_mm: request.twist_rate_rad_per_mm,
             length_mm: length,
-            samples: truth_sensor.reconstruction.samples.get(),
+            samples: truth_sensor.reconstruction().samples.get(),
             frames: truth_frames,
         };
         serde_json::to_writer(&mut *out, &file)

@@ -52,7 +52,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         request.source.display().to_string()
     };
     let plan = engine.plan().clone();
-    let mut frames = FrameReader::new(BufReader::new(reader), &plan.columns)
+    let mut frames = FrameReader::new(BufReader::new(reader), plan.columns())
         .map_err(|e| Fatal(format!("{name}: {e}")))?;
     let viewer = Viewer::start(SocketAddr::new(
         IpAddr::V4(Ipv4Addr::LOCALHOST),
@@ -64,19 +64,19 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         let _ = writeln!(out, "listening on http://{}/", viewer.local_addr());
         let _ = out.flush();
     }
-    let spatial = matches!(plan.geometry, bragg_compile::Geometry::Spatial { .. });
+    let spatial = matches!(plan.geometry(), bragg_compile::Geometry::Spatial { .. });
     let limit = plan
-        .curvature_limit_per_mm
+        .curvature_limit_per_mm()
         .is_finite()
-        .then_some(plan.curvature_limit_per_mm);
-    let nodes: Vec<String> = plan.nodes.iter().map(|n| n.id.clone()).collect();
+        .then_some(plan.curvature_limit_per_mm());
+    let nodes: Vec<String> = plan.nodes().iter().map(|n| n.id().to_owned()).collect();
     viewer.update(|s| {
         s.spatial = spatial;
-        s.length_mm = plan.length_mm;
+        s.length_mm = plan.length_mm();
         s.nodes.clone_from(&nodes);
         s.curvature_limit_per_mm = limit;
     });
-    let mut wavelengths = vec![0.0; plan.columns.len()];
+    let mut wavelengths = vec![0.0; plan.columns().len()];
     let start = Instant::now();
     let mut first_time: Option<f64> = None;
     let (mut good, mut rejected) = (0u64, 0u64);

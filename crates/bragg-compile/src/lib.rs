@@ -26,14 +26,14 @@ use bragg_numeric::spline::{Extrapolation, PiecewiseCubic, SplineKind};
 /// the shift of a core at the strain limit, plus 300 K of temperature. A lost peak that an
 /// interrogator reports as 0 nm is far outside.
 fn plausible_relative_shift(sensor: &Sensor) -> f64 {
-    let o = &sensor.optics;
+    let o = &sensor.optics();
     // The largest coefficients of any core (per-core optics may differ from the global).
-    let (k, kt) = sensor.fibers.iter().fold(
+    let (k, kt) = sensor.fibers().iter().fold(
         (o.strain_coefficient, o.temperature_coefficient_per_k.abs()),
         |(k, kt), f| {
             (
-                k.max(f.strain_coefficient),
-                kt.max(f.temperature_coefficient_per_k.abs()),
+                k.max(f.strain_coefficient()),
+                kt.max(f.temperature_coefficient_per_k().abs()),
             )
         },
     );
@@ -42,39 +42,123 @@ fn plausible_relative_shift(sensor: &Sensor) -> f64 {
 
 /// One node of the plan.
 #[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
 pub struct NodePlan {
     /// Node id.
-    pub id: String,
+    id: String,
     /// Arc position s_j from the sensor tip, mm.
-    pub arc_position_mm: f64,
+    arc_position_mm: f64,
     /// The node's columns in a frame (its cores, in fiber order).
-    pub columns: Range<usize>,
+    columns: Range<usize>,
     /// Unknowns: 2 (bending), then the temperature term (row 2) where modelled and the
     /// twist rate (the last row) where the node estimates it.
-    pub unknowns: usize,
+    unknowns: usize,
     /// Does the node estimate the twist rate τ (rad/mm, row `unknowns − 1`)?
-    pub twist: bool,
+    twist: bool,
     /// The radius (mm), rate (rad/mm) and grating length (mm) of the node's first
     /// helically wound core, for [`bragg_model::node_matrix::twist_rate_exact`] and
     /// [`bragg_model::node_matrix::helix_bending_factor`] (zeros without twist).
-    pub twist_helix: [f64; 3],
+    twist_helix: [f64; 3],
     /// A_j⁺, `unknowns` rows × `columns.len()` columns, row-major.
-    pub pseudo_inverse: Vec<f64>,
+    pseudo_inverse: Vec<f64>,
     /// With `reference_grating` compensation: the solve map's part on the plan's
     /// reference columns, `unknowns` rows × `Plan::reference_columns.len()`, row-major
     /// (empty otherwise): B = A⁺·Λ_node + R·Λ_ref.
-    pub reference_map: Vec<f64>,
+    reference_map: Vec<f64>,
     /// Friction gain for cos φ ≥ 0 (eq. 12).
-    pub gain_positive: f64,
+    gain_positive: f64,
     /// Friction gain for cos φ < 0.
-    pub gain_negative: f64,
+    gain_negative: f64,
     /// Twist offset φ_t, rad (eq. 13).
-    pub twist_rad: f64,
+    twist_rad: f64,
     /// cos φ_t.
-    pub twist_cos: f64,
+    twist_cos: f64,
     /// sin φ_t.
-    pub twist_sin: f64,
+    twist_sin: f64,
+}
+
+impl NodePlan {
+    /// Node id.
+    #[inline]
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+
+    /// Arc position s_j from the sensor tip, mm.
+    #[inline]
+    pub fn arc_position_mm(&self) -> f64 {
+        self.arc_position_mm
+    }
+
+    /// The node's columns in a frame (its cores, in fiber order).
+    #[inline]
+    pub fn columns(&self) -> Range<usize> {
+        self.columns.clone()
+    }
+
+    /// Unknowns: 2 (bending), then the temperature term (row 2) where modelled and the
+    /// twist rate (the last row) where the node estimates it.
+    #[inline]
+    pub fn unknowns(&self) -> usize {
+        self.unknowns
+    }
+
+    /// Does the node estimate the twist rate τ (rad/mm, row `unknowns − 1`)?
+    #[inline]
+    pub fn twist(&self) -> bool {
+        self.twist
+    }
+
+    /// The radius (mm), rate (rad/mm) and grating length (mm) of the node's first
+    /// helically wound core, for [`bragg_model::node_matrix::twist_rate_exact`] and
+    /// [`bragg_model::node_matrix::helix_bending_factor`] (zeros without twist).
+    #[inline]
+    pub fn twist_helix(&self) -> [f64; 3] {
+        self.twist_helix
+    }
+
+    /// A_j⁺, `unknowns` rows × `columns.len()` columns, row-major.
+    #[inline]
+    pub fn pseudo_inverse(&self) -> &[f64] {
+        &self.pseudo_inverse
+    }
+
+    /// With `reference_grating` compensation: the solve map's part on the plan's
+    /// reference columns, `unknowns` rows × `Plan::reference_columns.len()`, row-major
+    /// (empty otherwise): B = A⁺·Λ_node + R·Λ_ref.
+    #[inline]
+    pub fn reference_map(&self) -> &[f64] {
+        &self.reference_map
+    }
+
+    /// Friction gain for cos φ ≥ 0 (eq. 12).
+    #[inline]
+    pub fn gain_positive(&self) -> f64 {
+        self.gain_positive
+    }
+
+    /// Friction gain for cos φ < 0.
+    #[inline]
+    pub fn gain_negative(&self) -> f64 {
+        self.gain_negative
+    }
+
+    /// Twist offset φ_t, rad (eq. 13).
+    #[inline]
+    pub fn twist_rad(&self) -> f64 {
+        self.twist_rad
+    }
+
+    /// cos φ_t.
+    #[inline]
+    pub fn twist_cos(&self) -> f64 {
+        self.twist_cos
+    }
+
+    /// sin φ_t.
+    #[inline]
+    pub fn twist_sin(&self) -> f64 {
+        self.twist_sin
+    }
 }
 
 /// Geometry of the manipulator as the engine needs it.
@@ -94,57 +178,195 @@ pub enum Geometry {
 
 /// The compiled, immutable reconstruction plan of one sensor.
 #[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
 pub struct Plan {
     /// Sensor name.
-    pub name: String,
+    name: String,
     /// Frame columns, `<fiber id>.<node id>`, grouped by node in node order.
-    pub columns: Vec<String>,
+    columns: Vec<String>,
     /// The description's reference wavelengths λ₀ per column, nm.
-    pub reference_nm: Vec<f64>,
+    reference_nm: Vec<f64>,
     /// Largest plausible |Δλ/λ₀| of a wavelength.
-    pub plausible_relative_shift: f64,
+    plausible_relative_shift: f64,
     /// Nodes in order of increasing sensor arc position.
-    pub nodes: Vec<NodePlan>,
+    nodes: Vec<NodePlan>,
     /// Planar or spatial.
-    pub geometry: Geometry,
+    geometry: Geometry,
     /// Mount of the sensor.
-    pub mount: Mount,
+    mount: Mount,
     /// Flexible length L, mm.
-    pub length_mm: f64,
+    length_mm: f64,
     /// Channel offset d, mm.
-    pub offset_mm: f64,
+    offset_mm: f64,
     /// Interpolation of curvature profiles.
-    pub interpolation: SplineKind,
+    interpolation: SplineKind,
     /// Extrapolation past the end nodes.
-    pub extrapolation: Extrapolation,
+    extrapolation: Extrapolation,
     /// Output samples on [0, L], ends included (2 to [`bragg_model::MAX_SAMPLES`] by
     /// construction of [`Samples`]).
-    pub samples: Samples,
+    samples: Samples,
     /// K_ε.
-    pub strain_coefficient: f64,
+    strain_coefficient: f64,
     /// K_T, 1/K.
-    pub temperature_coefficient_per_k: f64,
+    temperature_coefficient_per_k: f64,
     /// Temperature column present (`common_mode` or `reference_core`)?
-    pub temperature: bool,
+    temperature: bool,
     /// Does any node estimate the twist rate (so the frame turns the nodes' curvature
     /// vectors into the manipulator's frame)?
-    pub twist: bool,
+    twist: bool,
     /// Per column: 1/K_ε of the core (the global K_ε unless overridden).
-    pub column_inverse_strain_coefficient: Vec<f64>,
+    column_inverse_strain_coefficient: Vec<f64>,
     /// Per column: the temperature column's entry w = K_T,core / K_T.
-    pub column_temperature_weight: Vec<f64>,
+    column_temperature_weight: Vec<f64>,
     /// Per column: a temperature-reference core (strain-free, no bending terms).
-    pub column_temperature_only: Vec<bool>,
+    column_temperature_only: Vec<bool>,
     /// The columns of the strain-free reference gratings (after every node's), empty
     /// unless the compensation is `reference_grating`.
-    pub reference_columns: Range<usize>,
+    reference_columns: Range<usize>,
     /// Strain limit (fraction).
-    pub strain_limit: f64,
+    strain_limit: f64,
     /// The sensor curvature at which the first core of any node reaches the strain limit,
     /// 1/mm (in the bending plane for planar manipulators, in the worst direction for
     /// spatial ones): the limit the whole reconstructed profile is checked against.
-    pub curvature_limit_per_mm: f64,
+    curvature_limit_per_mm: f64,
+}
+
+impl Plan {
+    /// Sensor name.
+    #[inline]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Frame columns, `<fiber id>.<node id>`, grouped by node in node order.
+    #[inline]
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// The description's reference wavelengths λ₀ per column, nm.
+    #[inline]
+    pub fn reference_nm(&self) -> &[f64] {
+        &self.reference_nm
+    }
+
+    /// Largest plausible |Δλ/λ₀| of a wavelength.
+    #[inline]
+    pub fn plausible_relative_shift(&self) -> f64 {
+        self.plausible_relative_shift
+    }
+
+    /// Nodes in order of increasing sensor arc position.
+    #[inline]
+    pub fn nodes(&self) -> &[NodePlan] {
+        &self.nodes
+    }
+
+    /// Planar or spatial.
+    #[inline]
+    pub fn geometry(&self) -> Geometry {
+        self.geometry
+    }
+
+    /// Mount of the sensor.
+    #[inline]
+    pub fn mount(&self) -> Mount {
+        self.mount
+    }
+
+    /// Flexible length L, mm.
+    #[inline]
+    pub fn length_mm(&self) -> f64 {
+        self.length_mm
+    }
+
+    /// Channel offset d, mm.
+    #[inline]
+    pub fn offset_mm(&self) -> f64 {
+        self.offset_mm
+    }
+
+    /// Interpolation of curvature profiles.
+    #[inline]
+    pub fn interpolation(&self) -> SplineKind {
+        self.interpolation
+    }
+
+    /// Extrapolation past the end nodes.
+    #[inline]
+    pub fn extrapolation(&self) -> Extrapolation {
+        self.extrapolation
+    }
+
+    /// Output samples on [0, L], ends included (2 to [`bragg_model::MAX_SAMPLES`] by
+    /// construction of [`Samples`]).
+    #[inline]
+    pub fn samples(&self) -> Samples {
+        self.samples
+    }
+
+    /// K_ε.
+    #[inline]
+    pub fn strain_coefficient(&self) -> f64 {
+        self.strain_coefficient
+    }
+
+    /// K_T, 1/K.
+    #[inline]
+    pub fn temperature_coefficient_per_k(&self) -> f64 {
+        self.temperature_coefficient_per_k
+    }
+
+    /// Temperature column present (`common_mode` or `reference_core`)?
+    #[inline]
+    pub fn temperature(&self) -> bool {
+        self.temperature
+    }
+
+    /// Does any node estimate the twist rate (so the frame turns the nodes' curvature
+    /// vectors into the manipulator's frame)?
+    #[inline]
+    pub fn twist(&self) -> bool {
+        self.twist
+    }
+
+    /// Per column: 1/K_ε of the core (the global K_ε unless overridden).
+    #[inline]
+    pub fn column_inverse_strain_coefficient(&self) -> &[f64] {
+        &self.column_inverse_strain_coefficient
+    }
+
+    /// Per column: the temperature column's entry w = K_T,core / K_T.
+    #[inline]
+    pub fn column_temperature_weight(&self) -> &[f64] {
+        &self.column_temperature_weight
+    }
+
+    /// Per column: a temperature-reference core (strain-free, no bending terms).
+    #[inline]
+    pub fn column_temperature_only(&self) -> &[bool] {
+        &self.column_temperature_only
+    }
+
+    /// The columns of the strain-free reference gratings (after every node's), empty
+    /// unless the compensation is `reference_grating`.
+    #[inline]
+    pub fn reference_columns(&self) -> Range<usize> {
+        self.reference_columns.clone()
+    }
+
+    /// Strain limit (fraction).
+    #[inline]
+    pub fn strain_limit(&self) -> f64 {
+        self.strain_limit
+    }
+
+    /// The sensor curvature at which the first core of any node reaches the strain limit,
+    /// 1/mm (in the bending plane for planar manipulators, in the worst direction for
+    /// spatial ones): the limit the whole reconstructed profile is checked against.
+    #[inline]
+    pub fn curvature_limit_per_mm(&self) -> f64 {
+        self.curvature_limit_per_mm
+    }
 }
 
 impl Plan {
@@ -275,22 +497,26 @@ pub fn compile(sensor: &Sensor) -> Plan {
     let mut column_inverse_strain_coefficient = Vec::new();
     let mut column_temperature_weight = Vec::new();
     let mut column_temperature_only = Vec::new();
-    let kt = sensor.optics.temperature_coefficient_per_k;
-    let mut nodes = Vec::with_capacity(sensor.nodes.len());
-    for node in &sensor.nodes {
+    let kt = sensor.optics().temperature_coefficient_per_k;
+    let mut nodes = Vec::with_capacity(sensor.nodes().len());
+    for node in sensor.nodes() {
         let start = columns.len();
-        for core in &node.cores {
-            columns.push(format!("{}.{}", sensor.fibers[core.fiber].id, node.id));
-            reference_nm.push(core.reference_wavelength_nm);
-            column_inverse_strain_coefficient.push(1.0 / core.strain_coefficient);
+        for core in node.cores() {
+            columns.push(format!(
+                "{}.{}",
+                sensor.fibers()[core.fiber()].id(),
+                node.id()
+            ));
+            reference_nm.push(core.reference_wavelength_nm());
+            column_inverse_strain_coefficient.push(1.0 / core.strain_coefficient());
             column_temperature_weight.push(if kt == 0.0 {
                 1.0
             } else {
-                core.temperature_coefficient_per_k / kt
+                core.temperature_coefficient_per_k() / kt
             });
-            column_temperature_only.push(core.temperature_only);
+            column_temperature_only.push(core.temperature_only());
         }
-        let pinv = &node.system.pseudo_inverse;
+        let pinv = &node.system().pseudo_inverse;
         let (unknowns, m) = pinv.shape();
         let mut pseudo_inverse = Vec::with_capacity(unknowns * m);
         for r in 0..unknowns {
@@ -298,7 +524,7 @@ pub fn compile(sensor: &Sensor) -> Plan {
                 pseudo_inverse.push(pinv[(r, c)]);
             }
         }
-        let reference_map = node.reference_map.as_ref().map_or_else(Vec::new, |r| {
+        let reference_map = node.reference_map().as_ref().map_or_else(Vec::new, |r| {
             let mut flat = Vec::with_capacity(r.nrows() * r.ncols());
             for row in 0..r.nrows() {
                 for c in 0..r.ncols() {
@@ -309,48 +535,48 @@ pub fn compile(sensor: &Sensor) -> Plan {
         });
         nodes.push(NodePlan {
             reference_map,
-            id: node.id.clone(),
-            arc_position_mm: node.arc_position_mm,
+            id: node.id().to_owned(),
+            arc_position_mm: node.arc_position_mm(),
             columns: start..columns.len(),
             unknowns,
-            twist: node.estimates_twist,
+            twist: node.estimates_twist(),
             twist_helix: node
-                .cores
+                .cores()
                 .iter()
-                .filter(|_| node.estimates_twist)
+                .filter(|_| node.estimates_twist())
                 .find_map(|c| {
-                    sensor.fibers[c.fiber]
-                        .helix
-                        .map(|h| [h.radius_mm, h.rate_rad_per_mm, c.grating_length_mm])
+                    sensor.fibers()[c.fiber()]
+                        .helix()
+                        .map(|h| [h.radius_mm, h.rate_rad_per_mm, c.grating_length_mm()])
                 })
                 .unwrap_or([0.0; 3]),
             pseudo_inverse,
-            gain_positive: node.friction.positive,
-            gain_negative: node.friction.negative,
-            twist_rad: node.twist_offset_rad,
-            twist_cos: node.twist_offset_rad.cos(),
-            twist_sin: node.twist_offset_rad.sin(),
+            gain_positive: node.friction().positive,
+            gain_negative: node.friction().negative,
+            twist_rad: node.twist_offset_rad(),
+            twist_cos: node.twist_offset_rad().cos(),
+            twist_sin: node.twist_offset_rad().sin(),
         });
     }
     let reference_start = columns.len();
-    for r in &sensor.reference_gratings {
-        columns.push(format!("{}.{}", sensor.fibers[r.fiber].id, r.id));
-        reference_nm.push(r.reference_wavelength_nm);
-        column_inverse_strain_coefficient.push(1.0 / sensor.optics.strain_coefficient);
-        column_temperature_weight.push(r.temperature_weight);
+    for r in sensor.reference_gratings() {
+        columns.push(format!("{}.{}", sensor.fibers()[r.fiber()].id(), r.id()));
+        reference_nm.push(r.reference_wavelength_nm());
+        column_inverse_strain_coefficient.push(1.0 / sensor.optics().strain_coefficient);
+        column_temperature_weight.push(r.temperature_weight());
         column_temperature_only.push(true);
     }
     let reference_columns = reference_start..columns.len();
-    let interpolation = match sensor.reconstruction.interpolation {
+    let interpolation = match sensor.reconstruction().interpolation {
         Interpolation::NotAKnot => SplineKind::NotAKnot,
         Interpolation::Natural => SplineKind::Natural,
         Interpolation::Linear => SplineKind::Linear,
     };
-    let extrapolation = match sensor.reconstruction.extrapolation {
+    let extrapolation = match sensor.reconstruction().extrapolation {
         ModelExtrapolation::Extend => Extrapolation::Extend,
         ModelExtrapolation::Constant => Extrapolation::Constant,
     };
-    let m = &sensor.manipulator;
+    let m = &sensor.manipulator();
     let geometry = match m.kind {
         ManipulatorKind::Planar => Geometry::Planar,
         ManipulatorKind::Spatial {
@@ -361,7 +587,7 @@ pub fn compile(sensor: &Sensor) -> Plan {
         },
     };
     Plan {
-        name: sensor.name.clone(),
+        name: sensor.name().to_owned(),
         columns,
         reference_nm,
         plausible_relative_shift: plausible_relative_shift(sensor),
@@ -372,20 +598,20 @@ pub fn compile(sensor: &Sensor) -> Plan {
         offset_mm: m.channel_offset_mm,
         interpolation,
         extrapolation,
-        samples: sensor.reconstruction.samples,
-        strain_coefficient: sensor.optics.strain_coefficient,
-        temperature_coefficient_per_k: sensor.optics.temperature_coefficient_per_k,
-        temperature: sensor.optics.temperature.has_column(),
-        twist: sensor.nodes.iter().any(|n| n.estimates_twist),
+        samples: sensor.reconstruction().samples,
+        strain_coefficient: sensor.optics().strain_coefficient,
+        temperature_coefficient_per_k: sensor.optics().temperature_coefficient_per_k,
+        temperature: sensor.optics().temperature.has_column(),
+        twist: sensor.nodes().iter().any(|n| n.estimates_twist()),
         column_inverse_strain_coefficient,
         column_temperature_weight,
         column_temperature_only,
         reference_columns,
-        strain_limit: sensor.optics.strain_limit,
+        strain_limit: sensor.optics().strain_limit,
         curvature_limit_per_mm: sensor
-            .nodes
+            .nodes()
             .iter()
-            .map(|n| n.max_curvature_per_mm)
+            .map(|n| n.max_curvature_per_mm())
             .fold(f64::INFINITY, f64::min),
     }
 }

@@ -49,12 +49,12 @@ pub struct Engine {
 impl Engine {
     /// An engine for `plan`, with every buffer a frame needs allocated now.
     pub fn new(plan: Plan) -> Engine {
-        let n = plan.nodes.len();
-        let columns = plan.columns.len();
-        let points = 2 * plan.samples.get() - 1;
+        let n = plan.nodes().len();
+        let columns = plan.columns().len();
+        let points = 2 * plan.samples().get() - 1;
         let half_step = 0.5 * plan.step_mm();
         let mut half_grid: Vec<f64> = (0..points).map(|i| i as f64 * half_step).collect();
-        half_grid[points - 1] = plan.length_mm;
+        half_grid[points - 1] = plan.length_mm();
         let grid: Vec<f64> = half_grid.iter().step_by(2).copied().collect();
         let mut engine = Engine {
             reference_nm: vec![0.0; columns],
@@ -65,7 +65,11 @@ impl Engine {
             along: vec![0.0; n],
             order: (0..n).collect(),
             active: n,
-            sensor_arcs: plan.nodes.iter().map(|node| node.arc_position_mm).collect(),
+            sensor_arcs: plan
+                .nodes()
+                .iter()
+                .map(|node| node.arc_position_mm())
+                .collect(),
             sensor_profile: PiecewiseCubic::with_capacity(n),
             knots: vec![0.0; n],
             values: vec![0.0; n],
@@ -77,12 +81,12 @@ impl Engine {
             spatial: SpatialScratch::new(&grid),
             frame: Frame {
                 nodes: vec![NodeState::default(); n],
-                centerline: vec![[0.0; 3]; plan.samples.get()],
+                centerline: vec![[0.0; 3]; plan.samples().get()],
                 ..Frame::default()
             },
             plan,
         };
-        let reference = engine.plan.reference_nm.clone();
+        let reference = engine.plan.reference_nm().to_vec();
         // The description's wavelengths were validated finite and positive.
         let _ = engine.set_reference(&reference);
         engine
@@ -121,7 +125,7 @@ impl Engine {
         {
             return Err(FrameError::BadReference { column, value_nm });
         }
-        let window = self.plan.plausible_relative_shift;
+        let window = self.plan.plausible_relative_shift();
         for (c, &r) in reference_nm.iter().enumerate() {
             self.reference_nm[c] = r;
             self.inv_reference[c] = 1.0 / r;
@@ -141,7 +145,7 @@ impl Engine {
         self.manipulator_nodes()?;
         self.fit_profiles()?;
         self.profile_diagnostics();
-        match self.plan.geometry {
+        match self.plan.geometry() {
             Geometry::Planar => self.integrate_planar(),
             Geometry::Spatial { .. } => self.integrate_spatial(),
         }
@@ -178,27 +182,27 @@ impl Engine {
     fn node_states(&mut self) {
         let plan = &self.plan;
         let mut diagnostics = FrameDiagnostics {
-            strain_limit: plan.strain_limit,
+            strain_limit: plan.strain_limit(),
             ..FrameDiagnostics::default()
         };
-        for (j, node) in plan.nodes.iter().enumerate() {
-            let ratio = &self.ratio[node.columns.clone()];
+        for (j, node) in plan.nodes().iter().enumerate() {
+            let ratio = &self.ratio[node.columns()];
             let m = ratio.len();
             let row = |r: usize| -> f64 {
-                node.pseudo_inverse[r * m..(r + 1) * m]
+                node.pseudo_inverse()[r * m..(r + 1) * m]
                     .iter()
                     .zip(ratio)
                     .map(|(p, l)| p * l)
                     .sum()
             };
             // `reference_grating`: the reference gratings' part of the solve map.
-            let refs = &self.ratio[plan.reference_columns.clone()];
+            let refs = &self.ratio[plan.reference_columns().clone()];
             let reference = |r: usize| -> f64 {
                 if refs.is_empty() {
                     return 0.0;
                 }
                 let n = refs.len();
-                node.reference_map[r * n..(r + 1) * n]
+                node.reference_map()[r * n..(r + 1) * n]
                     .iter()
                     .zip(refs)
                     .map(|(p, l)| p * l)
@@ -216,12 +220,12 @@ impl Engine {
                     row(r) + reference(r)
                 }
             };
-            let b3 = if plan.temperature { solved(2) } else { 0.0 };
+            let b3 = if plan.temperature() { solved(2) } else { 0.0 };
             // The solve is linear in the helix's stretch; the rate that makes it, exactly,
             // and the bend its gratings averaged over the helix wound at ω + τ.
-            let (twist_rate, b1, b2) = if node.twist {
-                let [r, w, length] = node.twist_helix;
-                let tau = twist_rate_exact(solved(node.unknowns - 1), r, w).0;
+            let (twist_rate, b1, b2) = if node.twist() {
+                let [r, w, length] = node.twist_helix();
+                let tau = twist_rate_exact(solved(node.unknowns() - 1), r, w).0;
                 let (f, _) = helix_bending_factor(w, tau, length);
                 (tau, b1 * f, b2 * f)
             } else {
@@ -231,29 +235,29 @@ impl Engine {
             let raw_curvature = (b1 * b1 + b2 * b2).sqrt();
             let raw_direction = b1.atan2(b2);
             // κ'·cos φ and κ'·sin φ with φ = φ' − φ_t, without a round trip through angles.
-            let in_plane = b2 * node.twist_cos + b1 * node.twist_sin;
-            let out_of_plane = b1 * node.twist_cos - b2 * node.twist_sin;
+            let in_plane = b2 * node.twist_cos() + b1 * node.twist_sin();
+            let out_of_plane = b1 * node.twist_cos() - b2 * node.twist_sin();
             let gain = if in_plane >= 0.0 {
-                node.gain_positive
+                node.gain_positive()
             } else {
-                node.gain_negative
+                node.gain_negative()
             };
             let k = [gain * in_plane, gain * out_of_plane];
             self.frame.nodes[j] = NodeState {
                 raw_curvature_per_mm: raw_curvature,
                 raw_direction_rad: raw_direction,
                 curvature_per_mm: gain * raw_curvature,
-                direction_rad: wrap_angle(raw_direction - node.twist_rad),
+                direction_rad: wrap_angle(raw_direction - node.twist_rad()),
                 curvature_vector: k,
                 temperature_term: b3,
                 twist_rate_rad_per_mm: twist_rate,
                 twist_angle_rad: 0.0,
-                sensor_arc_mm: node.arc_position_mm,
+                sensor_arc_mm: node.arc_position_mm(),
                 cdm_arc_mm: 0.0,
                 cdm_curvature_vector: [0.0; 2],
                 in_segment: true,
             };
-            self.along[j] = match plan.geometry {
+            self.along[j] = match plan.geometry() {
                 Geometry::Planar => k[0],
                 Geometry::Spatial {
                     channel_cos,
@@ -263,14 +267,14 @@ impl Engine {
             diagnostics.max_out_of_plane_per_mm =
                 diagnostics.max_out_of_plane_per_mm.max(k[1].abs());
             for (i, &l) in ratio.iter().enumerate() {
-                let c = node.columns.start + i;
-                if plan.column_temperature_only[c] {
+                let c = node.columns().start + i;
+                if plan.column_temperature_only()[c] {
                     continue; // strain-free by description
                 }
                 // (Λ − w·B3)/K_ε with the core's own coefficients (w = 1 and the global
                 // K_ε for a sensor with one set of optics: the same bits as before).
-                let strain = ((l - plan.column_temperature_weight[c] * b3)
-                    * plan.column_inverse_strain_coefficient[c])
+                let strain = ((l - plan.column_temperature_weight()[c] * b3)
+                    * plan.column_inverse_strain_coefficient()[c])
                     .abs();
                 if strain > diagnostics.max_strain {
                     diagnostics.max_strain = strain;
@@ -284,8 +288,8 @@ impl Engine {
     /// Steps 9–10: where each node sits on the manipulator and its curvature there.
     fn manipulator_nodes(&mut self) -> Result<(), FrameError> {
         let plan = &self.plan;
-        let d = plan.offset_mm;
-        let n = plan.nodes.len();
+        let d = plan.offset_mm();
+        let n = plan.nodes().len();
         for j in 0..n {
             let a = self.along[j];
             let stretch = 1.0 + d * a;
@@ -298,7 +302,7 @@ impl Engine {
             }
             let k = self.frame.nodes[j].curvature_vector;
             // Eq. (20) with κ·cos φ → the channel component: κ_cm = k / (1 + d·k).
-            self.frame.nodes[j].cdm_curvature_vector = match plan.geometry {
+            self.frame.nodes[j].cdm_curvature_vector = match plan.geometry() {
                 Geometry::Planar => [k[0] / stretch, 0.0],
                 Geometry::Spatial { .. } => [k[0] / stretch, k[1] / stretch],
             };
@@ -309,13 +313,13 @@ impl Engine {
         // sliding mount a bend toward the channel pulls the proximal nodes past it onto
         // the straight shaft, where they read nothing of the segment's shape. One fit of
         // the nodes on the segment per pass, O(n).
-        let sliding = plan.mount == Mount::TipFixedSliding;
+        let sliding = plan.mount() == Mount::TipFixedSliding;
         let mut active = n;
         loop {
             if sliding {
                 let fitted = self.sensor_profile.fit(
-                    plan.interpolation,
-                    plan.extrapolation,
+                    plan.interpolation(),
+                    plan.extrapolation(),
                     &self.sensor_arcs[..active],
                     &self.along[..active],
                 );
@@ -338,7 +342,7 @@ impl Engine {
                 } else {
                     s
                 };
-                self.frame.nodes[j].cdm_arc_mm = plan.length_mm - s_cm;
+                self.frame.nodes[j].cdm_arc_mm = plan.length_mm() - s_cm;
             }
             if active > 1 && self.frame.nodes[active - 1].cdm_arc_mm < 0.0 {
                 // Off the segment: it keeps the s' < 0 that shows it (where it would sit if
@@ -377,8 +381,8 @@ impl Engine {
                 return Err(FrameError::ArcOrder { node: j });
             }
         }
-        let (kind, extrapolation) = (self.plan.interpolation, self.plan.extrapolation);
-        if self.plan.twist {
+        let (kind, extrapolation) = (self.plan.interpolation(), self.plan.extrapolation());
+        if self.plan.twist() {
             self.untwist(kind, extrapolation)?;
         }
         let (knots, values, values_z) = (
@@ -387,7 +391,7 @@ impl Engine {
             &self.values_z[..active],
         );
         let fitted = self.profile.fit(kind, extrapolation, knots, values).is_ok();
-        let fitted_z = match self.plan.geometry {
+        let fitted_z = match self.plan.geometry() {
             Geometry::Planar => true,
             Geometry::Spatial { .. } => self
                 .profile_z
@@ -447,7 +451,7 @@ impl Engine {
     /// The whole profile against the strain limit, and how much of it is extrapolated.
     fn profile_diagnostics(&mut self) {
         let plan = &self.plan;
-        let (length, d) = (plan.length_mm, plan.offset_mm);
+        let (length, d) = (plan.length_mm(), plan.offset_mm());
         let active = self.active;
         let (first, last) = (self.knots[0], self.knots[active - 1]);
         // The sensor's curvature for the manipulator's κ: κ/(1 − d·κ_along), infinite
@@ -460,7 +464,7 @@ impl Engine {
                 f64::INFINITY
             }
         };
-        let max_curvature = match plan.geometry {
+        let max_curvature = match plan.geometry() {
             Geometry::Planar => {
                 let (lo, hi) = self.profile.range_on(0.0, length);
                 // κ/(1 − dκ) increases with κ below 1/d: the extremes map to extremes.
@@ -470,7 +474,7 @@ impl Engine {
                 channel_cos,
                 channel_sin,
             } => {
-                let limit = plan.curvature_limit_per_mm;
+                let limit = plan.curvature_limit_per_mm();
                 let (p1, p2) = (&self.profile, &self.profile_z);
                 let at = |s: f64| -> f64 {
                     let (k1, k2) = (p1.eval(s), p2.eval(s));
@@ -500,8 +504,8 @@ impl Engine {
         diagnostics.extrapolated_proximal_mm = first.max(0.0);
         diagnostics.extrapolated_distal_mm = (length - last).max(0.0);
         diagnostics.profile_max_curvature_per_mm = max_curvature;
-        diagnostics.profile_max_strain = if plan.curvature_limit_per_mm.is_finite() {
-            max_curvature / plan.curvature_limit_per_mm * plan.strain_limit
+        diagnostics.profile_max_strain = if plan.curvature_limit_per_mm().is_finite() {
+            max_curvature / plan.curvature_limit_per_mm() * plan.strain_limit()
         } else {
             0.0
         };

@@ -256,7 +256,7 @@ fn linearise(
 ) -> Result<Jacobian, FrameError> {
     // Gradient width: the column count rounded up to an even number (whole SIMD pairs),
     // chunks of eight beyond that.
-    match plan.columns.len() {
+    match plan.columns().len() {
         0..=2 => linearise_in::<2>(plan, reference_nm, wavelengths_nm, slope, active, squares),
         3..=4 => linearise_in::<4>(plan, reference_nm, wavelengths_nm, slope, active, squares),
         5..=6 => linearise_in::<6>(plan, reference_nm, wavelengths_nm, slope, active, squares),
@@ -272,13 +272,13 @@ fn linearise_in<const N: usize>(
     active: usize,
     squares: Option<&mut Vec<f64>>,
 ) -> Result<Jacobian, FrameError> {
-    let m = plan.columns.len();
-    let mut jacobian = Jacobian::zeros(m, plan.samples.get(), squares.is_none());
+    let m = plan.columns().len();
+    let mut jacobian = Jacobian::zeros(m, plan.samples().get(), squares.is_none());
     let mut work = Work::<N>::new(plan);
     let mut squares = squares;
     if let Some(sq) = squares.as_deref_mut() {
         sq.clear();
-        sq.resize(plan.samples.get(), 0.0);
+        sq.resize(plan.samples().get(), 0.0);
     }
     for start in (0..m).step_by(N) {
         work.run(plan, reference_nm, wavelengths_nm, start, slope, active)?;
@@ -317,22 +317,22 @@ struct Work<const N: usize> {
 
 impl<const N: usize> Work<N> {
     fn new(plan: &Plan) -> Self {
-        let n = plan.nodes.len();
-        let points = 2 * plan.samples.get() - 1;
+        let n = plan.nodes().len();
+        let points = 2 * plan.samples().get() - 1;
         let half_step = 0.5 * plan.step_mm();
         let mut half_grid: Vec<f64> = (0..points).map(|i| i as f64 * half_step).collect();
-        half_grid[points - 1] = plan.length_mm;
+        half_grid[points - 1] = plan.length_mm();
         let grid: Vec<f64> = half_grid.iter().step_by(2).copied().collect();
         let zero = Dual::<N>::constant(0.0);
         Work {
-            ratio: vec![zero; plan.columns.len()],
+            ratio: vec![zero; plan.columns().len()],
             curvature: vec![[zero; 2]; n],
             along: vec![zero; n],
             arc: vec![zero; n],
             sensor_arcs: plan
-                .nodes
+                .nodes()
                 .iter()
-                .map(|node| Dual::<N>::constant(node.arc_position_mm))
+                .map(|node| Dual::<N>::constant(node.arc_position_mm()))
                 .collect(),
             sensor_profile: GenericCubic::with_capacity(n),
             order: (0..n).collect(),
@@ -345,7 +345,7 @@ impl<const N: usize> Work<N> {
             profile_twist: GenericCubic::with_capacity(n),
             grid,
             half_grid,
-            points: vec![[zero; 3]; plan.samples.get()],
+            points: vec![[zero; 3]; plan.samples().get()],
             tip_tangent: [zero; 3],
             tip_angle: zero,
         }
@@ -367,19 +367,19 @@ impl<const N: usize> Work<N> {
             *r = Dual::<N>::variable(value, c.wrapping_sub(start)).chain(value, inv);
         }
         // Steps 3–7.
-        for (j, node) in plan.nodes.iter().enumerate() {
-            let ratio = &self.ratio[node.columns.clone()];
+        for (j, node) in plan.nodes().iter().enumerate() {
+            let ratio = &self.ratio[node.columns()];
             let m = ratio.len();
-            let refs = &self.ratio[plan.reference_columns.clone()];
+            let refs = &self.ratio[plan.reference_columns().clone()];
             let n_ref = refs.len();
             let row = |r: usize| -> Dual<N> {
                 let mut sum = Dual::<N>::constant(0.0);
-                for (p, l) in node.pseudo_inverse[r * m..(r + 1) * m].iter().zip(ratio) {
+                for (p, l) in node.pseudo_inverse()[r * m..(r + 1) * m].iter().zip(ratio) {
                     sum += *p * *l;
                 }
                 // `reference_grating`: the reference columns' part of the solve map.
                 if n_ref > 0 {
-                    for (p, l) in node.reference_map[r * n_ref..(r + 1) * n_ref]
+                    for (p, l) in node.reference_map()[r * n_ref..(r + 1) * n_ref]
                         .iter()
                         .zip(refs)
                     {
@@ -390,16 +390,16 @@ impl<const N: usize> Work<N> {
             };
             let (b1, b2) = (row(0), row(1));
             // `Engine::node_states`: the exact twist rate and the helix's bending factor.
-            self.twist[j] = if node.twist {
-                let linear = row(node.unknowns - 1);
-                let [r, w, _] = node.twist_helix;
+            self.twist[j] = if node.twist() {
+                let linear = row(node.unknowns() - 1);
+                let [r, w, _] = node.twist_helix();
                 let (tau, slope) = twist_rate_exact(linear.value, r, w);
                 linear.chain(tau, slope)
             } else {
                 Dual::<N>::constant(0.0)
             };
-            let (b1, b2) = if node.twist {
-                let [_, w, length] = node.twist_helix;
+            let (b1, b2) = if node.twist() {
+                let [_, w, length] = node.twist_helix();
                 let tau = self.twist[j];
                 let (f, df) = helix_bending_factor(w, tau.value, length);
                 let f = tau.chain(f, df);
@@ -407,34 +407,38 @@ impl<const N: usize> Work<N> {
             } else {
                 (b1, b2)
             };
-            let in_plane = b2 * node.twist_cos + b1 * node.twist_sin;
-            let out_of_plane = b1 * node.twist_cos - b2 * node.twist_sin;
+            let in_plane = b2 * node.twist_cos() + b1 * node.twist_sin();
+            let out_of_plane = b1 * node.twist_cos() - b2 * node.twist_sin();
             let gain = if in_plane.value >= 0.0 {
-                node.gain_positive
+                node.gain_positive()
             } else {
-                node.gain_negative
+                node.gain_negative()
             };
             let factor = match slope {
                 GainSlope::Branch => gain,
                 GainSlope::NoiseAveraged(sigma_nm) => {
                     // Standard deviation of the in-plane term from this node's columns.
-                    let c0 = node.columns.start;
+                    let c0 = node.columns().start;
                     let mut var = 0.0;
                     for i in 0..m {
-                        let d = (node.pseudo_inverse[m + i] * node.twist_cos
-                            + node.pseudo_inverse[i] * node.twist_sin)
+                        let d = (node.pseudo_inverse()[m + i] * node.twist_cos()
+                            + node.pseudo_inverse()[i] * node.twist_sin())
                             / reference_nm[c0 + i];
                         var += d * d;
                     }
-                    let r0 = plan.reference_columns.start;
+                    let r0 = plan.reference_columns().start;
                     for i in 0..n_ref {
-                        let d = (node.reference_map[n_ref + i] * node.twist_cos
-                            + node.reference_map[i] * node.twist_sin)
+                        let d = (node.reference_map()[n_ref + i] * node.twist_cos()
+                            + node.reference_map()[i] * node.twist_sin())
                             / reference_nm[r0 + i];
                         var += d * d;
                     }
                     let s = sigma_nm * var.sqrt();
-                    noise_averaged_gain(in_plane.value / s, node.gain_positive, node.gain_negative)
+                    noise_averaged_gain(
+                        in_plane.value / s,
+                        node.gain_positive(),
+                        node.gain_negative(),
+                    )
                 }
             };
             let k = [
@@ -442,7 +446,7 @@ impl<const N: usize> Work<N> {
                 out_of_plane.chain(gain * out_of_plane.value, factor),
             ];
             self.curvature[j] = k;
-            self.along[j] = match plan.geometry {
+            self.along[j] = match plan.geometry() {
                 Geometry::Planar => k[0],
                 Geometry::Spatial {
                     channel_cos,
@@ -451,13 +455,13 @@ impl<const N: usize> Work<N> {
             };
         }
         // Steps 9–10, over the nodes `reconstruct` found on the flexible segment.
-        let d = plan.offset_mm;
-        let sliding = plan.mount == Mount::TipFixedSliding;
+        let d = plan.offset_mm();
+        let sliding = plan.mount() == Mount::TipFixedSliding;
         let mut hint = 0;
         let base = if sliding {
             let fitted = self.sensor_profile.fit(
-                plan.interpolation,
-                plan.extrapolation,
+                plan.interpolation(),
+                plan.extrapolation(),
                 &self.sensor_arcs[..active],
                 &self.along[..active],
             );
@@ -472,16 +476,16 @@ impl<const N: usize> Work<N> {
         };
         for j in 0..active {
             let stretch = 1.0 + d * self.along[j];
-            let s = plan.nodes[j].arc_position_mm;
+            let s = plan.nodes()[j].arc_position_mm();
             let s_cm = if sliding {
                 let integral = self.sensor_profile.jet(s, &mut hint).integral - base;
                 s + d * integral
             } else {
                 Dual::<N>::constant(s)
             };
-            self.arc[j] = plan.length_mm - s_cm;
+            self.arc[j] = plan.length_mm() - s_cm;
             let k = self.curvature[j];
-            self.curvature[j] = match plan.geometry {
+            self.curvature[j] = match plan.geometry() {
                 Geometry::Planar => [k[0] / stretch, Dual::<N>::constant(0.0)],
                 Geometry::Spatial { .. } => [k[0] / stretch, k[1] / stretch],
             };
@@ -502,8 +506,8 @@ impl<const N: usize> Work<N> {
             self.values[i] = self.curvature[j][0];
             self.values_z[i] = self.curvature[j][1];
         }
-        let (kind, extrapolation) = (plan.interpolation, plan.extrapolation);
-        if plan.twist {
+        let (kind, extrapolation) = (plan.interpolation(), plan.extrapolation());
+        if plan.twist() {
             // `Engine::untwist`: the curvature vectors into the manipulator's frame, turned
             // by ψ_j = −∫₀^{s'_j} τ (the knots are fixed: twist needs no channel offset).
             for (i, &j) in self.order.iter().enumerate() {
@@ -537,7 +541,7 @@ impl<const N: usize> Work<N> {
                 self.values_z[i] = self.curvature[j][1];
             }
         }
-        let spatial = matches!(plan.geometry, Geometry::Spatial { .. });
+        let spatial = matches!(plan.geometry(), Geometry::Spatial { .. });
         let fitted = self
             .profile
             .fit(
@@ -587,7 +591,7 @@ impl<const N: usize> Work<N> {
         let c2 = h * h / 12.0;
         let c4 = h * h * h * h / 720.0;
         let n = self.profile.len();
-        let constant = plan.extrapolation == Extrapolation::Constant;
+        let constant = plan.extrapolation() == Extrapolation::Constant;
         let mut walker = Walker::new(&self.profile, self.values[n - 1], constant);
         // The engine's f' and f‴ of f = (c, s), values only.
         let ends = |k: f64, slope: f64, curvature: f64, c: f64, s: f64| {

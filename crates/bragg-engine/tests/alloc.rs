@@ -61,7 +61,7 @@ fn frames_allocate_nothing_after_construction() {
                     let k = 0.001 * f64::from(i) - 0.025;
                     common::wavelengths(
                         &s,
-                        &vec![(k.abs(), if k < 0.0 { 3.0 } else { 0.2 }); s.nodes.len()],
+                        &vec![(k.abs(), if k < 0.0 { 3.0 } else { 0.2 }); s.nodes().len()],
                         2.0,
                     )
                 })
@@ -78,7 +78,7 @@ fn frames_allocate_nothing_after_construction() {
                 after - before,
                 0,
                 "{} (spatial: {spatial}) allocated",
-                s.name
+                s.name()
             );
         }
     }

@@ -50,10 +50,10 @@ fn d2_signed_curvature_follows_an_s_shape_where_eq_16_cannot() {
         .replace("channel_offset_mm: 2.45", "channel_offset_mm: 0.0");
     let s = sensor(&yaml);
     let readings: Vec<(f64, f64)> = s
-        .nodes
+        .nodes()
         .iter()
         .map(|n| {
-            let k = s_profile(35.0 - n.arc_position_mm);
+            let k = s_profile(35.0 - n.arc_position_mm());
             (k.abs(), if k >= 0.0 { 0.0 } else { PI })
         })
         .collect();
@@ -76,7 +76,11 @@ fn d2_signed_curvature_follows_an_s_shape_where_eq_16_cannot() {
 
     // Eq. (16) literally: θ from the unsigned curvature, the whole x-integral multiplied
     // by cos φ(s) with φ interpolated through the nodes' directions.
-    let arcs: Vec<f64> = s.nodes.iter().map(|n| 35.0 - n.arc_position_mm).collect();
+    let arcs: Vec<f64> = s
+        .nodes()
+        .iter()
+        .map(|n| 35.0 - n.arc_position_mm())
+        .collect();
     let kappa: Vec<f64> = readings.iter().map(|r| r.0).collect();
     let phi: Vec<f64> = readings.iter().map(|r| r.1).collect();
     let parabola = |ys: &[f64], x: f64| -> f64 {
@@ -114,7 +118,7 @@ fn design_2x2_yaml() -> String {
 #[test]
 fn d3_offset_metric_places_the_nodes_exactly_where_eq_19_is_ill_posed() {
     let s = design_2x2();
-    let d = s.manipulator.channel_offset_mm;
+    let d = s.manipulator().channel_offset_mm;
     let mut engine = Engine::new(bragg_compile::compile(&s));
     let mut conditions = Vec::new();
     for tip_deg in [0.01_f64, 0.1, 1.0, 10.0, 45.0, 90.0] {
@@ -123,9 +127,9 @@ fn d3_offset_metric_places_the_nodes_exactly_where_eq_19_is_ill_posed() {
         let frame = engine.reconstruct(&w).expect("frame");
         let k = kappa / (1.0 - d * kappa); // the sensor's own curvature
         let mut cdm_arcs = Vec::new();
-        for (node, state) in s.nodes.iter().zip(&frame.nodes) {
+        for (node, state) in s.nodes().iter().zip(&frame.nodes) {
             // The offset curve: ds_cm = (1 + d·k) ds, so s_cm = s·(1 + d·k).
-            let s_cm = node.arc_position_mm * (1.0 + d * k);
+            let s_cm = node.arc_position_mm() * (1.0 + d * k);
             assert!((state.cdm_arc_mm - (35.0 - s_cm)).abs() < 1e-12);
             cdm_arcs.push(s_cm);
         }

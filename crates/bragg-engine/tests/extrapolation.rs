@@ -43,7 +43,7 @@ const READINGS: [(f64, f64); 3] = [(0.05, 0.0), (0.01, 0.0), (0.05, 0.0)];
 fn an_extended_profile_beyond_the_limit_is_flagged() {
     for s in [bonded(EXTEND), spatial(EXTEND)] {
         let mut engine = Engine::new(bragg_compile::compile(&s));
-        let limit = engine.plan().curvature_limit_per_mm;
+        let limit = engine.plan().curvature_limit_per_mm();
         assert!((limit - 0.015 / 0.1).abs() < 1e-12, "{limit}");
         let frame = engine
             .reconstruct(&wavelengths(&s, &READINGS, 0.0))

@@ -209,11 +209,11 @@ fn core_strains(
 /// λ = λ₀·(1 + K_ε·ε), the same strain at every node (constant curvature).
 fn wavelengths(s: &Sensor, strains: &[(String, f64)]) -> Vec<f64> {
     let mut out = Vec::new();
-    for node in &s.nodes {
-        for core in &node.cores {
-            let fiber = &s.fibers[core.fiber].id;
+    for node in s.nodes() {
+        for core in node.cores() {
+            let fiber = &s.fibers()[core.fiber()].id();
             let eps = strains.iter().find(|(f, _)| f == fiber).expect("fiber").1;
-            out.push(core.reference_wavelength_nm * (1.0 + s.optics.strain_coefficient * eps));
+            out.push(core.reference_wavelength_nm() * (1.0 + s.optics().strain_coefficient * eps));
         }
     }
     out
@@ -228,8 +228,8 @@ fn check(yaml: &str, kind: Kind, mount: Mount, bend: Bend, expected: &[(&str, St
     let s = sensor(&text);
     let arms = section_lever_arms(&text);
     let kappa = 0.02;
-    let length = s.manipulator.flexible_length_mm;
-    let strains = core_strains(&arms, kind, s.manipulator.channel_offset_mm, kappa, bend);
+    let length = s.manipulator().flexible_length_mm;
+    let strains = core_strains(&arms, kind, s.manipulator().channel_offset_mm, kappa, bend);
     let label = format!("{kind:?}, {mount:?} mount, bend toward {}", bend.name());
 
     // (b) The geometry gives the documented strain signs.
@@ -286,17 +286,17 @@ fn check(yaml: &str, kind: Kind, mount: Mount, bend: Bend, expected: &[(&str, St
 
     // The engine's reading, through the node-matrix convention
     // ε = κ'(ℓx cos φ' − ℓz sin φ'), gives back each core's strain.
-    for (node, state) in s.nodes.iter().zip(&frame.nodes) {
+    for (node, state) in s.nodes().iter().zip(&frame.nodes) {
         let (k, phi) = (state.raw_curvature_per_mm, state.raw_direction_rad);
-        for core in &node.cores {
-            let fiber = &s.fibers[core.fiber].id;
-            let l = core.lever_arm;
+        for core in node.cores() {
+            let fiber = &s.fibers()[core.fiber()].id();
+            let l = core.lever_arm();
             let read = k * (l.x * phi.cos() - l.y * phi.sin());
             let truth = strains.iter().find(|(f, _)| f == fiber).expect("fiber").1;
             assert!(
                 (read - truth).abs() < 1e-9,
                 "{label}, node {}: fiber {fiber} reads ε = {read:e}, geometry {truth:e}",
-                node.id
+                node.id()
             );
         }
     }

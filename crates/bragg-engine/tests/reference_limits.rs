@@ -92,7 +92,7 @@ fn uniform_heating_of_a_straight_sensor_stays_out_of_the_shape() {
     let w = wavelengths(&s, &[(0.0, 0.0); 3], 10.0);
     let frame = engine.reconstruct(&w).expect("frame");
     let l = 6.45e-6 * 10.0;
-    let a = s.nodes[0].system.matrix[(0, 0)];
+    let a = s.nodes()[0].system().matrix[(0, 0)];
     let expected = a * l / (a * a + 1.0);
     let aa1 = &frame.nodes[0];
     assert!((aa1.raw_curvature_per_mm - expected.abs()).abs() < 1e-15);

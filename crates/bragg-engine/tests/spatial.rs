@@ -40,7 +40,7 @@ fn in_plane_readings_give_the_planar_centreline() {
 #[test]
 fn constant_curvature_in_any_direction_gives_the_circle() {
     let s = spatial(THREE_FIBER, 0.0);
-    let d = s.manipulator.channel_offset_mm;
+    let d = s.manipulator().channel_offset_mm;
     let mut engine = Engine::new(bragg_compile::compile(&s));
     for (kappa, psi_deg) in [
         (0.03, 90.0_f64),

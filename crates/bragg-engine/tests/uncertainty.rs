@@ -18,7 +18,7 @@ fn engine(s: &Sensor) -> Engine {
 /// Wavelengths of a constant-curvature bend with tip angle `tip_deg` (the strain law of
 /// eqs. 3–7, as the other engine tests build them).
 fn bend(s: &Sensor, tip_deg: f64) -> Vec<f64> {
-    let kappa = tip_deg.to_radians() / s.manipulator.flexible_length_mm;
+    let kappa = tip_deg.to_radians() / s.manipulator().flexible_length_mm;
     wavelengths(s, &constant_curvature_readings(s, kappa), 0.0)
 }
 
@@ -55,7 +55,7 @@ fn analytic(j: &Jacobian, c: usize, points: &[usize]) -> Vec<f64> {
 /// so components that vanish are held to the same absolute standard).
 fn worst_fd_error(s: &Sensor, w: &[f64]) -> f64 {
     let mut e = engine(s);
-    let samples = e.plan().samples.get();
+    let samples = e.plan().samples().get();
     let points = [1, samples / 7, samples / 2, 5 * samples / 6, samples - 2];
     let jacobian = e.jacobian(w).expect("frame within reach");
     // The value pass: the Jacobian's frame is reconstruct's.
@@ -160,7 +160,7 @@ struct MonteCarlo {
 
 fn monte_carlo(e: &mut Engine, w: &[f64], sigma_pm: f64, trials: usize, seed: u64) -> MonteCarlo {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mid = e.plan().samples.get() / 2;
+    let mid = e.plan().samples().get() / 2;
     let mut noisy = w.to_vec();
     // Running sums of tip (x, y, z), angle and midpoint (x, y).
     let mut sum = [0.0; 6];
@@ -205,7 +205,7 @@ fn predicted_spread_agrees_with_monte_carlo() {
     // does not depend on them beyond the quadrature error.
     s = s.with_samples(bragg_model::Samples::new(71).expect("a valid sample count"));
     let mut e = engine(&s);
-    let mid = e.plan().samples.get() / 2;
+    let mid = e.plan().samples().get() / 2;
     for (tip_deg, seed) in [(0.0, 1), (60.0, 2), (-60.0, 3)] {
         let w = bend(&s, tip_deg);
         let spread = e.uncertainty(&w, 1.0).expect("frame within reach");
@@ -345,7 +345,7 @@ fn bad_input_is_rejected_and_the_engine_goes_on() {
         tip,
         "uncertainty leaves this frame in the engine"
     );
-    assert_eq!(spread.point_std_mm.len(), s.reconstruction.samples.get());
+    assert_eq!(spread.point_std_mm.len(), s.reconstruction().samples.get());
     assert!(
         FrameError::BadNoise { sigma_pm: -1.0 }
             .to_string()

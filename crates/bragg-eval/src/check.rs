@@ -155,10 +155,10 @@ impl CheckReport {
         match result {
             Ok(v) => {
                 let s = &v.sensor;
-                let p = &s.section.properties;
+                let p = &s.section().properties;
                 CheckReport {
                     file: file.to_owned(),
-                    name: Some(s.name.clone()),
+                    name: Some(s.name().to_owned()),
                     valid: true,
                     neutral_axis: Some(NeutralAxis {
                         x_mm: p.centroid.x,
@@ -204,29 +204,29 @@ pub fn layout_noise(s: &Sensor) -> Option<bragg_engine::NoiseGain> {
 }
 
 fn node_reports(s: &Sensor) -> Vec<NodeReport> {
-    s.nodes
+    s.nodes()
         .iter()
         .map(|n| NodeReport {
-            id: n.id.clone(),
-            arc_position_mm: n.arc_position_mm,
+            id: n.id().to_owned(),
+            arc_position_mm: n.arc_position_mm(),
             fibers: n
-                .cores
+                .cores()
                 .iter()
-                .map(|c| s.fibers[c.fiber].id.clone())
+                .map(|c| s.fibers()[c.fiber()].id().to_owned())
                 .collect(),
-            matrix: rows(&n.system.matrix),
-            estimates_twist: n.estimates_twist,
-            pseudo_inverse: rows(&n.system.pseudo_inverse),
-            rank: n.system.rank,
-            singular_values: n.system.singular_values.clone(),
-            condition_number: n.system.condition_number,
-            scaled_condition_number: n.system.scaled_condition_number,
+            matrix: rows(&n.system().matrix),
+            estimates_twist: n.estimates_twist(),
+            pseudo_inverse: rows(&n.system().pseudo_inverse),
+            rank: n.system().rank,
+            singular_values: n.system().singular_values.clone(),
+            condition_number: n.system().condition_number,
+            scaled_condition_number: n.system().scaled_condition_number,
             noise_gain: NodeNoise {
-                curvature_per_mm_per_pm: n.noise.curvature_per_mm_per_pm,
-                temperature_k_per_pm: n.noise.temperature_k_per_pm,
-                twist_rad_per_mm_per_pm: n.noise.twist_rad_per_mm_per_pm,
+                curvature_per_mm_per_pm: n.noise().curvature_per_mm_per_pm,
+                temperature_k_per_pm: n.noise().temperature_k_per_pm,
+                twist_rad_per_mm_per_pm: n.noise().twist_rad_per_mm_per_pm,
             },
-            max_curvature_per_mm: n.max_curvature_per_mm,
+            max_curvature_per_mm: n.max_curvature_per_mm(),
         })
         .collect()
 }

@@ -656,7 +656,7 @@ pub fn compare(
         .iter()
         .map(|(file, sensor)| {
             compare_layout(file, sensor, &suite, &mut |step| {
-                progress(&sensor.name, step)
+                progress(sensor.name(), step)
             })
         })
         .collect();
@@ -692,7 +692,7 @@ pub fn default_cases(any_spatial: bool) -> Vec<String> {
 
 /// Is the layout's manipulator spatial?
 pub fn is_spatial(sensor: &Sensor) -> bool {
-    matches!(sensor.manipulator.kind, ManipulatorKind::Spatial { .. })
+    matches!(sensor.manipulator().kind, ManipulatorKind::Spatial { .. })
 }
 
 /// Per-layout accumulators filled by the cases it carries.
@@ -793,12 +793,12 @@ pub fn compare_layout(
         .collect();
     let largest = |values: &mut dyn Iterator<Item = f64>| values.reduce(f64::max);
     let worst_condition = sensor
-        .nodes
+        .nodes()
         .iter()
-        .map(|n| n.system.condition_number)
+        .map(|n| n.system().condition_number)
         .fold(0.0, f64::max);
     let worst_scaled = sensor
-        .nodes
+        .nodes()
         .iter()
         .map(|n| scaled_condition(sensor, n))
         .fold(0.0, f64::max);
@@ -807,28 +807,28 @@ pub fn compare_layout(
         tip_angle_deg_per_pm: layout_gain.map(|g| g.tip_angle_deg_per_pm),
         max_point_mm_per_pm: layout_gain.map(|g| g.max_point_mm_per_pm),
         curvature_per_mm_per_pm: sensor
-            .nodes
+            .nodes()
             .iter()
-            .map(|n| n.noise.curvature_per_mm_per_pm)
+            .map(|n| n.noise().curvature_per_mm_per_pm)
             .fold(0.0, f64::max),
         temperature_k_per_pm: largest(
             &mut sensor
-                .nodes
+                .nodes()
                 .iter()
-                .filter_map(|n| n.noise.temperature_k_per_pm),
+                .filter_map(|n| n.noise().temperature_k_per_pm),
         ),
     };
     let bias = worst_bias(&cases);
     LayoutOut {
-        sensor: sensor.name.clone(),
+        sensor: sensor.name().to_owned(),
         file: file.to_owned(),
-        length_mm: sensor.manipulator.flexible_length_mm,
-        nodes: sensor.nodes.len(),
-        cores: sensor.nodes.iter().map(|n| n.cores.len()).sum(),
+        length_mm: sensor.manipulator().flexible_length_mm,
+        nodes: sensor.nodes().len(),
+        cores: sensor.nodes().iter().map(|n| n.cores().len()).sum(),
         strain_limit_curvature_per_mm: sensor
-            .nodes
+            .nodes()
             .iter()
-            .map(|n| n.max_curvature_per_mm)
+            .map(|n| n.max_curvature_per_mm())
             .fold(f64::INFINITY, f64::min),
         strain_limit_manipulator_curvature_per_mm: bragg_sim::strain_bound(sensor),
         spatial: is_spatial(sensor),
@@ -878,12 +878,12 @@ pub fn compare_layout(
 /// `common_mode`: the out-of-plane column is then parallel to the temperature column or
 /// zero); the planar engine's in-plane curvature does not depend on that direction.
 fn scaled_condition(sensor: &Sensor, node: &bragg_model::Node) -> f64 {
-    if is_spatial(sensor) || node.system.matrix.ncols() < 2 {
-        return node.system.scaled_condition_number;
+    if is_spatial(sensor) || node.system().matrix.ncols() < 2 {
+        return node.system().scaled_condition_number;
     }
     bragg_model::node_matrix::in_plane_scaled_condition_number(
-        &node.system.matrix,
-        node.twist_offset_rad,
+        &node.system().matrix,
+        node.twist_offset_rad(),
     )
 }
 
@@ -1018,7 +1018,7 @@ fn run_case(
         out.status = CaseStatus::CannotCarry(reason);
         out
     };
-    let length = sensor.manipulator.flexible_length_mm;
+    let length = sensor.manipulator().flexible_length_mm;
     // Each frame's shape, and for a spatial family the label of its sweep value.
     let profiles: Vec<(Option<String>, Shape)> = if bragg_sim::is_spatial_shape(case) {
         if !is_spatial(sensor) {
@@ -1048,8 +1048,8 @@ fn run_case(
     // Noise-free: can the layout carry every frame, and how close to its strain limit?
     // The true strain comes from the forward model (ΔT = 0 here): ε = (λ/λ₀ − 1)/K_ε.
     let reference = bragg_sim::straight_reference(sensor);
-    let limit = sensor.optics.strain_limit;
-    let k_strain = sensor.optics.strain_coefficient;
+    let limit = sensor.optics().strain_limit;
+    let k_strain = sensor.optics().strain_coefficient;
     let mut clean: Vec<Simulated> = Vec::with_capacity(profiles.len());
     let mut clean_metrics: Vec<FrameMetrics> = Vec::with_capacity(profiles.len());
     let mut peak_strain: f64 = 0.0;
@@ -1086,7 +1086,7 @@ fn run_case(
                 frame: i,
                 label: angle.clone(),
                 column: plan
-                    .columns
+                    .columns()
                     .get(column)
                     .map_or("?", String::as_str)
                     .to_owned(),
@@ -1124,7 +1124,7 @@ fn run_case(
                         frame: i,
                         label: angle.clone(),
                         column: plan
-                            .columns
+                            .columns()
                             .get(d.max_strain_column)
                             .map_or("?", String::as_str)
                             .to_owned(),
@@ -1154,7 +1154,7 @@ fn run_case(
         .unwrap_or(0) as u64;
     let mut metrics: Vec<FrameMetrics> = Vec::new();
     let mut noise_sums = vec![NoiseSums::default(); request.noise_pm.len()];
-    let mut buffer = vec![0.0; plan.columns.len()];
+    let mut buffer = vec![0.0; plan.columns().len()];
     let mut tips = Vec::with_capacity(request.trials);
     for (level, &sigma) in request.noise_pm.iter().enumerate() {
         let Ok(mut noise) = Noise::new(sigma, request.seed, NOISE_STREAM_BASE + shape_index) else {
@@ -1313,13 +1313,13 @@ mod tests {
             include_str!("../../../sensors/reference-cdm-design.yaml"),
         ] {
             let sensor = load(text);
-            for node in &sensor.nodes {
-                let a = &node.system.matrix;
+            for node in sensor.nodes() {
+                let a = &node.system().matrix;
                 assert_eq!((a.nrows(), a.ncols()), (2, 3), "two cores, common mode");
                 // The model's figure over all three columns is infinite (two cores, three
                 // unknowns): not a figure to compare.
-                assert!(node.system.scaled_condition_number.is_infinite());
-                let (sin, cos) = node.twist_offset_rad.sin_cos();
+                assert!(node.system().scaled_condition_number.is_infinite());
+                let (sin, cos) = node.twist_offset_rad().sin_cos();
                 let in_plane: Vec<f64> =
                     (0..2).map(|i| sin * a[(i, 0)] + cos * a[(i, 1)]).collect();
                 let temperature: Vec<f64> = (0..2).map(|i| a[(i, 2)]).collect();
@@ -1328,14 +1328,14 @@ mod tests {
                 assert!(
                     (got / expected - 1.0).abs() < 1e-9,
                     "{}: {got} vs closed form {expected}",
-                    node.id
+                    node.id()
                 );
                 assert!(got >= 1.0);
             }
         }
         // Three cores 120° apart about the neutral axis: orthogonal columns, exactly 1.
         let three = load(include_str!("../../../sensors/three-fiber-120.yaml"));
-        for node in &three.nodes {
+        for node in three.nodes() {
             assert!((scaled_condition(&three, node) - 1.0).abs() < 1e-12);
         }
     }
@@ -1344,10 +1344,10 @@ mod tests {
     fn spatial_scaled_condition_is_the_models() {
         let needle = load(include_str!("../../../sensors/needle-three-fiber.yaml"));
         assert!(is_spatial(&needle));
-        for node in &needle.nodes {
+        for node in needle.nodes() {
             assert_eq!(
                 scaled_condition(&needle, node),
-                node.system.scaled_condition_number
+                node.system().scaled_condition_number
             );
         }
     }

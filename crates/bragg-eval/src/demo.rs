@@ -229,7 +229,7 @@ pub fn run(settings: &Settings) -> Result<Report, DemoError> {
     let free_bending = free_bending(&mut engine, &truth, settings, &mut drawn)?;
     let obstacles = obstacles(&mut engine, &truth, settings, &mut drawn)?;
     Ok(Report {
-        sensor: truth.name.clone(),
+        sensor: truth.name().to_owned(),
         seed: settings.seed,
         calibration,
         free_bending,
@@ -307,7 +307,7 @@ fn free_bending(
     settings: &Settings,
     drawn: &mut Vec<Drawn>,
 ) -> Result<Vec<FreeBending>, DemoError> {
-    let length = truth.manipulator.flexible_length_mm;
+    let length = truth.manipulator().flexible_length_mm;
     let mut levels = Vec::with_capacity(settings.noise_pm.len());
     for (n, &sigma) in settings.noise_pm.iter().enumerate() {
         let mut rows = Vec::with_capacity(paper::TABLE_IV.len());
@@ -397,7 +397,7 @@ fn obstacles(
     drawn: &mut Vec<Drawn>,
 ) -> Result<Obstacles, DemoError> {
     let (sigma, capped) = working_noise_pm(&settings.noise_pm);
-    let length = truth.manipulator.flexible_length_mm;
+    let length = truth.manipulator().flexible_length_mm;
     let mut rows = Vec::with_capacity(OBSTACLE_CASES.len());
     for (c, case) in OBSTACLE_CASES.iter().enumerate() {
         let profiles = bragg_sim::family(case, OBSTACLE_STEPS, length, settings.seed)
@@ -574,10 +574,10 @@ pub fn calibration(settings: &Settings) -> Result<CalibrationReport, DemoError> 
     let (sigma, capped) = working_noise_pm(&settings.noise_pm);
     let trials = settings.trials.max(1);
     // The jig's grooves are cut for the manipulator: each bends its flexible length.
-    let arc = design.manipulator.flexible_length_mm;
+    let arc = design.manipulator().flexible_length_mm;
     // Node geometry (eq. 21): the sensing unit alone in the grooves.
     let mut noise = noise(sigma, settings.seed, CALIBRATION_STREAM)?;
-    let bare = alone(&truth);
+    let bare = alone(&truth).map_err(|e| failed("the jig")(e.to_string()))?;
     let fit = jig(&bare, &design, &grooves(-90, 90), arc, trials, &mut noise)?;
     let val = jig(&bare, &design, &grooves(-85, 85), arc, trials, &mut noise)?;
     let geometry = calibrate(bragg_calibrate::Kind::Geometry, &design, &fit, &val)?;
@@ -585,15 +585,15 @@ pub fn calibration(settings: &Settings) -> Result<CalibrationReport, DemoError> 
     for n in &geometry.nodes {
         if let Fitted::Geometry(g) = &n.fitted {
             for (k, arm) in g.lever_arms.iter().enumerate() {
-                let core = &truth.nodes[n.node].cores[k];
+                let core = &truth.nodes()[n.node].cores()[k];
                 let cond = g.identifiability.condition_number;
                 geometry_rows.push(GeometryRow {
                     node: n.id.clone(),
-                    fiber: truth.fibers[core.fiber].id.clone(),
+                    fiber: truth.fibers()[core.fiber()].id().to_owned(),
                     fitted_lever_x_mm: arm.x,
-                    true_lever_x_mm: core.lever_arm.x,
+                    true_lever_x_mm: core.lever_arm().x,
                     fitted_lever_z_mm: arm.y,
-                    true_lever_z_mm: core.lever_arm.y,
+                    true_lever_z_mm: core.lever_arm().y,
                     structural_rank: g.identifiability.structural_rank,
                     parameters: g.identifiability.parameters,
                     condition_number: cond.is_finite().then_some(cond),
@@ -611,7 +611,7 @@ pub fn calibration(settings: &Settings) -> Result<CalibrationReport, DemoError> 
         .iter()
         .filter_map(|n| match &n.fitted {
             Fitted::Gains(g) => {
-                let t = truth.nodes[n.node].friction;
+                let t = truth.nodes()[n.node].friction();
                 Some(GainsRow {
                     node: n.id.clone(),
                     fitted_positive: g.gains.positive,

@@ -8,8 +8,8 @@ use bragg_engine::FrameError;
 /// The same words as `bragg reconstruct`'s error records (bragg-cli keeps its own copy
 /// for its streams; see ARCHITECTURE.md, "bragg-eval").
 pub fn describe_frame_error(e: &FrameError, plan: &Plan) -> String {
-    let name = |c: usize| plan.columns.get(c).map_or("?", String::as_str).to_owned();
-    let node = |j: usize| plan.nodes.get(j).map_or("?", |n| n.id.as_str()).to_owned();
+    let name = |c: usize| plan.columns().get(c).map_or("?", String::as_str).to_owned();
+    let node = |j: usize| plan.nodes().get(j).map_or("?", |n| n.id()).to_owned();
     match *e {
         FrameError::NonFinite { column, value } => {
             format!(

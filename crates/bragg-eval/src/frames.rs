@@ -17,7 +17,7 @@ pub const SWEEP_TEMPERATURE_K: f64 = 0.5;
 /// model accepts gets realistic input. `bragg bench` and the criterion benches time the
 /// engine on these; the frames are made before the clock starts.
 pub fn sweep(sensor: &Sensor, count: usize) -> Result<Vec<Vec<f64>>, ForwardError> {
-    let length = sensor.manipulator.flexible_length_mm;
+    let length = sensor.manipulator().flexible_length_mm;
     let options = ForwardOptions {
         temperature: Temperature::Uniform(SWEEP_TEMPERATURE_K),
         ..ForwardOptions::default()
@@ -48,7 +48,7 @@ mod tests {
         let sensor = load(include_str!("../../../sensors/reference-cdm.yaml"));
         let frames = sweep(&sensor, 5).expect("simulates");
         assert_eq!(frames.len(), 5);
-        let kt = sensor.optics.temperature_coefficient_per_k;
+        let kt = sensor.optics().temperature_coefficient_per_k;
         let straight: Vec<f64> = bragg_sim::straight_reference(&sensor)
             .iter()
             .map(|l0| l0 * (1.0 + kt * SWEEP_TEMPERATURE_K))

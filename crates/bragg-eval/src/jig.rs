@@ -164,7 +164,7 @@ pub fn record(truth: &Sensor, spec: &JigSpec) -> Result<JigTable, JigError> {
     }
     let arc = spec
         .arc_length_mm
-        .unwrap_or(truth.manipulator.flexible_length_mm);
+        .unwrap_or(truth.manipulator().flexible_length_mm);
     if !(arc > 0.0 && arc.is_finite()) {
         return Err(JigError::BadValue(format!(
             "the groove arc length must be a positive number of mm, got {arc}"
@@ -181,11 +181,11 @@ pub fn record(truth: &Sensor, spec: &JigSpec) -> Result<JigTable, JigError> {
         )));
     }
     let spatial = matches!(
-        truth.manipulator.kind,
+        truth.manipulator().kind,
         bragg_model::ManipulatorKind::Spatial { .. }
     );
     let sensor = match spec.setup {
-        Setup::SensorAlone => alone(truth),
+        Setup::SensorAlone => alone(truth)?,
         Setup::InManipulator => {
             if let (false, Some(&d)) = (spatial, spec.directions_deg.iter().find(|&&d| d != 0.0)) {
                 return Err(JigError::OutOfPlane { direction_deg: d });
@@ -230,17 +230,23 @@ pub fn record(truth: &Sensor, spec: &JigSpec) -> Result<JigTable, JigError> {
     })
 }
 
-/// The sensing unit alone in a groove: no channel offset, no friction.
-pub(crate) fn alone(truth: &Sensor) -> Sensor {
-    let mut s = truth.clone();
-    s.manipulator.channel_offset_mm = 0.0;
-    for n in &mut s.nodes {
-        n.friction = bragg_model::FrictionGains {
-            positive: 1.0,
-            negative: 1.0,
-        };
-    }
-    s
+/// The sensing unit alone in a groove: no channel offset, no friction (through the
+/// model's editors, so the nodes are rebuilt by the validator's rules for d = 0).
+pub(crate) fn alone(truth: &Sensor) -> Result<Sensor, JigError> {
+    truth
+        .clone()
+        .with_channel_offset_mm(0.0)
+        .and_then(|s| {
+            s.with_friction_everywhere(bragg_model::FrictionGains {
+                positive: 1.0,
+                negative: 1.0,
+            })
+        })
+        .map_err(|d| {
+            JigError::BadValue(format!(
+                "the sensing unit alone (no channel offset, no friction) is not a valid model: {d}"
+            ))
+        })
 }
 
 #[cfg(test)]

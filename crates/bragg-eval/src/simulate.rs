@@ -130,7 +130,7 @@ impl fmt::Display for SimulateError {
 impl std::error::Error for SimulateError {}
 
 fn is_spatial(s: &Sensor) -> bool {
-    matches!(s.manipulator.kind, ManipulatorKind::Spatial { .. })
+    matches!(s.manipulator().kind, ManipulatorKind::Spatial { .. })
 }
 
 /// Simulate `settings.shape` on `truth_sensor` (the sensor that makes the wavelengths),
@@ -161,7 +161,7 @@ pub fn run(
         }
     }
     let shape = &settings.shape;
-    let length = truth_sensor.manipulator.flexible_length_mm;
+    let length = truth_sensor.manipulator().flexible_length_mm;
     let family = |e: &dyn fmt::Display| SimulateError::Family(e.to_string());
     let shapes: Vec<(Option<String>, Shape)> = if bragg_sim::is_spatial_shape(shape) {
         for (which, s) in [("sensor", sensor), ("truth sensor", truth_sensor)] {
@@ -169,7 +169,7 @@ pub fn run(
                 return Err(SimulateError::NeedsSpatial {
                     shape: shape.clone(),
                     which,
-                    name: s.name.clone(),
+                    name: s.name().to_owned(),
                 });
             }
         }

@@ -38,7 +38,7 @@ pub fn write_back(
     sensor: &Sensor,
     cal: &Calibration,
 ) -> Result<(), WriteBackError> {
-    let fiber = |k: usize| sensor.fibers[k].id.clone();
+    let fiber = |k: usize| sensor.fibers()[k].id().to_owned();
     for node in &cal.nodes {
         let target = d
             .nodes
@@ -63,12 +63,12 @@ pub fn write_back(
             }
             Fitted::Matrix(m) => {
                 target.lever_arms = desc::LeverArms::Cartesian {
-                    cores: sensor.nodes[node.node]
-                        .cores
+                    cores: sensor.nodes()[node.node]
+                        .cores()
                         .iter()
                         .zip(&m.lever_arms)
                         .map(|(c, a)| desc::CartesianArm {
-                            fiber: fiber(c.fiber),
+                            fiber: fiber(c.fiber()),
                             lever_x_mm: a.x,
                             lever_z_mm: a.y,
                         })
@@ -104,20 +104,20 @@ pub fn what(kind: Kind) -> &'static str {
 /// the first node that differs.
 pub fn first_differing_node<'a>(written: &'a Sensor, expected: &Sensor) -> Option<&'a str> {
     written
-        .nodes
+        .nodes()
         .iter()
-        .zip(&expected.nodes)
+        .zip(expected.nodes())
         .find(|(a, b)| {
-            let scale = b.system.matrix.norm().max(1.0);
-            let same = (a.system.matrix.clone() - &b.system.matrix).norm() <= 1e-12 * scale
-                && (a.friction.positive - b.friction.positive).abs() <= 1e-12
-                && (a.friction.negative - b.friction.negative).abs() <= 1e-12
-                && (a.twist_offset_rad - b.twist_offset_rad).abs() <= 1e-12;
+            let scale = b.system().matrix.norm().max(1.0);
+            let same = (a.system().matrix.clone() - &b.system().matrix).norm() <= 1e-12 * scale
+                && (a.friction().positive - b.friction().positive).abs() <= 1e-12
+                && (a.friction().negative - b.friction().negative).abs() <= 1e-12
+                && (a.twist_offset_rad() - b.twist_offset_rad()).abs() <= 1e-12;
             !same
         })
-        .map(|(a, _)| a.id.as_str())
+        .map(|(a, _)| a.id())
         .or_else(|| {
-            (written.nodes.len() != expected.nodes.len())
-                .then(|| written.nodes.first().map_or("?", |n| n.id.as_str()))
+            (written.nodes().len() != expected.nodes().len())
+                .then(|| written.nodes().first().map_or("?", |n| n.id()))
         })
 }

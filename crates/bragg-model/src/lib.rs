@@ -12,6 +12,7 @@
 //! of this crate's API except through [`validate`]'s input.
 
 pub mod acquisition;
+mod edit;
 pub mod limits;
 pub mod math;
 pub mod node_matrix;

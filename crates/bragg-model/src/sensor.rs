@@ -6,32 +6,105 @@ use crate::math::{DMat, Vec2};
 use crate::node_matrix::NodeSystem;
 use crate::section::{SectionElement, SectionProperties};
 
-/// A validated sensor and manipulator. Build one with [`crate::validate`].
+/// A validated sensor and manipulator. Build one with [`crate::load`] or
+/// [`crate::validate`]; it is valid by construction: its parts are read through
+/// accessors, and changed only through the editors (`with_*`), which re-run the
+/// validator's rules on what they change and refuse an invalid result with the same
+/// diagnostics a description would get.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sensor {
     /// Design name.
-    pub name: String,
+    pub(crate) name: String,
     /// Free-text description.
-    pub description: String,
+    pub(crate) description: String,
     /// Provenance notes.
-    pub provenance: Vec<String>,
+    pub(crate) provenance: Vec<String>,
     /// Length of the sensing unit from its distal tip, mm.
-    pub sensor_length_mm: f64,
+    pub(crate) sensor_length_mm: f64,
     /// Optical coefficients.
-    pub optics: Optics,
+    pub(crate) optics: Optics,
     /// Cross-section elements and their derived properties.
-    pub section: Section,
+    pub(crate) section: Section,
     /// Fibers, in description order (the row order of every node matrix).
-    pub fibers: Vec<Fiber>,
+    pub(crate) fibers: Vec<Fiber>,
     /// Nodes, in description order (strictly increasing arc position from the tip).
-    pub nodes: Vec<Node>,
+    pub(crate) nodes: Vec<Node>,
     /// The manipulator.
-    pub manipulator: Manipulator,
+    pub(crate) manipulator: Manipulator,
     /// Reconstruction choices.
-    pub reconstruction: Reconstruction,
+    pub(crate) reconstruction: Reconstruction,
     /// Strain-free temperature-reference gratings (`reference_grating` compensation), in
     /// fiber order; their columns follow the nodes' in a frame.
-    pub reference_gratings: Vec<ReferenceGrating>,
+    pub(crate) reference_gratings: Vec<ReferenceGrating>,
+}
+
+impl Sensor {
+    /// Design name.
+    #[inline]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Free-text description.
+    #[inline]
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+
+    /// Provenance notes.
+    #[inline]
+    pub fn provenance(&self) -> &[String] {
+        &self.provenance
+    }
+
+    /// Length of the sensing unit from its distal tip, mm.
+    #[inline]
+    pub fn sensor_length_mm(&self) -> f64 {
+        self.sensor_length_mm
+    }
+
+    /// Optical coefficients.
+    #[inline]
+    pub fn optics(&self) -> Optics {
+        self.optics
+    }
+
+    /// Cross-section elements and their derived properties.
+    #[inline]
+    pub fn section(&self) -> &Section {
+        &self.section
+    }
+
+    /// Fibers, in description order (the row order of every node matrix).
+    #[inline]
+    pub fn fibers(&self) -> &[Fiber] {
+        &self.fibers
+    }
+
+    /// Nodes, in description order (strictly increasing arc position from the tip).
+    #[inline]
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    /// The manipulator.
+    #[inline]
+    pub fn manipulator(&self) -> Manipulator {
+        self.manipulator
+    }
+
+    /// Reconstruction choices.
+    #[inline]
+    pub fn reconstruction(&self) -> Reconstruction {
+        self.reconstruction
+    }
+
+    /// Strain-free temperature-reference gratings (`reference_grating` compensation), in
+    /// fiber order; their columns follow the nodes' in a frame.
+    #[inline]
+    pub fn reference_gratings(&self) -> &[ReferenceGrating] {
+        &self.reference_gratings
+    }
 }
 
 impl Sensor {
@@ -47,19 +120,63 @@ impl Sensor {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReferenceGrating {
     /// Its id within its fiber.
-    pub id: String,
+    pub(crate) id: String,
     /// Index into [`Sensor::fibers`] (the core it is written in).
-    pub fiber: usize,
+    pub(crate) fiber: usize,
     /// Position along the fiber from the sensor tip, mm (may lie beyond the sensor).
-    pub arc_position_mm: f64,
+    pub(crate) arc_position_mm: f64,
     /// λ₀, nm.
-    pub reference_wavelength_nm: f64,
+    pub(crate) reference_wavelength_nm: f64,
     /// Grating length, mm.
-    pub length_mm: f64,
+    pub(crate) length_mm: f64,
     /// K_T of its core, 1/K.
-    pub temperature_coefficient_per_k: f64,
+    pub(crate) temperature_coefficient_per_k: f64,
     /// Its entry in the temperature column, K_T,core / K_T.
-    pub temperature_weight: f64,
+    pub(crate) temperature_weight: f64,
+}
+
+impl ReferenceGrating {
+    /// Its id within its fiber.
+    #[inline]
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+
+    /// Index into [`Sensor::fibers`] (the core it is written in).
+    #[inline]
+    pub fn fiber(&self) -> usize {
+        self.fiber
+    }
+
+    /// Position along the fiber from the sensor tip, mm (may lie beyond the sensor).
+    #[inline]
+    pub fn arc_position_mm(&self) -> f64 {
+        self.arc_position_mm
+    }
+
+    /// λ₀, nm.
+    #[inline]
+    pub fn reference_wavelength_nm(&self) -> f64 {
+        self.reference_wavelength_nm
+    }
+
+    /// Grating length, mm.
+    #[inline]
+    pub fn length_mm(&self) -> f64 {
+        self.length_mm
+    }
+
+    /// K_T of its core, 1/K.
+    #[inline]
+    pub fn temperature_coefficient_per_k(&self) -> f64 {
+        self.temperature_coefficient_per_k
+    }
+
+    /// Its entry in the temperature column, K_T,core / K_T.
+    #[inline]
+    pub fn temperature_weight(&self) -> f64 {
+        self.temperature_weight
+    }
 }
 
 /// Temperature handling (eq. 8).
@@ -110,20 +227,65 @@ pub struct Section {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fiber {
     /// Id: the fiber's, or `<fiber id>.<core id>` for a core of a multicore fiber.
-    pub id: String,
+    pub(crate) id: String,
     /// Index of its core (or multicore) element in [`Section::elements`].
-    pub core_element: usize,
+    pub(crate) core_element: usize,
     /// Core centre in the section frame, mm.
-    pub core_center: Vec2,
+    pub(crate) core_center: Vec2,
     /// K_ε of this core (the global one unless overridden).
-    pub strain_coefficient: f64,
+    pub(crate) strain_coefficient: f64,
     /// K_T of this core, 1/K (the global one unless overridden).
-    pub temperature_coefficient_per_k: f64,
+    pub(crate) temperature_coefficient_per_k: f64,
     /// Does this core see temperature only (a strain-free reference)?
-    pub temperature_reference: bool,
+    pub(crate) temperature_reference: bool,
     /// The helix of a helically wound core of a multicore fiber (`core_center` is then
     /// its position at s = 0).
-    pub helix: Option<CoreHelix>,
+    pub(crate) helix: Option<CoreHelix>,
+}
+
+impl Fiber {
+    /// Id: the fiber's, or `<fiber id>.<core id>` for a core of a multicore fiber.
+    #[inline]
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+
+    /// Index of its core (or multicore) element in [`Section::elements`].
+    #[inline]
+    pub fn core_element(&self) -> usize {
+        self.core_element
+    }
+
+    /// Core centre in the section frame, mm.
+    #[inline]
+    pub fn core_center(&self) -> Vec2 {
+        self.core_center
+    }
+
+    /// K_ε of this core (the global one unless overridden).
+    #[inline]
+    pub fn strain_coefficient(&self) -> f64 {
+        self.strain_coefficient
+    }
+
+    /// K_T of this core, 1/K (the global one unless overridden).
+    #[inline]
+    pub fn temperature_coefficient_per_k(&self) -> f64 {
+        self.temperature_coefficient_per_k
+    }
+
+    /// Does this core see temperature only (a strain-free reference)?
+    #[inline]
+    pub fn temperature_reference(&self) -> bool {
+        self.temperature_reference
+    }
+
+    /// The helix of a helically wound core of a multicore fiber (`core_center` is then
+    /// its position at s = 0).
+    #[inline]
+    pub fn helix(&self) -> Option<CoreHelix> {
+        self.helix
+    }
 }
 
 /// A helically wound core: at sensor arc s (from the tip) it sits at angle
@@ -166,24 +328,77 @@ impl CoreHelix {
 #[derive(Debug, Clone, PartialEq)]
 pub struct NodeCore {
     /// Index into [`Sensor::fibers`].
-    pub fiber: usize,
+    pub(crate) fiber: usize,
     /// Lever arm ℓ = (ℓx, ℓz) about the neutral axis, mm.
-    pub lever_arm: Vec2,
+    pub(crate) lever_arm: Vec2,
     /// Nominal reference wavelength λ₀, nm.
-    pub reference_wavelength_nm: f64,
+    pub(crate) reference_wavelength_nm: f64,
     /// Grating length, mm.
-    pub grating_length_mm: f64,
+    pub(crate) grating_length_mm: f64,
     /// K_ε of the core.
-    pub strain_coefficient: f64,
+    pub(crate) strain_coefficient: f64,
     /// K_T of the core, 1/K.
-    pub temperature_coefficient_per_k: f64,
+    pub(crate) temperature_coefficient_per_k: f64,
     /// Does the core see temperature only? Its row has no bending terms.
-    pub temperature_only: bool,
+    pub(crate) temperature_only: bool,
     /// For a helically wound core with design (`cross_section`) lever arms: the helix
     /// about the neutral axis (axis = fiber centre − centroid), so that the forward model
     /// can follow the core along the grating. `lever_arm` is then the grating-averaged
     /// arm ([`CoreHelix::mean_position`]).
-    pub helix: Option<CoreHelix>,
+    pub(crate) helix: Option<CoreHelix>,
+}
+
+impl NodeCore {
+    /// Index into [`Sensor::fibers`].
+    #[inline]
+    pub fn fiber(&self) -> usize {
+        self.fiber
+    }
+
+    /// Lever arm ℓ = (ℓx, ℓz) about the neutral axis, mm.
+    #[inline]
+    pub fn lever_arm(&self) -> Vec2 {
+        self.lever_arm
+    }
+
+    /// Nominal reference wavelength λ₀, nm.
+    #[inline]
+    pub fn reference_wavelength_nm(&self) -> f64 {
+        self.reference_wavelength_nm
+    }
+
+    /// Grating length, mm.
+    #[inline]
+    pub fn grating_length_mm(&self) -> f64 {
+        self.grating_length_mm
+    }
+
+    /// K_ε of the core.
+    #[inline]
+    pub fn strain_coefficient(&self) -> f64 {
+        self.strain_coefficient
+    }
+
+    /// K_T of the core, 1/K.
+    #[inline]
+    pub fn temperature_coefficient_per_k(&self) -> f64 {
+        self.temperature_coefficient_per_k
+    }
+
+    /// Does the core see temperature only? Its row has no bending terms.
+    #[inline]
+    pub fn temperature_only(&self) -> bool {
+        self.temperature_only
+    }
+
+    /// For a helically wound core with design (`cross_section`) lever arms: the helix
+    /// about the neutral axis (axis = fiber centre − centroid), so that the forward model
+    /// can follow the core along the grating. `lever_arm` is then the grating-averaged
+    /// arm ([`CoreHelix::mean_position`]).
+    #[inline]
+    pub fn helix(&self) -> Option<CoreHelix> {
+        self.helix
+    }
 }
 
 impl NodeCore {
@@ -221,29 +436,99 @@ pub enum LeverArmForm {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Node {
     /// Node id.
-    pub id: String,
+    pub(crate) id: String,
     /// Arc position s_j from the sensor tip, mm.
-    pub arc_position_mm: f64,
+    pub(crate) arc_position_mm: f64,
     /// The cores with a grating here, in fiber order.
-    pub cores: Vec<NodeCore>,
+    pub(crate) cores: Vec<NodeCore>,
     /// The form the lever arms came in.
-    pub lever_arm_form: LeverArmForm,
+    pub(crate) lever_arm_form: LeverArmForm,
     /// Friction gains.
-    pub friction: FrictionGains,
+    pub(crate) friction: FrictionGains,
     /// Twist offset φ_t, rad.
-    pub twist_offset_rad: f64,
+    pub(crate) twist_offset_rad: f64,
     /// Does the node solve for the fiber's twist rate τ (rad/mm, the last unknown)?
-    pub estimates_twist: bool,
+    pub(crate) estimates_twist: bool,
     /// The node matrix A_j and its analysis.
-    pub system: NodeSystem,
+    pub(crate) system: NodeSystem,
     /// With `reference_grating` compensation, the solve map's part on the reference
     /// gratings' columns (unknowns × reference gratings): B = M·Λ_node + R·Λ_ref.
-    pub reference_map: Option<DMat>,
+    pub(crate) reference_map: Option<DMat>,
     /// Largest curvature (1/mm) before any core here reaches the strain limit: in the
     /// bending plane for planar manipulators, in the worst direction for spatial ones.
-    pub max_curvature_per_mm: f64,
+    pub(crate) max_curvature_per_mm: f64,
     /// How much independent wavelength noise moves this node's solution.
-    pub noise: NoiseGain,
+    pub(crate) noise: NoiseGain,
+}
+
+impl Node {
+    /// Node id.
+    #[inline]
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+
+    /// Arc position s_j from the sensor tip, mm.
+    #[inline]
+    pub fn arc_position_mm(&self) -> f64 {
+        self.arc_position_mm
+    }
+
+    /// The cores with a grating here, in fiber order.
+    #[inline]
+    pub fn cores(&self) -> &[NodeCore] {
+        &self.cores
+    }
+
+    /// The form the lever arms came in.
+    #[inline]
+    pub fn lever_arm_form(&self) -> LeverArmForm {
+        self.lever_arm_form
+    }
+
+    /// Friction gains.
+    #[inline]
+    pub fn friction(&self) -> FrictionGains {
+        self.friction
+    }
+
+    /// Twist offset φ_t, rad.
+    #[inline]
+    pub fn twist_offset_rad(&self) -> f64 {
+        self.twist_offset_rad
+    }
+
+    /// Does the node solve for the fiber's twist rate τ (rad/mm, the last unknown)?
+    #[inline]
+    pub fn estimates_twist(&self) -> bool {
+        self.estimates_twist
+    }
+
+    /// The node matrix A_j and its analysis.
+    #[inline]
+    pub fn system(&self) -> &NodeSystem {
+        &self.system
+    }
+
+    /// With `reference_grating` compensation, the solve map's part on the reference
+    /// gratings' columns (unknowns × reference gratings): B = M·Λ_node + R·Λ_ref.
+    #[inline]
+    pub fn reference_map(&self) -> Option<&DMat> {
+        self.reference_map.as_ref()
+    }
+
+    /// Largest curvature (1/mm) before any core here reaches the strain limit: in the
+    /// bending plane for planar manipulators, in the worst direction for spatial ones.
+    #[inline]
+    pub fn max_curvature_per_mm(&self) -> f64 {
+        self.max_curvature_per_mm
+    }
+
+    /// How much independent wavelength noise moves this node's solution.
+    #[inline]
+    pub fn noise(&self) -> NoiseGain {
+        self.noise
+    }
 }
 
 /// The noise gain of a node: the standard deviation of its solution under independent

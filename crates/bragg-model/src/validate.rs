@@ -72,19 +72,54 @@ pub fn load(bytes: &[u8]) -> Result<Validated, Diagnostics> {
     }
 }
 
+/// What a node is built from, checked and in engine units (see [`Validator::node`]);
+/// `None` for an input that was not valid (its error is already recorded).
+pub(crate) struct NodeInput<'a> {
+    /// Node id.
+    pub(crate) id: &'a str,
+    /// Arc position, mm.
+    pub(crate) arc_position_mm: f64,
+    /// Whether the arc position was valid.
+    pub(crate) arc_ok: bool,
+    /// The rows: (fiber index, λ₀ nm, grating length mm), in fiber order.
+    pub(crate) rows: &'a [(usize, f64, f64)],
+    /// The rows' lever arms and their form.
+    pub(crate) arms: Option<(Vec<Vec2>, LeverArmForm)>,
+    /// Friction gains.
+    pub(crate) friction: Option<FrictionGains>,
+    /// Twist offset φ_t, rad.
+    pub(crate) twist_offset_rad: Option<f64>,
+}
+
+/// The parts of a sensor that a node's system depends on (`None`: not valid).
+#[derive(Clone, Copy)]
+pub(crate) struct NodeContext<'a> {
+    pub(crate) fibers: &'a [Option<Fiber>],
+    pub(crate) reference_gratings: Option<&'a [ReferenceGrating]>,
+    pub(crate) optics: Option<&'a Optics>,
+    pub(crate) centroid: Option<Vec2>,
+    pub(crate) manipulator: Option<&'a Manipulator>,
+    pub(crate) reconstruction: Option<&'a Reconstruction>,
+}
+
 #[derive(Default)]
-struct Validator {
-    diagnostics: Vec<Diagnostic>,
+pub(crate) struct Validator {
+    pub(crate) diagnostics: Vec<Diagnostic>,
 }
 
 use crate::math::is_positive as positive;
 
 impl Validator {
-    fn has_errors(&self) -> bool {
+    pub(crate) fn has_errors(&self) -> bool {
         self.diagnostics.iter().any(Diagnostic::is_error)
     }
 
-    fn error(&mut self, path: impl Into<String>, message: impl Into<String>, hint: &str) {
+    pub(crate) fn error(
+        &mut self,
+        path: impl Into<String>,
+        message: impl Into<String>,
+        hint: &str,
+    ) {
         let hint = (!hint.is_empty()).then_some(hint);
         self.diagnostics
             .push(Diagnostic::error(path, message, hint));
@@ -97,7 +132,7 @@ impl Validator {
     }
 
     /// Require a finite positive value; returns it if valid.
-    fn positive(&mut self, path: &str, what: &str, x: f64) -> Option<f64> {
+    pub(crate) fn positive(&mut self, path: &str, what: &str, x: f64) -> Option<f64> {
         if positive(x) {
             Some(x)
         } else {
@@ -110,7 +145,7 @@ impl Validator {
         }
     }
 
-    fn finite(&mut self, path: &str, what: &str, x: f64) -> Option<f64> {
+    pub(crate) fn finite(&mut self, path: &str, what: &str, x: f64) -> Option<f64> {
         if x.is_finite() {
             Some(x)
         } else {
@@ -891,6 +926,14 @@ impl Validator {
         let mut out = Vec::with_capacity(d.nodes.len());
         let mut twist_outcomes: Vec<Result<(), NoTwist>> = Vec::with_capacity(d.nodes.len());
         let mut previous: Option<(usize, f64)> = None;
+        let context = NodeContext {
+            fibers,
+            reference_gratings,
+            optics,
+            centroid,
+            manipulator,
+            reconstruction,
+        };
         for (j, n) in d.nodes.iter().enumerate() {
             let base = format!("nodes[{j}]");
             // Arc position: inside the sensor and the flexible segment, strictly increasing.
@@ -990,144 +1033,201 @@ impl Validator {
                 "the twist offset",
                 n.compensation.twist_offset_deg,
             );
-            // The node matrix, when its inputs are valid.
-            let core_rows: Option<Vec<CoreRow>> = match (&arms, optics) {
-                (Some((arms, _)), Some(o)) => rows
-                    .iter()
-                    .zip(arms)
-                    .map(|(&(k, _), &arm)| {
-                        fibers[k].as_ref().map(|f| CoreRow {
-                            lever_arm: arm,
-                            strain_coefficient: f.strain_coefficient,
-                            temperature_weight: if o.temperature_coefficient_per_k == 0.0 {
-                                1.0
-                            } else {
-                                f.temperature_coefficient_per_k / o.temperature_coefficient_per_k
-                            },
-                            temperature_only: f.temperature_reference,
-                            // A helical core about an axis on the neutral axis: a twist of
-                            // the fiber then turns the whole section (see `twist_note`).
-                            twist_coefficient: match (f.helix, centroid) {
-                                (Some(h), Some(c))
-                                    if (h.axis - c).norm() <= GEOMETRY_TOLERANCE_MM =>
-                                {
-                                    twist_coefficient(
-                                        f.strain_coefficient,
-                                        h.radius_mm,
-                                        h.rate_rad_per_mm,
-                                    )
-                                }
-                                _ => 0.0,
-                            },
-                        })
+            let inputs: Vec<(usize, f64, f64)> = rows
+                .iter()
+                .map(|&(k, g)| (k, g.reference_wavelength_nm, g.length_mm))
+                .collect();
+            let (node, twist_outcome) = self.node(
+                &base,
+                NodeInput {
+                    id: &n.id,
+                    arc_position_mm: s,
+                    arc_ok: s_ok,
+                    rows: &inputs,
+                    arms,
+                    friction,
+                    twist_offset_rad: twist.map(f64::to_radians),
+                },
+                &context,
+            );
+            twist_outcomes.extend(twist_outcome);
+            out.push(node);
+        }
+        if reconstruction.is_none_or(|r| r.twist != TwistEstimate::Estimate) {
+            self.twist_note(flat, fibers, &twist_outcomes);
+        }
+        let nodes = out.into_iter().collect::<Option<Vec<_>>>()?;
+        if let (Some(m), Some(o)) = (manipulator, optics) {
+            self.strain_limit_warnings(&nodes, m, o.strain_limit);
+        }
+        // Only for a node list that is otherwise sound: out-of-order or misplaced nodes
+        // are errors of their own, and their extents would mean nothing.
+        if let (Some(m), Some(r), false) = (manipulator, reconstruction, self.has_errors()) {
+            self.extrapolation_warnings(&nodes, m, r.extrapolation);
+        }
+        Some(nodes)
+    }
+
+    /// Node `n` (field path `base`) from its checked inputs: its core rows, the checks of
+    /// its matrix (bending rank, observability, temperature references, twist), the
+    /// solve maps of the compensation, its strain and noise limits. The one place these
+    /// rules live: the validator calls it for every node of a description, and the
+    /// editors of a [`Sensor`] for the nodes they change. `None` (with the errors
+    /// recorded) where the node is not valid; also the node's twist outcome where its
+    /// rows could be built.
+    pub(crate) fn node(
+        &mut self,
+        base: &str,
+        n: NodeInput<'_>,
+        context: &NodeContext<'_>,
+    ) -> (Option<Node>, Option<Result<(), NoTwist>>) {
+        let NodeContext {
+            fibers,
+            reference_gratings,
+            optics,
+            centroid,
+            manipulator,
+            reconstruction,
+        } = *context;
+        let rows = n.rows;
+        let arms = n.arms;
+        let friction = n.friction;
+        let mut twist_outcome = None;
+        // The node matrix, when its inputs are valid.
+        let core_rows: Option<Vec<CoreRow>> = match (&arms, optics) {
+            (Some((arms, _)), Some(o)) => rows
+                .iter()
+                .zip(arms)
+                .map(|(&(k, _, _), &arm)| {
+                    fibers[k].as_ref().map(|f| CoreRow {
+                        lever_arm: arm,
+                        strain_coefficient: f.strain_coefficient,
+                        temperature_weight: if o.temperature_coefficient_per_k == 0.0 {
+                            1.0
+                        } else {
+                            f.temperature_coefficient_per_k / o.temperature_coefficient_per_k
+                        },
+                        temperature_only: f.temperature_reference,
+                        // A helical core about an axis on the neutral axis: a twist of
+                        // the fiber then turns the whole section (see `twist_note`).
+                        twist_coefficient: match (f.helix, centroid) {
+                            (Some(h), Some(c)) if (h.axis - c).norm() <= GEOMETRY_TOLERANCE_MM => {
+                                twist_coefficient(
+                                    f.strain_coefficient,
+                                    h.radius_mm,
+                                    h.rate_rad_per_mm,
+                                )
+                            }
+                            _ => 0.0,
+                        },
                     })
-                    .collect(),
-                _ => None,
-            };
-            if let (Some(cr), Some(o)) = (&core_rows, optics) {
-                let references = cr.iter().filter(|r| r.temperature_only).count();
-                if references > 0 && o.temperature == TemperatureModel::None {
-                    self.error(
-                        base.clone(),
+                })
+                .collect(),
+            _ => None,
+        };
+        if let (Some(cr), Some(o)) = (&core_rows, optics) {
+            let references = cr.iter().filter(|r| r.temperature_only).count();
+            if references > 0 && o.temperature == TemperatureModel::None {
+                self.error(
+                        base.to_owned(),
                         format!("node `{}` has {references} temperature-reference core(s) but `temperature_compensation` is `none`", n.id),
                         "use `reference_core` (temperature from the reference cores) or `common_mode`, or drop `temperature_reference`",
                     );
-                }
-                if references == 0 && o.temperature == TemperatureModel::ReferenceCore {
-                    self.error(
-                        base.clone(),
+            }
+            if references == 0 && o.temperature == TemperatureModel::ReferenceCore {
+                self.error(
+                        base.to_owned(),
                         format!("node `{}` has no temperature-reference core: `reference_core` compensation reads the temperature from one", n.id),
                         "mark the core that sees temperature only with `temperature_reference: true` (the central core of a multicore fiber), or use `common_mode`",
                     );
-                }
             }
-            if let (Some(cr), Some(o)) = (&core_rows, optics) {
-                for (r, &(k, _)) in cr.iter().zip(&rows) {
-                    // (A reference core without a temperature term is an error above.)
-                    let on_axis = r.lever_arm.norm() <= GEOMETRY_TOLERANCE_MM;
-                    if on_axis && !r.temperature_only && !o.temperature.has_column() {
-                        let id = fibers[k].as_ref().map_or("?", |f| f.id.as_str());
-                        self.warn(
-                            base.clone(),
+        }
+        if let (Some(cr), Some(o)) = (&core_rows, optics) {
+            for (r, &(k, _, _)) in cr.iter().zip(rows) {
+                // (A reference core without a temperature term is an error above.)
+                let on_axis = r.lever_arm.norm() <= GEOMETRY_TOLERANCE_MM;
+                if on_axis && !r.temperature_only && !o.temperature.has_column() {
+                    let id = fibers[k].as_ref().map_or("?", |f| f.id.as_str());
+                    self.warn(
+                            base.to_owned(),
                             format!("core `{id}` contributes nothing at node `{}`: it sits on the neutral axis and there is no temperature term", n.id),
                             "a core on the neutral axis sees temperature only: mark it `temperature_reference: true` and use `temperature_compensation: reference_core` (or `common_mode`), or leave its gratings out",
                         );
-                    }
                 }
             }
-            // Twist: estimated where asked for (or `auto`) and the layout determines it.
-            let twist_column = match (&core_rows, optics) {
-                (Some(cr), Some(o)) if !cr.is_empty() => {
-                    let estimate = self.twist_column(&base, n, cr, o, manipulator, reconstruction);
-                    twist_outcomes.push(estimate);
-                    estimate.is_ok()
-                }
-                _ => false,
-            };
-            let system = match (&core_rows, optics) {
-                (Some(cr), Some(o)) if !cr.is_empty() => {
-                    let sys = analyse(node_matrix_rows(cr, o.temperature, twist_column));
-                    // Rank of the bending columns alone: with a temperature column of ones
-                    // the whole matrix can have rank 2 while κ·sin φ is not observable.
-                    // With `reference_core`, of the cores that are not references.
-                    let bending_rows: Vec<CoreRow> = cr
-                        .iter()
-                        .filter(|r| {
-                            !(matches!(
-                                o.temperature,
-                                TemperatureModel::ReferenceCore
-                                    | TemperatureModel::ReferenceGrating
-                            ) && r.temperature_only)
-                        })
-                        .copied()
-                        .collect();
-                    let bending_rank = if bending_rows.is_empty() {
-                        0
-                    } else {
-                        analyse(node_matrix_rows(
-                            &bending_rows,
-                            TemperatureModel::None,
-                            false,
-                        ))
-                        .map_or(0, |b| b.rank)
-                    };
-                    let spatial = matches!(
-                        manipulator.map(|m| m.kind),
-                        Some(ManipulatorKind::Spatial { .. })
-                    );
-                    match sys {
-                        Some(_) if bending_rank < 2 => {
-                            let unseen = (!bending_rows.is_empty())
-                                .then(|| {
-                                    analyse(node_matrix_rows(
-                                        &bending_rows,
-                                        TemperatureModel::None,
-                                        false,
-                                    ))
-                                })
-                                .flatten()
-                                .and_then(|b| b.null_space.first().map(|v| unseen_direction(v)))
-                                .unwrap_or_default();
-                            self.error(
+        }
+        // Twist: estimated where asked for (or `auto`) and the layout determines it.
+        let twist_column = match (&core_rows, optics) {
+            (Some(cr), Some(o)) if !cr.is_empty() => {
+                let estimate = self.twist_column(base, n.id, cr, o, manipulator, reconstruction);
+                twist_outcome = Some(estimate);
+                estimate.is_ok()
+            }
+            _ => false,
+        };
+        let system = match (&core_rows, optics) {
+            (Some(cr), Some(o)) if !cr.is_empty() => {
+                let sys = analyse(node_matrix_rows(cr, o.temperature, twist_column));
+                // Rank of the bending columns alone: with a temperature column of ones
+                // the whole matrix can have rank 2 while κ·sin φ is not observable.
+                // With `reference_core`, of the cores that are not references.
+                let bending_rows: Vec<CoreRow> = cr
+                    .iter()
+                    .filter(|r| {
+                        !(matches!(
+                            o.temperature,
+                            TemperatureModel::ReferenceCore | TemperatureModel::ReferenceGrating
+                        ) && r.temperature_only)
+                    })
+                    .copied()
+                    .collect();
+                let bending_rank = if bending_rows.is_empty() {
+                    0
+                } else {
+                    analyse(node_matrix_rows(
+                        &bending_rows,
+                        TemperatureModel::None,
+                        false,
+                    ))
+                    .map_or(0, |b| b.rank)
+                };
+                let spatial = matches!(
+                    manipulator.map(|m| m.kind),
+                    Some(ManipulatorKind::Spatial { .. })
+                );
+                match sys {
+                    Some(_) if bending_rank < 2 => {
+                        let unseen = (!bending_rows.is_empty())
+                            .then(|| {
+                                analyse(node_matrix_rows(
+                                    &bending_rows,
+                                    TemperatureModel::None,
+                                    false,
+                                ))
+                            })
+                            .flatten()
+                            .and_then(|b| b.null_space.first().map(|v| unseen_direction(v)))
+                            .unwrap_or_default();
+                        self.error(
                                 format!("{base}.lever_arms"),
                                 format!("the matrix of node `{}` has bending rank {bending_rank} (columns κ·sin φ, κ·cos φ): curvature and direction cannot both be measured here{unseen}", n.id),
                                 "a node needs at least two cores whose lever arms are not parallel (not on one line through the neutral axis)",
                             );
-                            None
-                        }
-                        Some(sys)
-                            if spatial
-                                && sys.rank < sys.matrix.ncols()
-                                && o.temperature != TemperatureModel::ReferenceGrating =>
-                        {
-                            // A spatial node solves for every unknown: the whole curvature
-                            // vector and, where modelled, the temperature term.
-                            let combos: Vec<String> = sys
-                                .null_space
-                                .iter()
-                                .map(|v| undetermined(v, o.temperature_coefficient_per_k))
-                                .collect();
-                            self.error(
+                        None
+                    }
+                    Some(sys)
+                        if spatial
+                            && sys.rank < sys.matrix.ncols()
+                            && o.temperature != TemperatureModel::ReferenceGrating =>
+                    {
+                        // A spatial node solves for every unknown: the whole curvature
+                        // vector and, where modelled, the temperature term.
+                        let combos: Vec<String> = sys
+                            .null_space
+                            .iter()
+                            .map(|v| undetermined(v, o.temperature_coefficient_per_k))
+                            .collect();
+                        self.error(
                                 format!("{base}.lever_arms"),
                                 format!(
                                     "node `{}` is not observable: {} cores for {} unknowns (κ·sin φ, κ·cos φ{}), rank {}: {}",
@@ -1144,115 +1244,112 @@ impl Validator {
                                     "add a core whose lever arm is not parallel to the others"
                                 },
                             );
-                            None
-                        }
-                        Some(sys) if spatial => {
-                            if sys.scaled_condition_number > ILL_CONDITIONED_SCALED {
-                                self.warn(
+                        None
+                    }
+                    Some(sys) if spatial => {
+                        if sys.scaled_condition_number > ILL_CONDITIONED_SCALED {
+                            self.warn(
                                     format!("{base}.lever_arms"),
                                     format!("node `{}` is nearly unobservable: the condition number of its column-scaled matrix is {:.4e}", n.id, sys.scaled_condition_number),
                                     "the weakest combination of unknowns is amplified by up to this factor more than with orthogonal columns; spread the cores around the neutral axis",
                                 );
-                            }
-                            Some(sys)
                         }
-                        Some(sys) => {
-                            if sys.condition_number > ILL_CONDITIONED {
-                                let extra = if sys.condition_number.is_infinite() {
-                                    " (rank-deficient: the temperature term cannot be separated from bending)"
-                                } else {
-                                    ""
-                                };
-                                self.warn(
+                        Some(sys)
+                    }
+                    Some(sys) => {
+                        if sys.condition_number > ILL_CONDITIONED {
+                            let extra = if sys.condition_number.is_infinite() {
+                                " (rank-deficient: the temperature term cannot be separated from bending)"
+                            } else {
+                                ""
+                            };
+                            self.warn(
                                     format!("{base}.lever_arms"),
                                     format!("the matrix of node `{}` is ill-conditioned: condition number {:.4e}{extra}", n.id, sys.condition_number),
                                     "noise is amplified by up to this factor; spread the cores around the neutral axis",
                                 );
-                            }
-                            Some(sys)
                         }
-                        None => None,
+                        Some(sys)
                     }
+                    None => None,
                 }
-                _ => None,
-            };
-            // `reference_core`: the temperature from the reference cores alone.
-            let system = match (system, optics, &core_rows) {
-                (Some(mut sys), Some(o), Some(cr))
-                    if o.temperature == TemperatureModel::ReferenceCore =>
-                {
-                    let only: Vec<bool> = cr.iter().map(|r| r.temperature_only).collect();
-                    match reference_core_solve(&sys.matrix, &only) {
-                        Some(map) => {
-                            sys.pseudo_inverse = map;
-                            Some(sys)
-                        }
-                        None => None, // no reference core: reported above
+            }
+            _ => None,
+        };
+        // `reference_core`: the temperature from the reference cores alone.
+        let system = match (system, optics, &core_rows) {
+            (Some(mut sys), Some(o), Some(cr))
+                if o.temperature == TemperatureModel::ReferenceCore =>
+            {
+                let only: Vec<bool> = cr.iter().map(|r| r.temperature_only).collect();
+                match reference_core_solve(&sys.matrix, &only) {
+                    Some(map) => {
+                        sys.pseudo_inverse = map;
+                        Some(sys)
                     }
+                    None => None, // no reference core: reported above
                 }
-                (system, _, _) => system,
-            };
-            // `reference_grating`: the temperature from the sensor's reference gratings.
-            let (system, reference_map) = match (system, optics, &core_rows, reference_gratings) {
-                (Some(mut sys), Some(o), Some(cr), Some(refs))
-                    if o.temperature == TemperatureModel::ReferenceGrating =>
-                {
-                    let only: Vec<bool> = cr.iter().map(|r| r.temperature_only).collect();
-                    let weights: Vec<f64> = refs.iter().map(|r| r.temperature_weight).collect();
-                    match reference_grating_solve(&sys.matrix, &only, &weights) {
-                        Some((map, reference)) => {
-                            sys.pseudo_inverse = map;
-                            (Some(sys), Some(reference))
-                        }
-                        None => (None, None),
+            }
+            (system, _, _) => system,
+        };
+        // `reference_grating`: the temperature from the sensor's reference gratings.
+        let (system, reference_map) = match (system, optics, &core_rows, reference_gratings) {
+            (Some(mut sys), Some(o), Some(cr), Some(refs))
+                if o.temperature == TemperatureModel::ReferenceGrating =>
+            {
+                let only: Vec<bool> = cr.iter().map(|r| r.temperature_only).collect();
+                let weights: Vec<f64> = refs.iter().map(|r| r.temperature_weight).collect();
+                match reference_grating_solve(&sys.matrix, &only, &weights) {
+                    Some((map, reference)) => {
+                        sys.pseudo_inverse = map;
+                        (Some(sys), Some(reference))
                     }
+                    None => (None, None),
                 }
-                (system, _, _, _) => (system, None),
-            };
-            let (Some((arms, form)), Some(friction), Some(twist), Some(system), Some(o), true) =
-                (arms, friction, twist, system, optics, s_ok)
-            else {
-                out.push(None);
-                continue;
-            };
-            let bending_arms: Vec<Vec2> = rows
-                .iter()
-                .zip(&arms)
-                .filter(|(row, _)| {
-                    !fibers[row.0]
-                        .as_ref()
-                        .is_some_and(|f| f.temperature_reference)
-                })
-                .map(|(_, &a)| a)
-                .collect();
-            let max_curvature =
-                max_curvature(&bending_arms, o.strain_limit, manipulator.map(|m| m.kind));
-            let reference: Vec<f64> = rows
-                .iter()
-                .map(|(_, g)| g.reference_wavelength_nm)
-                .collect();
-            let noise = noise_gain(
-                &system.pseudo_inverse,
-                &reference,
-                friction,
-                twist.to_radians(),
-                manipulator.map(|m| m.kind),
-                o.temperature_coefficient_per_k,
-                twist_column,
-            );
-            out.push(Some(Node {
-                id: n.id.clone(),
-                arc_position_mm: s,
+            }
+            (system, _, _, _) => (system, None),
+        };
+        let (Some((arms, form)), Some(friction), Some(twist), Some(system), Some(o), true) =
+            (arms, friction, n.twist_offset_rad, system, optics, n.arc_ok)
+        else {
+            return (None, twist_outcome);
+        };
+        let bending_arms: Vec<Vec2> = rows
+            .iter()
+            .zip(&arms)
+            .filter(|(row, _)| {
+                !fibers[row.0]
+                    .as_ref()
+                    .is_some_and(|f| f.temperature_reference)
+            })
+            .map(|(_, &a)| a)
+            .collect();
+        let max_curvature =
+            max_curvature(&bending_arms, o.strain_limit, manipulator.map(|m| m.kind));
+        let reference: Vec<f64> = rows.iter().map(|&(_, wavelength, _)| wavelength).collect();
+        let noise = noise_gain(
+            &system.pseudo_inverse,
+            &reference,
+            friction,
+            twist,
+            manipulator.map(|m| m.kind),
+            o.temperature_coefficient_per_k,
+            twist_column,
+        );
+        (
+            Some(Node {
+                id: n.id.to_owned(),
+                arc_position_mm: n.arc_position_mm,
                 cores: rows
                     .iter()
                     .zip(&arms)
-                    .map(|(&(k, g), &arm)| {
+                    .map(|(&(k, wavelength, length), &arm)| {
                         let f = fibers[k].as_ref();
                         NodeCore {
                             fiber: k,
                             lever_arm: arm,
-                            reference_wavelength_nm: g.reference_wavelength_nm,
-                            grating_length_mm: g.length_mm,
+                            reference_wavelength_nm: wavelength,
+                            grating_length_mm: length,
                             strain_coefficient: f
                                 .map_or(o.strain_coefficient, |f| f.strain_coefficient),
                             temperature_coefficient_per_k: f
@@ -1272,27 +1369,15 @@ impl Validator {
                     .collect(),
                 lever_arm_form: form,
                 friction,
-                twist_offset_rad: twist.to_radians(),
+                twist_offset_rad: twist,
                 estimates_twist: twist_column,
                 system,
                 reference_map,
                 max_curvature_per_mm: max_curvature,
                 noise,
-            }));
-        }
-        if reconstruction.is_none_or(|r| r.twist != TwistEstimate::Estimate) {
-            self.twist_note(flat, fibers, &twist_outcomes);
-        }
-        let nodes = out.into_iter().collect::<Option<Vec<_>>>()?;
-        if let (Some(m), Some(o)) = (manipulator, optics) {
-            self.strain_limit_warnings(&nodes, m, o.strain_limit);
-        }
-        // Only for a node list that is otherwise sound: out-of-order or misplaced nodes
-        // are errors of their own, and their extents would mean nothing.
-        if let (Some(m), Some(r), false) = (manipulator, reconstruction, self.has_errors()) {
-            self.extrapolation_warnings(&nodes, m, r.extrapolation);
-        }
-        Some(nodes)
+            }),
+            twist_outcome,
+        )
     }
 
     /// The strain-free reference gratings: valid values, unique ids per fiber, apart from
@@ -1510,7 +1595,7 @@ impl Validator {
         }
     }
 
-    fn gain(&mut self, path: &str, c: f64) -> Option<f64> {
+    pub(crate) fn gain(&mut self, path: &str, c: f64) -> Option<f64> {
         if positive(c) {
             Some(c)
         } else {
@@ -1675,7 +1760,7 @@ impl Validator {
     fn twist_column(
         &mut self,
         base: &str,
-        n: &desc::Node,
+        id: &str,
         cr: &[CoreRow],
         o: &Optics,
         manipulator: Option<&Manipulator>,
@@ -1734,7 +1819,7 @@ impl Validator {
                 format!("{base}.lever_arms"),
                 format!(
                     "node `{}` cannot estimate the twist rate: {}",
-                    n.id,
+                    id,
                     reason.sentence()
                 ),
                 "use `reconstruction.twist: auto` to estimate it only where the layout determines it, or `zero`",
@@ -1881,6 +1966,31 @@ impl Validator {
         }
     }
 
+    /// The channel offset d: finite and ≥ 0.
+    pub(crate) fn channel_offset(&mut self, offset: f64) -> Option<f64> {
+        if offset >= 0.0 && offset.is_finite() {
+            Some(offset)
+        } else {
+            self.error(
+                "manipulator.channel_offset_mm",
+                format!("the channel offset must be a finite number ≥ 0, got {offset}"),
+                "it is the distance from the manipulator centreline to the sensor channel",
+            );
+            None
+        }
+    }
+
+    /// At the stated largest curvature k the bend radius must exceed the offset d.
+    pub(crate) fn offset_within_bend(&mut self, d: f64, k: f64) {
+        if d * k >= 1.0 {
+            self.error(
+                "manipulator.max_curvature_per_mm",
+                format!("at curvature {k} 1/mm the bend radius {:.4} mm is not larger than the channel offset {d} mm", 1.0 / k),
+                "the sensor would cross the manipulator centreline; check units (1/mm, not 1/m)",
+            );
+        }
+    }
+
     fn manipulator(&mut self, m: &desc::Manipulator) -> Option<Manipulator> {
         let (kind, length, offset, mount, max_kappa) = match m {
             desc::Manipulator::Planar {
@@ -1923,16 +2033,7 @@ impl Validator {
             "the flexible length",
             length,
         );
-        let offset = if offset >= 0.0 && offset.is_finite() {
-            Some(offset)
-        } else {
-            self.error(
-                "manipulator.channel_offset_mm",
-                format!("the channel offset must be a finite number ≥ 0, got {offset}"),
-                "it is the distance from the manipulator centreline to the sensor channel",
-            );
-            None
-        };
+        let offset = self.channel_offset(offset);
         let max_kappa = match max_kappa {
             None => Some(None),
             Some(k) => self
@@ -1943,14 +2044,8 @@ impl Validator {
                 )
                 .map(Some),
         };
-        if let (Some(d), Some(Some(k))) = (offset, max_kappa)
-            && d * k >= 1.0
-        {
-            self.error(
-                "manipulator.max_curvature_per_mm",
-                format!("at curvature {k} 1/mm the bend radius {:.4} mm is not larger than the channel offset {d} mm", 1.0 / k),
-                "the sensor would cross the manipulator centreline; check units (1/mm, not 1/m)",
-            );
+        if let (Some(d), Some(Some(k))) = (offset, max_kappa) {
+            self.offset_within_bend(d, k);
         }
         let mount = match mount {
             desc::Mount::TipFixedSliding => Mount::TipFixedSliding,
@@ -2077,7 +2172,7 @@ fn unseen_direction(v: &[f64]) -> String {
 /// What a null vector (B1, B2[, B3]) of a node matrix leaves undetermined, in words.
 /// Why a node does not solve for the twist rate.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum NoTwist {
+pub(crate) enum NoTwist {
     /// No helically wound core about the neutral axis: nothing sees twist.
     NoHelix,
     /// `reconstruction.twist: zero`.

@@ -229,18 +229,18 @@ pub struct Simulated {
 /// cores in fiber order, each `<fiber id>.<node id>`.
 pub fn columns(sensor: &Sensor) -> Vec<String> {
     sensor
-        .nodes
+        .nodes()
         .iter()
         .flat_map(|node| {
-            node.cores
+            node.cores()
                 .iter()
-                .map(move |core| format!("{}.{}", sensor.fibers[core.fiber].id, node.id))
+                .map(move |core| format!("{}.{}", sensor.fibers()[core.fiber()].id(), node.id()))
         })
         .chain(
             sensor
-                .reference_gratings
+                .reference_gratings()
                 .iter()
-                .map(|r| format!("{}.{}", sensor.fibers[r.fiber].id, r.id)),
+                .map(|r| format!("{}.{}", sensor.fibers()[r.fiber()].id(), r.id())),
         )
         .collect()
 }
@@ -249,14 +249,14 @@ pub fn columns(sensor: &Sensor) -> Vec<String> {
 /// [`columns`] order: the reference wavelengths λ₀.
 pub fn straight_reference(sensor: &Sensor) -> Vec<f64> {
     sensor
-        .nodes
+        .nodes()
         .iter()
-        .flat_map(|n| n.cores.iter().map(|c| c.reference_wavelength_nm))
+        .flat_map(|n| n.cores().iter().map(|c| c.reference_wavelength_nm()))
         .chain(
             sensor
-                .reference_gratings
+                .reference_gratings()
                 .iter()
-                .map(|r| r.reference_wavelength_nm),
+                .map(|r| r.reference_wavelength_nm()),
         )
         .collect()
 }
@@ -266,21 +266,23 @@ pub fn straight_reference(sensor: &Sensor) -> Vec<f64> {
 /// position (continued past the flexible length), or, for per-node values, that of the
 /// most proximal node.
 fn reference_wavelengths(sensor: &Sensor, temperature: &Temperature, out: &mut Vec<f64>) {
-    for r in &sensor.reference_gratings {
+    for r in sensor.reference_gratings() {
         let dt = match temperature {
             Temperature::Uniform(t) => *t,
             Temperature::PerNode(values) => values.last().copied().unwrap_or(0.0),
             &Temperature::Gradient { tip_k, base_k } => {
-                tip_k + (base_k - tip_k) * r.arc_position_mm / sensor.manipulator.flexible_length_mm
+                tip_k
+                    + (base_k - tip_k) * r.arc_position_mm()
+                        / sensor.manipulator().flexible_length_mm
             }
         };
-        out.push(r.reference_wavelength_nm * (1.0 + r.temperature_coefficient_per_k * dt));
+        out.push(r.reference_wavelength_nm() * (1.0 + r.temperature_coefficient_per_k() * dt));
     }
 }
 
 /// The direction φ_c of the bending plane in the sensor frame.
 fn channel_direction(sensor: &Sensor) -> f64 {
-    match sensor.manipulator.kind {
+    match sensor.manipulator().kind {
         ManipulatorKind::Planar => 0.0,
         ManipulatorKind::Spatial {
             channel_direction_rad,
@@ -292,23 +294,23 @@ fn channel_direction(sensor: &Sensor) -> f64 {
 /// strain per unit raw curvature of the farthest core.
 fn reach(node: &bragg_model::Node, raw: f64) -> f64 {
     let (s, c) = raw.sin_cos();
-    node.cores
+    node.cores()
         .iter()
-        .map(|core| (core.lever_arm.x * c - core.lever_arm.y * s).abs())
+        .map(|core| (core.lever_arm().x * c - core.lever_arm().y * s).abs())
         .fold(0.0, f64::max)
 }
 
 /// The largest |κ_cm| (1/mm) for which no core of `sensor` exceeds its strain limit, for
 /// either sign of the bend (temperature not counted); at most below 1/d.
 pub fn strain_bound(sensor: &Sensor) -> f64 {
-    let d = sensor.manipulator.channel_offset_mm;
-    let limit = sensor.optics.strain_limit;
+    let d = sensor.manipulator().channel_offset_mm;
+    let limit = sensor.optics().strain_limit;
     let phi_c = channel_direction(sensor);
     let mut bound = f64::INFINITY;
-    for node in &sensor.nodes {
+    for node in sensor.nodes() {
         for (sign, phi) in [(1.0, phi_c), (-1.0, phi_c + std::f64::consts::PI)] {
             let gain = gain(node, phi);
-            let raw = phi + node.twist_offset_rad;
+            let raw = phi + node.twist_offset_rad();
             let reach = reach(node, raw);
             if reach == 0.0 {
                 continue;
@@ -336,16 +338,16 @@ pub fn strain_bound(sensor: &Sensor) -> f64 {
 /// — and this takes its minimum over 3600 directions 0.1° apart plus φ_c and φ_c + π
 /// (so it may overstate the exact minimum by the variation within 0.1°).
 pub fn strain_bound_any_direction(sensor: &Sensor) -> f64 {
-    let d = sensor.manipulator.channel_offset_mm;
-    let limit = sensor.optics.strain_limit;
+    let d = sensor.manipulator().channel_offset_mm;
+    let limit = sensor.optics().strain_limit;
     let phi_c = channel_direction(sensor);
     let mut bound = f64::INFINITY;
     let directions = (0..3600)
         .map(|i| (i as f64 * 0.1).to_radians())
         .chain([phi_c, phi_c + std::f64::consts::PI]);
     for psi in directions {
-        for node in &sensor.nodes {
-            let raw = psi + node.twist_offset_rad;
+        for node in sensor.nodes() {
+            let raw = psi + node.twist_offset_rad();
             let reach = reach(node, raw);
             if reach == 0.0 {
                 continue;
@@ -366,9 +368,9 @@ pub fn strain_bound_any_direction(sensor: &Sensor) -> f64 {
 /// The friction gain for compensated direction φ (reference-model step 6).
 fn gain(node: &bragg_model::Node, phi: f64) -> f64 {
     if phi.cos() >= 0.0 {
-        node.friction.positive
+        node.friction().positive
     } else {
-        node.friction.negative
+        node.friction().negative
     }
 }
 
@@ -395,7 +397,7 @@ impl<'a> ArcMap<'a> {
         breaks: Vec<f64>,
         sensor: &Sensor,
     ) -> Result<ArcMap<'a>, ForwardError> {
-        let m = &sensor.manipulator;
+        let m = &sensor.manipulator();
         let (length, offset) = (m.flexible_length_mm, m.channel_offset_mm);
         let mut knots = Vec::new();
         quadrature::pieces(0.0, length, &breaks, 0.25, |a, _| knots.push(a));
@@ -514,7 +516,7 @@ fn core_strain(
         phi_c + std::f64::consts::PI
     };
     let raw_curvature = k.abs() / gain(node, phi);
-    let raw_direction = phi + node.twist_offset_rad;
+    let raw_direction = phi + node.twist_offset_rad();
     let (s, c) = raw_direction.sin_cos();
     let arm = core.lever_arm_at(s_arc);
     raw_curvature * (arm.x * c - arm.y * s)
@@ -536,7 +538,7 @@ fn core_strain_twisted(
     tau: f64,
     psi: f64,
 ) -> f64 {
-    let twist = match &core.helix {
+    let twist = match &core.helix() {
         Some(h) if tau != 0.0 => {
             let (r, w) = (h.radius_mm, h.rate_rad_per_mm);
             ((1.0 + (r * (w + tau)).powi(2)) / (1.0 + (r * w).powi(2))).sqrt() - 1.0
@@ -549,7 +551,7 @@ fn core_strain_twisted(
     }
     let phi = k[1].atan2(k[0]);
     let raw_curvature = magnitude / gain(node, phi);
-    let raw_direction = phi + node.twist_offset_rad;
+    let raw_direction = phi + node.twist_offset_rad();
     let (s, c) = raw_direction.sin_cos();
     let a = core.lever_arm_at(s_arc);
     let (sp, cp) = psi.sin_cos();
@@ -559,7 +561,7 @@ fn core_strain_twisted(
 
 /// ΔT per node from the options, checked.
 fn temperatures(sensor: &Sensor, temperature: &Temperature) -> Result<Vec<f64>, ForwardError> {
-    let n = sensor.nodes.len();
+    let n = sensor.nodes().len();
     let values = match temperature {
         Temperature::Uniform(t) => vec![*t; n],
         Temperature::PerNode(values) => {
@@ -572,11 +574,11 @@ fn temperatures(sensor: &Sensor, temperature: &Temperature) -> Result<Vec<f64>, 
             values.clone()
         }
         &Temperature::Gradient { tip_k, base_k } => {
-            let length = sensor.manipulator.flexible_length_mm;
+            let length = sensor.manipulator().flexible_length_mm;
             sensor
-                .nodes
+                .nodes()
                 .iter()
-                .map(|node| tip_k + (base_k - tip_k) * node.arc_position_mm / length)
+                .map(|node| tip_k + (base_k - tip_k) * node.arc_position_mm() / length)
                 .collect()
         }
     };
@@ -589,9 +591,9 @@ fn temperatures(sensor: &Sensor, temperature: &Temperature) -> Result<Vec<f64>, 
 /// The wavelength of `core` at strain ε and temperature change ΔT, with the core's own
 /// K_ε and K_T (eq. 3). A temperature-reference core is strain-free: it sees ΔT only.
 fn wavelength(_sensor: &Sensor, core: &bragg_model::NodeCore, strain: f64, dt: f64) -> f64 {
-    let strain = if core.temperature_only { 0.0 } else { strain };
-    let ratio = core.strain_coefficient * strain + core.temperature_coefficient_per_k * dt;
-    core.reference_wavelength_nm * (1.0 + ratio)
+    let strain = if core.temperature_only() { 0.0 } else { strain };
+    let ratio = core.strain_coefficient() * strain + core.temperature_coefficient_per_k() * dt;
+    core.reference_wavelength_nm() * (1.0 + ratio)
 }
 
 /// The grating window [lo, hi] of `core` at node arc s_j, clipped at the sensor tip, if
@@ -601,9 +603,9 @@ fn grating_window(
     core: &bragg_model::NodeCore,
     s_j: f64,
 ) -> Option<(f64, f64)> {
-    (options.grating_average && core.grating_length_mm > 0.0).then(|| {
-        let lo = (s_j - 0.5 * core.grating_length_mm).max(0.0);
-        (lo, s_j + 0.5 * core.grating_length_mm)
+    (options.grating_average && core.grating_length_mm() > 0.0).then(|| {
+        let lo = (s_j - 0.5 * core.grating_length_mm()).max(0.0);
+        (lo, s_j + 0.5 * core.grating_length_mm())
     })
 }
 
@@ -614,7 +616,7 @@ pub fn simulate(
     profile: &Profile,
     options: &ForwardOptions,
 ) -> Result<Simulated, ForwardError> {
-    let n = sensor.nodes.len();
+    let n = sensor.nodes().len();
     if options.twist_rate_rad_per_mm != 0.0 {
         return Err(if options.twist_rate_rad_per_mm.is_finite() {
             ForwardError::TwistNeedsSpatialShape
@@ -625,7 +627,7 @@ pub fn simulate(
     let temperatures = temperatures(sensor, &options.temperature)?;
     let along = |s: f64| profile.curvature(s);
     let map = ArcMap::new(&along, profile.breaks(), sensor)?;
-    let d = sensor.manipulator.channel_offset_mm;
+    let d = sensor.manipulator().channel_offset_mm;
     let phi_c = channel_direction(sensor);
     let curvature = |cdm: f64| {
         if map.on_segment(cdm) {
@@ -648,12 +650,12 @@ pub fn simulate(
     let (sin_c, cos_c) = plane_direction(phi_c);
     let mut wavelengths = Vec::with_capacity(columns(sensor).len());
     let mut nodes = Vec::with_capacity(n);
-    for (node, &dt) in sensor.nodes.iter().zip(&temperatures) {
-        let s_j = node.arc_position_mm;
+    for (node, &dt) in sensor.nodes().iter().zip(&temperatures) {
+        let s_j = node.arc_position_mm();
         let cdm = map.cdm_arc(s_j);
         let kappa = curvature(cdm);
         let k = kappa / (1.0 - d * kappa);
-        for core in &node.cores {
+        for core in node.cores() {
             let strain = match grating_window(options, core, s_j) {
                 Some((lo, hi)) => {
                     let total = quadrature::integrate(
@@ -669,7 +671,7 @@ pub fn simulate(
             wavelengths.push(wavelength(sensor, core, strain, dt));
         }
         nodes.push(NodeTruth {
-            id: node.id.clone(),
+            id: node.id().to_owned(),
             sensor_arc_mm: s_j,
             cdm_arc_mm: cdm,
             cdm_curvature_per_mm: kappa,
@@ -681,8 +683,8 @@ pub fn simulate(
     }
     reference_wavelengths(sensor, &options.temperature, &mut wavelengths);
     let curve = profile.centerline(
-        sensor.manipulator.flexible_length_mm,
-        sensor.reconstruction.samples.get(),
+        sensor.manipulator().flexible_length_mm,
+        sensor.reconstruction().samples.get(),
     );
     Ok(Simulated {
         wavelengths_nm: wavelengths,
@@ -700,7 +702,7 @@ pub fn simulate_spatial(
     profile: &SpatialProfile,
     options: &ForwardOptions,
 ) -> Result<Simulated, ForwardError> {
-    let n = sensor.nodes.len();
+    let n = sensor.nodes().len();
     let temperatures = temperatures(sensor, &options.temperature)?;
     let phi_c = channel_direction(sensor);
     let (sin_c, cos_c) = plane_direction(phi_c);
@@ -713,7 +715,7 @@ pub fn simulate_spatial(
         }
     };
     let map = ArcMap::new(&along, profile.breaks(), sensor)?;
-    let d = sensor.manipulator.channel_offset_mm;
+    let d = sensor.manipulator().channel_offset_mm;
     let curvature = |cdm: f64| {
         if map.on_segment(cdm) {
             profile.curvature(cdm)
@@ -740,12 +742,12 @@ pub fn simulate_spatial(
     }
     let s_base = map.sensor_arc(0.0);
     let psi = |s: f64| -tau * (s_base - s);
-    for (node, &dt) in sensor.nodes.iter().zip(&temperatures) {
-        let s_j = node.arc_position_mm;
+    for (node, &dt) in sensor.nodes().iter().zip(&temperatures) {
+        let s_j = node.arc_position_mm();
         let cdm = map.cdm_arc(s_j);
         let kappa = curvature(cdm);
         let k = sensor_curvature(kappa);
-        for core in &node.cores {
+        for core in node.cores() {
             let strain = match grating_window(options, core, s_j) {
                 Some((lo, hi)) => {
                     let total = quadrature::integrate(
@@ -770,7 +772,7 @@ pub fn simulate_spatial(
             wavelengths.push(wavelength(sensor, core, strain, dt));
         }
         nodes.push(NodeTruth {
-            id: node.id.clone(),
+            id: node.id().to_owned(),
             sensor_arc_mm: s_j,
             cdm_arc_mm: cdm,
             cdm_curvature_per_mm: kappa[0].hypot(kappa[1]),
@@ -782,8 +784,8 @@ pub fn simulate_spatial(
     }
     reference_wavelengths(sensor, &options.temperature, &mut wavelengths);
     let curve = profile.centerline(
-        sensor.manipulator.flexible_length_mm,
-        sensor.reconstruction.samples.get(),
+        sensor.manipulator().flexible_length_mm,
+        sensor.reconstruction().samples.get(),
     );
     let tip_angle_rad = curve.tip_angle();
     let tip = curve.tip();
@@ -889,7 +891,7 @@ mod tests {
             ..ForwardOptions::default()
         };
         let sim = simulate(&sensor, &Profile::Constant(0.0), &options).expect("simulates");
-        let kt = sensor.optics.temperature_coefficient_per_k;
+        let kt = sensor.optics().temperature_coefficient_per_k;
         for (got, l0) in sim.wavelengths_nm.iter().zip(straight_reference(&sensor)) {
             assert!((got - l0 * (1.0 + 10.0 * kt)).abs() < 1e-12);
         }
@@ -901,7 +903,7 @@ mod tests {
     #[test]
     fn offset_exceeded_is_an_error_not_nan() {
         let sensor = reference();
-        let d = sensor.manipulator.channel_offset_mm;
+        let d = sensor.manipulator().channel_offset_mm;
         let err = simulate(
             &sensor,
             &Profile::Constant(1.0 / d),

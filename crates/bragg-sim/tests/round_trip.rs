@@ -210,10 +210,10 @@ fn grating_average_against_a_closed_form_mean() {
     .expect("averaged");
     let big_g = |v: f64| -v / d - (1.0 - d * v).ln() / (d * d);
     let mut c = 0;
-    for node in &sensor.nodes {
-        for core in &node.cores {
-            let s = node.arc_position_mm;
-            let half = 0.5 * core.grating_length_mm;
+    for node in sensor.nodes() {
+        for core in node.cores() {
+            let s = node.arc_position_mm();
+            let half = 0.5 * core.grating_length_mm();
             let (k_lo, k_hi) = (a + b * (l - s - half), a + b * (l - s + half));
             let mean_g = (big_g(k_hi) - big_g(k_lo)) / (k_hi - k_lo);
             let g_centre = {
@@ -221,7 +221,7 @@ fn grating_average_against_a_closed_form_mean() {
                 k / (1.0 - d * k)
             };
             // Wavelength shifts scale with g: Δλ_avg/Δλ_point = mean g / g(centre).
-            let l0 = core.reference_wavelength_nm;
+            let l0 = core.reference_wavelength_nm();
             let ratio = (averaged.wavelengths_nm[c] - l0) / (point.wavelengths_nm[c] - l0);
             assert!(
                 (ratio - mean_g / g_centre).abs() < 1e-11,
@@ -260,7 +260,7 @@ fn gains_and_twist_round_trip_when_truth_and_model_agree() {
         "friction: { kind: per_sign, positive: 1.05, negative: 0.8 }\n      twist_offset_deg: 7.0",
     );
     let sensor = load(&text);
-    assert!((sensor.nodes[1].twist_offset_rad - 7f64.to_radians()).abs() < 1e-15);
+    assert!((sensor.nodes()[1].twist_offset_rad() - 7f64.to_radians()).abs() < 1e-15);
     let mut engine = engine(&sensor);
     for profile in family("s-curve", 5, 35.0, 0).expect("s-curve") {
         let sim = simulate(&sensor, &profile, &ForwardOptions::default()).expect("simulates");
@@ -289,7 +289,7 @@ fn gains_and_twist_round_trip_when_truth_and_model_agree() {
 fn three_cores_separate_temperature_exactly() {
     let sensor = load(&sensor_text("three-fiber-120"));
     let mut engine = engine(&sensor);
-    let kt = sensor.optics.temperature_coefficient_per_k;
+    let kt = sensor.optics().temperature_coefficient_per_k;
     let options = ForwardOptions {
         temperature: Temperature::PerNode(vec![10.0, -5.0, 2.0]),
         ..ForwardOptions::default()
@@ -425,16 +425,16 @@ fn grating_average_on_the_sliding_mount_against_a_brute_force_mean() {
     )
     .expect("averaged");
     let mut c = 0;
-    for node in &sensor.nodes {
-        let s = node.arc_position_mm;
-        for core in &node.cores {
-            let half = 0.5 * core.grating_length_mm;
+    for node in sensor.nodes() {
+        let s = node.arc_position_mm();
+        for core in node.cores() {
+            let half = 0.5 * core.grating_length_mm();
             let n = 20_000;
             let mean = (0..n)
                 .map(|i| k_at(s - half + (i as f64 + 0.5) * 2.0 * half / n as f64))
                 .sum::<f64>()
                 / n as f64;
-            let l0 = core.reference_wavelength_nm;
+            let l0 = core.reference_wavelength_nm();
             let ratio = (averaged.wavelengths_nm[c] - l0) / (point.wavelengths_nm[c] - l0);
             // Midpoint rule error ~ h²/24·k'' ≈ 1e-12 relative here.
             assert!(

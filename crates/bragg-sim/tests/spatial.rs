@@ -261,9 +261,11 @@ fn core_strain_for_a_known_bend_direction() {
         );
     let sensor = load(&text);
     let arms = three_fiber_lever_arms();
-    for node in &sensor.nodes {
-        for (core, (x, z)) in node.cores.iter().zip(arms) {
-            assert!((core.lever_arm.x - x).abs() < 1e-15 && (core.lever_arm.y - z).abs() < 1e-15);
+    for node in sensor.nodes() {
+        for (core, (x, z)) in node.cores().iter().zip(arms) {
+            assert!(
+                (core.lever_arm().x - x).abs() < 1e-15 && (core.lever_arm().y - z).abs() < 1e-15
+            );
         }
     }
     let d = 2.45;
@@ -286,15 +288,15 @@ fn core_strain_for_a_known_bend_direction() {
         let gain = if psi.cos() >= 0.0 { 1.1 } else { 0.9 };
         let raw = psi + twist;
         let mut c = 0;
-        for (j, node) in sensor.nodes.iter().enumerate() {
+        for (j, node) in sensor.nodes().iter().enumerate() {
             let truth = &sim.truth.nodes[j];
-            assert!((truth.cdm_arc_mm - (35.0 - node.arc_position_mm)).abs() < 1e-14);
+            assert!((truth.cdm_arc_mm - (35.0 - node.arc_position_mm())).abs() < 1e-14);
             assert!((truth.sensor_curvature_per_mm - k).abs() < 1e-15);
             let v = truth.sensor_curvature_vector;
             assert!((v[0] - k * psi.cos()).abs() < 1e-15 && (v[1] - k * psi.sin()).abs() < 1e-15);
-            for (core, (x, z)) in node.cores.iter().zip(arms) {
+            for (core, (x, z)) in node.cores().iter().zip(arms) {
                 let strain = k / gain * (x * raw.cos() - z * raw.sin());
-                let want = core.reference_wavelength_nm * (1.0 + k_eps * strain);
+                let want = core.reference_wavelength_nm() * (1.0 + k_eps * strain);
                 let got = sim.wavelengths_nm[c];
                 assert!((got - want).abs() < 1e-11, "ψ {psi_deg}: {got} vs {want}");
                 c += 1;
@@ -413,12 +415,12 @@ fn grating_average_against_quadrature() {
             k * (x * theta.cos() - z * theta.sin())
         };
         let mut c = 0;
-        for node in &sensor.nodes {
-            let s = node.arc_position_mm;
-            for (core, arm) in node.cores.iter().zip(arms) {
+        for node in sensor.nodes() {
+            let s = node.arc_position_mm();
+            for (core, arm) in node.cores().iter().zip(arms) {
                 let (lo, hi) = (
-                    s - 0.5 * core.grating_length_mm,
-                    s + 0.5 * core.grating_length_mm,
+                    s - 0.5 * core.grating_length_mm(),
+                    s + 0.5 * core.grating_length_mm(),
                 );
                 let n = 4000;
                 let h = (hi - lo) / n as f64;
@@ -427,7 +429,7 @@ fn grating_average_against_quadrature() {
                     sum += if i % 2 == 1 { 4.0 } else { 2.0 } * strain(lo + i as f64 * h, arm);
                 }
                 let mean = sum * h / 3.0 / (hi - lo);
-                let want = core.reference_wavelength_nm * (1.0 + 0.78 * mean);
+                let want = core.reference_wavelength_nm() * (1.0 + 0.78 * mean);
                 let got = averaged.wavelengths_nm[c];
                 assert!(
                     (got - want).abs() < 1e-10,
@@ -458,9 +460,9 @@ fn temperature_gradient_along_the_sensor() {
     let want = [6.0, 4.0, 2.0];
     let kt = 6.45e-6;
     let mut c = 0;
-    for (node, dt) in sensor.nodes.iter().zip(want) {
-        for core in &node.cores {
-            let l0 = core.reference_wavelength_nm;
+    for (node, dt) in sensor.nodes().iter().zip(want) {
+        for core in node.cores() {
+            let l0 = core.reference_wavelength_nm();
             assert!((sim.wavelengths_nm[c] - l0 * (1.0 + kt * dt)).abs() < 1e-12);
             c += 1;
         }

@@ -151,9 +151,9 @@ struct Figures {
 
 fn round_trip(sensor: &Sensor, name: &'static str, frames: &[SpatialFrame]) -> Figures {
     let mut engine = Engine::new(bragg_compile::compile(sensor));
-    let length = sensor.manipulator.flexible_length_mm;
-    let samples = sensor.reconstruction.samples.get();
-    let bonded = sensor.manipulator.mount == bragg_model::Mount::Bonded;
+    let length = sensor.manipulator().flexible_length_mm;
+    let samples = sensor.reconstruction().samples.get();
+    let bonded = sensor.manipulator().mount == bragg_model::Mount::Bonded;
     let mut figures = Figures {
         name,
         worst_shape: 0.0,
@@ -279,7 +279,7 @@ fn spatial_families_round_trip_through_the_engine() {
     ];
     for bonded in [true, false] {
         let sensor = load_spatial(30.0, bonded);
-        let length = sensor.manipulator.flexible_length_mm;
+        let length = sensor.manipulator().flexible_length_mm;
         for name in names {
             let frames = spatial_family(name, 5, length, 7).expect(name);
             let f = round_trip(&sensor, name, &frames);

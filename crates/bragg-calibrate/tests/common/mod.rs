@@ -131,10 +131,10 @@ pub fn wavelength_rows(
         .iter()
         .map(|g| {
             let mut row = Vec::new();
-            for (j, node) in sensor.nodes.iter().enumerate() {
+            for (j, node) in sensor.nodes().iter().enumerate() {
                 let (kappa, phi) = seen(j, g);
-                for (k, core) in node.cores.iter().enumerate() {
-                    let l0 = core.reference_wavelength_nm;
+                for (k, core) in node.cores().iter().enumerate() {
+                    let l0 = core.reference_wavelength_nm();
                     let noise = if noise_pm > 0.0 {
                         normal.sample(&mut rng)
                     } else {

@@ -28,14 +28,14 @@ pub fn design_2x2() -> Sensor {
 /// Wavelengths (plan column order = node order, fibers within) for raw curvature
 /// vectors per node: Δλ/λ₀ = K_ε·κ'(ℓx cos φ' − ℓz sin φ') + K_T·ΔT (eqs. 3–7).
 pub fn wavelengths(sensor: &Sensor, raw: &[(f64, f64)], delta_t: f64) -> Vec<f64> {
-    let k = sensor.optics.strain_coefficient;
-    let kt = sensor.optics.temperature_coefficient_per_k;
+    let k = sensor.optics().strain_coefficient;
+    let kt = sensor.optics().temperature_coefficient_per_k;
     let mut out = Vec::new();
-    for (node, &(kappa, phi)) in sensor.nodes.iter().zip(raw) {
-        for core in &node.cores {
-            let l = core.lever_arm;
+    for (node, &(kappa, phi)) in sensor.nodes().iter().zip(raw) {
+        for core in node.cores() {
+            let l = core.lever_arm();
             let ratio = k * kappa * (l.x * phi.cos() - l.y * phi.sin()) + kt * delta_t;
-            out.push(core.reference_wavelength_nm * (1.0 + ratio));
+            out.push(core.reference_wavelength_nm() * (1.0 + ratio));
         }
     }
     out
@@ -44,19 +44,19 @@ pub fn wavelengths(sensor: &Sensor, raw: &[(f64, f64)], delta_t: f64) -> Vec<f64
 /// Raw in-plane readings that a constant manipulator curvature κ_cm produces at every
 /// node of a sliding sensor with gains C (sensor curvature κ_cm / (1 − d·κ_cm)).
 pub fn constant_curvature_readings(sensor: &Sensor, kappa_cm: f64) -> Vec<(f64, f64)> {
-    let d = sensor.manipulator.channel_offset_mm;
+    let d = sensor.manipulator().channel_offset_mm;
     let k = kappa_cm / (1.0 - d * kappa_cm);
     sensor
-        .nodes
+        .nodes()
         .iter()
         .map(|n| {
             let gain = if k >= 0.0 {
-                n.friction.positive
+                n.friction().positive
             } else {
-                n.friction.negative
+                n.friction().negative
             };
             let phi = if k >= 0.0 { 0.0 } else { std::f64::consts::PI };
-            (k.abs() / gain, phi + n.twist_offset_rad)
+            (k.abs() / gain, phi + n.twist_offset_rad())
         })
         .collect()
 }
