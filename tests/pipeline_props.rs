@@ -8,11 +8,19 @@
 //! (some with lost peaks, non-finite or wildly wrong wavelengths), with noise levels that
 //! include invalid ones. Kept to a few seconds in debug: 48 cases, sample counts above
 //! 401 are lowered for the engine (one test below runs the largest count allowed).
+//!
+//! Sensors edited through the model's editors (lever arms, friction gains, twist offsets,
+//! channel offset, sample count: ordinary, zero, negative, huge and non-finite values,
+//! node indices past the end) and dense arrays of any node count run the same way, on
+//! frames of any length and value as well as near the reference.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use bragg_model::{MAX_SAMPLES, Samples};
 use proptest::prelude::*;
+
+#[path = "support/dense_array.rs"]
+mod dense_array;
 
 const SENSORS: [&str; 7] = [
     include_str!("../sensors/reference-cdm.yaml"),
@@ -263,6 +271,201 @@ proptest! {
         let yaml = mutations.iter().fold(SENSORS[sensor].to_owned(), |t, m| apply(&t, m));
         let outcome = catch_unwind(AssertUnwindSafe(|| run(&yaml, &shifts, bad, sigma_pm)));
         prop_assert!(outcome.is_ok(), "panicked on mutations {mutations:?} of sensor {sensor}");
+    }
+}
+
+/// An edit of a loaded sensor through its editors (node indices taken modulo the node
+/// count, one past it included).
+#[derive(Debug, Clone)]
+enum Edit {
+    /// The node's arms scaled by `scale`, or `arbitrary` ones (any count) when `None`.
+    LeverArms {
+        node: usize,
+        scale: Option<f64>,
+        arbitrary: Vec<(f64, f64)>,
+        polar: bool,
+    },
+    Friction {
+        node: usize,
+        positive: f64,
+        negative: f64,
+    },
+    Twist {
+        node: usize,
+        offset_rad: f64,
+    },
+    Offset(f64),
+    Samples(usize),
+}
+
+fn awkward_value() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        3 => -2.0f64..2.0,
+        1 => prop_oneof![Just(0.0), Just(-1.0), Just(1e-300), Just(1e300), Just(-1e300),
+                         Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)],
+    ]
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        (
+            any::<usize>(),
+            prop::option::of(prop_oneof![0.5f64..2.0, awkward_value()]),
+            prop::collection::vec((awkward_value(), awkward_value()), 0..8),
+            any::<bool>()
+        )
+            .prop_map(|(node, scale, arbitrary, polar)| Edit::LeverArms {
+                node,
+                scale,
+                arbitrary,
+                polar
+            }),
+        (
+            any::<usize>(),
+            prop_oneof![0.5f64..2.0, awkward_value()],
+            prop_oneof![0.5f64..2.0, awkward_value()]
+        )
+            .prop_map(|(node, positive, negative)| Edit::Friction {
+                node,
+                positive,
+                negative
+            }),
+        (any::<usize>(), awkward_value())
+            .prop_map(|(node, offset_rad)| Edit::Twist { node, offset_rad }),
+        prop_oneof![0.0f64..3.0, awkward_value()].prop_map(Edit::Offset),
+        prop_oneof![
+            0usize..500,
+            Just(MAX_SAMPLES),
+            Just(MAX_SAMPLES + 1),
+            Just(usize::MAX)
+        ]
+        .prop_map(Edit::Samples),
+    ]
+}
+
+/// Apply `e` to `s`: the edited sensor, or `s` unchanged where the edit is refused.
+fn apply_edit(s: bragg_model::Sensor, e: &Edit) -> bragg_model::Sensor {
+    use bragg_model::math::Vec2;
+    let nodes = s.nodes().len();
+    let edited = match *e {
+        Edit::LeverArms {
+            node,
+            scale,
+            ref arbitrary,
+            polar,
+        } => {
+            let j = node % (nodes + 1);
+            let arms: Vec<Vec2> = match (scale, s.nodes().get(j)) {
+                (Some(f), Some(n)) => n.cores().iter().map(|c| c.lever_arm() * f).collect(),
+                _ => arbitrary.iter().map(|&(x, z)| Vec2::new(x, z)).collect(),
+            };
+            let form = if polar {
+                bragg_model::LeverArmForm::Polar
+            } else {
+                bragg_model::LeverArmForm::Cartesian
+            };
+            s.clone().with_lever_arms(j, &arms, form)
+        }
+        Edit::Friction {
+            node,
+            positive,
+            negative,
+        } => s.clone().with_friction(
+            node % (nodes + 1),
+            bragg_model::FrictionGains { positive, negative },
+        ),
+        Edit::Twist { node, offset_rad } => s
+            .clone()
+            .with_twist_offset_rad(node % (nodes + 1), offset_rad),
+        Edit::Offset(d) => s.clone().with_channel_offset_mm(d),
+        Edit::Samples(n) => match Samples::new(n) {
+            Ok(n) => Ok(s.clone().with_samples(n)),
+            Err(_) => return s,
+        },
+    };
+    edited.unwrap_or(s)
+}
+
+/// Run a sensor through compile → engine on frames given as they are (any length, any
+/// values) and relative to its reference; panics propagate.
+fn run_sensor(mut sensor: bragg_model::Sensor, raw: &[Vec<f64>], shifts: &[f64], sigma_pm: f64) {
+    if sensor.reconstruction().samples.get() > 401 {
+        sensor = sensor.with_samples(Samples::new(401).expect("a valid sample count"));
+    }
+    let mut engine = bragg_engine::Engine::new(bragg_compile::compile(&sensor));
+    let reference = engine.reference_nm().to_vec();
+    let near = frame(&reference, shifts, None);
+    let mut longer = near.clone();
+    longer.push(1550.0);
+    for w in raw
+        .iter()
+        .map(Vec::as_slice)
+        .chain([near.as_slice(), longer.as_slice(), &[]])
+    {
+        let _ = engine.reconstruct(w);
+        let _ = engine.uncertainty(w, sigma_pm);
+        let _ = engine.set_reference(w);
+    }
+}
+
+fn sigma() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(0.0),
+        Just(1.0),
+        Just(-1.0),
+        Just(f64::NAN),
+        Just(1e300)
+    ]
+}
+
+fn raw_frames() -> impl Strategy<Value = Vec<Vec<f64>>> {
+    prop::collection::vec(
+        prop::collection::vec(
+            prop_oneof![3 => 1500.0f64..1600.0, 1 => awkward_value()],
+            0..24,
+        ),
+        0..3,
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// Whatever the editors accept runs: arbitrary edits of the shipped sensors (refused
+    /// ones leave the sensor as it was), then frames of any length and value.
+    #[test]
+    fn edited_sensors_run_to_values_or_errors(
+        sensor in 0..SENSORS.len(),
+        edits in prop::collection::vec(edit(), 1..5),
+        raw in raw_frames(),
+        shifts in prop::collection::vec(-2e-3f64..2e-3, 1..8),
+        sigma_pm in sigma(),
+    ) {
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            let s = bragg_model::load(SENSORS[sensor].as_bytes()).expect("shipped sensors are valid").sensor;
+            let s = edits.iter().fold(s, apply_edit);
+            run_sensor(s, &raw, &shifts, sigma_pm);
+        }));
+        prop_assert!(outcome.is_ok(), "panicked on edits {edits:?} of sensor {sensor}");
+    }
+
+    /// Dense arrays of any node count up to 40 (the limits allow 10 000; the 1000-node
+    /// case is `large_sensor`), mutated, through the whole pipeline.
+    #[test]
+    fn dense_arrays_of_any_node_count_run_to_values_or_errors(
+        n in 1usize..40,
+        mutations in prop::collection::vec(mutation(), 0..3),
+        raw in raw_frames(),
+        shifts in prop::collection::vec(-2e-3f64..2e-3, 1..8),
+        sigma_pm in sigma(),
+    ) {
+        let yaml = mutations.iter().fold(dense_array::description(n), |t, m| apply(&t, m));
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            if let Ok(v) = bragg_model::load(yaml.as_bytes()) {
+                run_sensor(v.sensor, &raw, &shifts, sigma_pm);
+            }
+        }));
+        prop_assert!(outcome.is_ok(), "panicked on mutations {mutations:?} of a {n}-node array");
     }
 }
 
