@@ -196,7 +196,7 @@ impl Engine {
                     .sum()
             };
             // `reference_grating`: the reference gratings' part of the solve map.
-            let refs = &self.ratio[plan.reference_columns().clone()];
+            let refs = &self.ratio[plan.reference_columns()];
             let reference = |r: usize| -> f64 {
                 if refs.is_empty() {
                     return 0.0;

@@ -370,7 +370,7 @@ impl<const N: usize> Work<N> {
         for (j, node) in plan.nodes().iter().enumerate() {
             let ratio = &self.ratio[node.columns()];
             let m = ratio.len();
-            let refs = &self.ratio[plan.reference_columns().clone()];
+            let refs = &self.ratio[plan.reference_columns()];
             let n_ref = refs.len();
             let row = |r: usize| -> Dual<N> {
                 let mut sum = Dual::<N>::constant(0.0);
