@@ -68,12 +68,12 @@ impl Layout {
     /// The layout of `plan`'s frames.
     pub fn of(plan: &Plan, uncertainty: bool, centerline: bool) -> Layout {
         Layout {
-            points: plan.samples.get(),
-            dim: match plan.geometry {
+            points: plan.samples().get(),
+            dim: match plan.geometry() {
                 Geometry::Planar => 2,
                 Geometry::Spatial { .. } => 3,
             },
-            nodes: plan.nodes.len(),
+            nodes: plan.nodes().len(),
             uncertainty,
             centerline,
         }
@@ -374,7 +374,7 @@ pub fn reference_error(e: &FrameError, plan: &Plan) -> String {
     match *e {
         FrameError::BadReference { column, value_nm } => format!(
             "column `{}`: the reference wavelength {value_nm} nm is not a finite positive number",
-            plan.columns.get(column).map_or("?", String::as_str),
+            plan.columns().get(column).map_or("?", String::as_str),
         ),
         ref other => other.to_string(),
     }
@@ -406,7 +406,7 @@ pub fn run<'py>(
     wavelengths: &[f64],
     out: Option<Outputs<'py>>,
 ) -> PyResult<Outputs<'py>> {
-    let columns = batch.plan.columns.len().max(1);
+    let columns = batch.plan.columns().len().max(1);
     let frames = wavelengths.len() / columns;
     let layout = Layout::of(batch.plan, batch.uncertainty_pm.is_some(), batch.centerline);
     let threads = batch.threads.clamp(1, frames.max(1));
@@ -492,9 +492,9 @@ fn degrees(rad: f64) -> f64 {
 }
 
 fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], mut out: Chunk<'_>) {
-    let columns = batch.plan.columns.len().max(1);
+    let columns = batch.plan.columns().len().max(1);
     let plan = batch.plan;
-    let kt = plan.temperature_coefficient_per_k;
+    let kt = plan.temperature_coefficient_per_k();
     let d = layout.dim;
     for (i, frame_nm) in w.chunks_exact(columns).enumerate() {
         let spread = match batch.uncertainty_pm {
@@ -552,7 +552,7 @@ fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], mut 
             out.row(layout, F::RawCurvature, i)[j] = n.raw_curvature_per_mm;
             out.row(layout, F::RawDirectionDeg, i)[j] = degrees(n.raw_direction_rad);
             out.row(layout, F::TemperatureTerm, i)[j] = n.temperature_term + 0.0;
-            out.row(layout, F::TemperatureK, i)[j] = if plan.temperature && kt != 0.0 {
+            out.row(layout, F::TemperatureK, i)[j] = if plan.temperature() && kt != 0.0 {
                 n.temperature_term / kt
             } else {
                 f64::NAN

@@ -245,7 +245,7 @@ impl Interrogator {
     ) -> PyResult<Interrogator> {
         Interrogator::open(
             url,
-            &sensor.plan.columns,
+            sensor.plan.columns(),
             sensor.map.as_ref(),
             timeout_s,
             frames,

@@ -128,7 +128,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     // A truth file names its sensor's gratings: another sensor's truth is refused.
     if let Some(columns) = truth.columns() {
         let mut theirs = columns.to_vec();
-        let mut ours = plan.columns.clone();
+        let mut ours = plan.columns().to_vec();
         theirs.sort();
         ours.sort();
         if theirs != ours {
@@ -136,15 +136,15 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
                 "{truth_where}: the truth is of a sensor{} with the gratings [{}], but `{}` has [{}]; evaluate frames against the truth simulated with them",
                 truth.sensor().map(|s| format!(" `{s}`")).unwrap_or_default(),
                 columns.join(", "),
-                plan.name,
-                plan.columns.join(", ")
+                plan.name(),
+                plan.columns().join(", ")
             ))
             .into());
         }
     }
     let mut engine = Engine::new(plan);
     if let Some(path) = &request.reference {
-        let reference = crate::reference::wavelengths(path, &sensor, &engine.plan().columns)?;
+        let reference = crate::reference::wavelengths(path, &sensor, engine.plan().columns())?;
         engine.set_reference(&reference).map_err(|e| {
             Fatal(format!(
                 "{}: {}",
@@ -161,7 +161,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         ..Limits::default()
     };
     let mut source =
-        Source::open(&spec, &plan.columns, sensor.acquisition(), limits).map_err(Fatal)?;
+        Source::open(&spec, plan.columns(), sensor.acquisition(), limits).map_err(Fatal)?;
     if spec.is_live() {
         source.stop_on(crate::live::interrupt_flag());
     }
@@ -259,7 +259,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             text.push('\n');
             text
         }
-        ReportFormat::Markdown => markdown(&report, &plan.name, &request.frames, &good),
+        ReportFormat::Markdown => markdown(&report, plan.name(), &request.frames, &good),
     };
     crate::print_product(text.as_bytes())?;
     if rejected > 0 {

@@ -87,7 +87,7 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
     };
     let mut engine = Engine::new(plan);
     reconstruct::set_reference(&mut engine, request.reference.as_deref(), &sensor)?;
-    let mut source = Source::open(spec, &engine.plan().columns, map, limits).map_err(Fatal)?;
+    let mut source = Source::open(spec, engine.plan().columns(), map, limits).map_err(Fatal)?;
     source.stop_on(interrupt_flag());
     // Started once the inputs are known to be usable, as for a file.
     let mut igtl = match &request.igtl {
@@ -108,7 +108,7 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
             header.push(',');
             header.push_str(c);
         }
-        for c in &engine.plan().columns {
+        for c in engine.plan().columns() {
             header.push(',');
             header.push_str(c);
         }
@@ -191,7 +191,7 @@ fn run_live(
     let name = source.name().to_owned();
     if request.format == OutputFormat::Csv {
         writer
-            .write_all(match plan.geometry {
+            .write_all(match plan.geometry() {
                 bragg_compile::Geometry::Planar => b"frame,s_mm,x_mm,y_mm".as_slice(),
                 bragg_compile::Geometry::Spatial { .. } => b"frame,s_mm,x_mm,y_mm,z_mm",
             })
@@ -239,7 +239,7 @@ fn run_live(
                 }
                 None => line.push_str(",,,"),
             }
-            for c in 0..plan.columns.len() {
+            for c in 0..plan.columns().len() {
                 match &values {
                     Some(v) => {
                         let _ = write!(line, ",{}", v[c]);
@@ -357,10 +357,10 @@ pub fn serve(request: &ServeRequest) -> Result<u8, Failure> {
     }
     let file = std::fs::File::open(&request.frames)
         .map_err(|e| Fatal(format!("cannot read {}: {e}", request.frames.display())))?;
-    let mut reader = FrameReader::new(BufReader::new(file), &plan.columns)
+    let mut reader = FrameReader::new(BufReader::new(file), plan.columns())
         .map_err(|e| Fatal(format!("{}: {e}", request.frames.display())))?;
     let mut rows = Vec::new();
-    let mut values = vec![0.0; plan.columns.len()];
+    let mut values = vec![0.0; plan.columns().len()];
     while let Some(row) = reader.next_row(&mut values) {
         match row.outcome {
             Ok(()) => rows.push(values.clone()),
@@ -371,7 +371,7 @@ pub fn serve(request: &ServeRequest) -> Result<u8, Failure> {
             ),
         }
     }
-    let peaks = Peaks::new(map, &plan.columns, &rows)
+    let peaks = Peaks::new(map, plan.columns(), &rows)
         .map_err(|e| Fatal(format!("{}: {e}", request.frames.display())))?;
     let running = if request.hyperion {
         server::serve_hyperion(peaks, &request.options)

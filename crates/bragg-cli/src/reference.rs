@@ -176,7 +176,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     }
     bragg_io::distinct_outputs(&outputs)?;
     let sensor = crate::load_sensor(&request.sensor, None)?;
-    let columns = bragg_compile::compile(&sensor).columns;
+    let columns = bragg_compile::compile(&sensor).columns().to_vec();
     let frames = match (&spec, request.frames) {
         (_, Some(n)) => Some(n),
         (s, None) if s.is_live() => Some(reference::DEFAULT_FRAMES),

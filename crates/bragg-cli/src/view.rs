@@ -44,7 +44,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let plan = engine.plan().clone();
     let mut source = Source::open(
         &spec,
-        &plan.columns,
+        plan.columns(),
         sensor.acquisition(),
         Limits::default(),
     )
@@ -63,15 +63,15 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     }
     let interrupted = crate::live::interrupt_flag();
     source.stop_on(Arc::clone(&interrupted));
-    let spatial = matches!(plan.geometry, bragg_compile::Geometry::Spatial { .. });
+    let spatial = matches!(plan.geometry(), bragg_compile::Geometry::Spatial { .. });
     let limit = plan
-        .curvature_limit_per_mm
+        .curvature_limit_per_mm()
         .is_finite()
-        .then_some(plan.curvature_limit_per_mm);
-    let nodes: Vec<String> = plan.nodes.iter().map(|n| n.id.clone()).collect();
+        .then_some(plan.curvature_limit_per_mm());
+    let nodes: Vec<String> = plan.nodes().iter().map(|n| n.id().to_owned()).collect();
     viewer.update(|s| {
         s.spatial = spatial;
-        s.length_mm = plan.length_mm;
+        s.length_mm = plan.length_mm();
         s.nodes.clone_from(&nodes);
         s.curvature_limit_per_mm = limit;
     });

@@ -41,7 +41,7 @@ fn in_plane_readings_give_the_planar_centreline() {
 #[test]
 fn constant_curvature_in_any_direction_gives_the_circle() {
     let s = spatial(THREE_FIBER, 0.0);
-    let d = s.manipulator.channel_offset_mm;
+    let d = s.manipulator().channel_offset_mm;
     let mut engine = Engine::new(bragg_compile::compile(&s));
     for (kappa, psi_deg) in [
         (0.03, 90.0_f64),
@@ -132,7 +132,7 @@ fn transport(a: [f64; 3], b: [f64; 3], v: [f64; 3]) -> [f64; 3] {
 #[test]
 fn the_tip_frame_of_a_bend_in_one_plane_is_the_rotation_about_its_binormal() {
     let s = spatial(THREE_FIBER, 0.0);
-    let d = s.manipulator.channel_offset_mm;
+    let d = s.manipulator().channel_offset_mm;
     let mut engine = Engine::new(bragg_compile::compile(&s));
     for (kappa, psi_deg) in [(0.03, 90.0_f64), (0.02, 30.0), (0.04, -135.0)] {
         let psi = psi_deg.to_radians();
