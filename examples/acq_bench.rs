@@ -1,8 +1,8 @@
 //! Live acquisition over loopback: the simulator serving the reference sensor, the
 //! client reading it, each frame reconstructed and written as a JSON-sized line.
 //!
-//! `cargo run --release --example acq_bench -- [SECONDS]` (default 60): sm130 polled at
-//! 1 kHz, then the Hyperion stream at 5 kHz. Reports frames received, frames lost (the
+//! `cargo run --release --example acq_bench -- [SECONDS]` (default 60): an sm130 acquiring
+//! at 1 kHz, polled, then the Hyperion stream at 5 kHz. Reports frames received, frames lost (the
 //! interrogator counter's gaps), latency from the frame's arrival (`next_item`
 //! returning, i.e. after its last byte) to its output line written, p50 / p99 / max, and
 //! the process CPU time over wall time.
@@ -89,9 +89,10 @@ fn main() {
         let (mut frames, mut lost, mut rejected) = (0u64, 0u64, 0u64);
         let mut latency_us = Vec::with_capacity((seconds * rate) as usize + 16);
         let (cpu0, wall0) = (cpu_seconds(), Instant::now());
-        // sm130 polling: one poll per millisecond, as a lab's 1 kHz acquisition loop.
-        let period = Duration::from_secs_f64(1.0 / rate);
-        let mut next_poll = Instant::now();
+        // sm130 polling: the Source polls as soon as a frame is handled; a poll that finds
+        // the frame already seen waits 1/8 of the measured frame period before the next
+        // (a fixed 1 ms poll against a 1 kHz instrument would skip a frame whenever the
+        // poll drifts past a release).
         while let Some(item) = source.next_item() {
             let arrived = Instant::now();
             match item {
@@ -114,12 +115,6 @@ fn main() {
                 Item::Rejected(_) => rejected += 1,
                 Item::Event(Event::Lost { frames: n, .. }) => lost += n,
                 Item::Event(_) => {}
-            }
-            if name == "sm130" {
-                next_poll += period;
-                if let Some(wait) = next_poll.checked_duration_since(Instant::now()) {
-                    std::thread::sleep(wait);
-                }
             }
         }
         let wall = wall0.elapsed().as_secs_f64();

@@ -56,7 +56,8 @@ pub enum Command {
         /// Frames CSV; `-` or absent reads stdin; or an interrogator:
         /// `sm130://HOST[:PORT][?streaming=1]` (port 1852), `hyperion://HOST[:PORT]
         /// [?stream_port=N]` (port 51971, the peak stream on the next port). An
-        /// interrogator needs the sensor's `acquisition` section.
+        /// interrogator needs the sensor's `acquisition` section; Ctrl-C ends its run
+        /// cleanly (outputs complete, exit 0 or 3), a second Ctrl-C at once (exit 130).
         frames: Option<PathBuf>,
         /// Reference wavelengths CSV (same columns): the mean of its rows replaces the
         /// description's reference wavelengths; or an interrogator URL: the mean of 200
