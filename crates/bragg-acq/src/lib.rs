@@ -13,7 +13,7 @@
 //! - [`client`]: blocking interrogator clients over `std::net`, around `bragg-wire`'s
 //!   codecs: timeouts, reconnection with backoff, counter gaps.
 //! - [`server`]: the simulator servers behind `bragg serve`, with fault injection.
-//! - [`reference`]: a straight reference captured from any source (the mean of N frames),
+//! - [`reference`](mod@reference): a straight reference captured from any source (the mean of N frames),
 //!   refused when their spread says the sensor moved.
 //!
 //! Not for: decoding bytes (that is `bragg-wire`, sans I/O), reconstruction (the engine)
