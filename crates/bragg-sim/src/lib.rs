@@ -37,6 +37,7 @@
 //! and `bragg evaluate` read and write them); nothing here is on a real-time path.
 
 mod forward;
+pub mod kirchhoff;
 pub mod metrics;
 mod noise;
 mod profile;
@@ -49,6 +50,9 @@ pub use forward::{
     ForwardError, ForwardOptions, NodeTruth, Shape, Simulated, Temperature, Truth, columns,
     simulate, simulate_shape, simulate_spatial, straight_reference, strain_bound,
     strain_bound_any_direction,
+};
+pub use kirchhoff::{
+    LoadedRod, MECHANICS_SHAPES, MechanicsShapeError, RodSpec, mechanics_family, mechanics_rod,
 };
 pub use metrics::{FrameMetrics, Overall, frame_metrics, overall};
 pub use noise::{BadSigma, FRAME_STREAM, Noise, REFERENCE_STREAM};
