@@ -439,6 +439,63 @@ struct FrameOut<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     point_std_mm: Option<&'a [f64]>,
     diagnostics: Diagnostics<'a>,
+    /// `interpolation: mechanics`: the fit's outcome and the fitted loads.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mechanics: Option<MechanicsOut<'a>>,
+}
+
+/// The mechanics fit of a frame.
+#[derive(Serialize)]
+struct MechanicsOut<'a> {
+    /// `fitted`, or why the profile fell back to not-a-knot.
+    status: String,
+    iterations: usize,
+    /// Σ ((κ_model − κ_j)/σ_j)² over the nodes on the segment.
+    chi_squared: f64,
+    /// Null where the fit fell back.
+    cable_moment_nmm: Option<f64>,
+    cable_tension_n: Option<f64>,
+    loads: Vec<LoadOut<'a>>,
+}
+
+/// One fitted load: a lateral force at an arc (N), or a uniform load over a span (N/mm).
+#[derive(Serialize)]
+struct LoadOut<'a> {
+    kind: &'a str,
+    from_mm: f64,
+    to_mm: f64,
+    value: Option<f64>,
+}
+
+fn mechanics_out<'a>(plan: &'a Plan, frame: &'a Frame) -> Option<MechanicsOut<'a>> {
+    let m = plan.mechanics.as_ref()?;
+    let fit = &frame.mechanics;
+    let finite = |v: f64| v.is_finite().then_some(v);
+    Some(MechanicsOut {
+        status: match fit.status {
+            bragg_engine::MechanicsStatus::Fitted => "fitted".to_owned(),
+            bragg_engine::MechanicsStatus::FellBack(why) => format!("fell back: {why}"),
+            bragg_engine::MechanicsStatus::NotUsed => "not used".to_owned(),
+        },
+        iterations: fit.iterations,
+        chi_squared: fit.chi_squared,
+        cable_moment_nmm: finite(fit.cable_moment_nmm),
+        cable_tension_n: finite(fit.cable_tension_n),
+        loads: m
+            .loads
+            .iter()
+            .zip(&fit.loads)
+            .map(|(basis, &value)| {
+                let (kind, from_mm, to_mm) = bragg_engine::mechanics::describe_load(basis);
+                LoadOut {
+                    kind,
+                    from_mm,
+                    to_mm,
+                    value: finite(value),
+                }
+            })
+            .collect(),
+    })
 }
 
 /// A 2- or 3-vector, serialised as a JSON array.
@@ -528,6 +585,7 @@ pub(crate) fn write_json(
                 .map(|n| (plan.temperature && kt != 0.0).then(|| n.temperature_term / kt))
                 .collect(),
         },
+        mechanics: mechanics_out(plan, frame),
     };
     // Serialising plain numbers and strings into a Vec cannot fail.
     let _ = serde_json::to_writer(&mut *buffer, &out);

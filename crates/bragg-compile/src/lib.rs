@@ -13,6 +13,8 @@
 //! Not for: running frames, reading files, or validation (a `Sensor` is valid by
 //! construction; compilation of a valid sensor cannot fail).
 
+mod mechanics;
+
 use std::fmt::Write as _;
 use std::ops::Range;
 
@@ -21,6 +23,7 @@ use bragg_model::{
     Extrapolation as ModelExtrapolation, Interpolation, ManipulatorKind, Samples, Sensor,
 };
 use bragg_numeric::spline::{Extrapolation, PiecewiseCubic, SplineKind};
+pub use mechanics::{LoadBasis, MechanicsPlan, ROD_STEP_MM};
 
 /// How far (relative shift |Δλ/λ₀|) a wavelength may move before it is implausible: twice
 /// the shift of a core at the strain limit, plus 300 K of temperature. A lost peak that an
@@ -145,6 +148,9 @@ pub struct Plan {
     /// 1/mm (in the bending plane for planar manipulators, in the worst direction for
     /// spatial ones): the limit the whole reconstructed profile is checked against.
     pub curvature_limit_per_mm: f64,
+    /// With `interpolation: mechanics`: the rod model the engine fits per frame (the
+    /// `interpolation` field then holds the fallback, not-a-knot).
+    pub mechanics: Option<MechanicsPlan>,
 }
 
 impl Plan {
@@ -222,6 +228,15 @@ impl Plan {
             self.samples,
             self.step_mm()
         );
+        if let Some(m) = &self.mechanics {
+            let _ = writeln!(
+                out,
+                "  mechanics: the profile is the fitted rod ({} parameters: the cable moment and {} loads; {} grid intervals); the interpolation above is its fallback",
+                m.parameters(),
+                m.loads.len(),
+                m.intervals()
+            );
+        }
         for n in &self.nodes {
             let _ = writeln!(
                 out,
@@ -345,6 +360,8 @@ pub fn compile(sensor: &Sensor) -> Plan {
         Interpolation::NotAKnot => SplineKind::NotAKnot,
         Interpolation::Natural => SplineKind::Natural,
         Interpolation::Linear => SplineKind::Linear,
+        // The fallback profile (and the node placement of step 9) of the mechanics fit.
+        Interpolation::Mechanics => SplineKind::NotAKnot,
     };
     let extrapolation = match sensor.reconstruction.extrapolation {
         ModelExtrapolation::Extend => Extrapolation::Extend,
@@ -387,6 +404,7 @@ pub fn compile(sensor: &Sensor) -> Plan {
             .iter()
             .map(|n| n.max_curvature_per_mm)
             .fold(f64::INFINITY, f64::min),
+        mechanics: mechanics::compile(sensor),
     }
 }
 

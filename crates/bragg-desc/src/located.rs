@@ -89,7 +89,10 @@ impl<'de, T: Tagged> DeserializeSeed<'de> for Seed<T> {
     }
 }
 
-use crate::types::{Element, Friction, LeverArms, Manipulator, MulticoreCore, StrainResponse};
+use crate::types::{
+    CableFriction, Element, Friction, LeverArms, Manipulator, MulticoreCore, Stiffness,
+    StrainResponse,
+};
 
 impl Tagged for MulticoreCore {
     const EXPECTING: &'static str = "a mapping with `kind: polar` or `kind: cartesian`";
@@ -164,6 +167,32 @@ impl Tagged for Friction {
     }
 }
 
+impl Tagged for Stiffness {
+    const EXPECTING: &'static str =
+        "a mapping with `kind: uniform`, `kind: piecewise` or `kind: from_section`";
+
+    fn fields(kind: &str) -> Option<&'static [&'static str]> {
+        match kind {
+            "uniform" => Some(&["bending_stiffness_n_mm2"]),
+            "piecewise" => Some(&["pieces"]),
+            "from_section" => Some(&[]),
+            _ => None,
+        }
+    }
+}
+
+impl Tagged for CableFriction {
+    const EXPECTING: &'static str = "a mapping with `kind: none` or `kind: exponential`";
+
+    fn fields(kind: &str) -> Option<&'static [&'static str]> {
+        match kind {
+            "none" => Some(&[]),
+            "exponential" => Some(&["decay_per_mm"]),
+            _ => None,
+        }
+    }
+}
+
 impl Tagged for Manipulator {
     const EXPECTING: &'static str = "a mapping with `kind: planar` or `kind: spatial`";
 
@@ -174,6 +203,7 @@ impl Tagged for Manipulator {
                 "channel_offset_mm",
                 "mount",
                 "max_curvature_per_mm",
+                "mechanics",
             ]),
             "spatial" => Some(&[
                 "flexible_length_mm",
@@ -181,6 +211,7 @@ impl Tagged for Manipulator {
                 "channel_direction_deg",
                 "mount",
                 "max_curvature_per_mm",
+                "mechanics",
             ]),
             _ => None,
         }
@@ -230,5 +261,7 @@ mod tests {
         check::<LeverArms>(&["cross_section", "cartesian", "polar"]);
         check::<Friction>(&["none", "per_sign"]);
         check::<Manipulator>(&["planar", "spatial"]);
+        check::<Stiffness>(&["uniform", "piecewise", "from_section"]);
+        check::<CableFriction>(&["none", "exponential"]);
     }
 }

@@ -504,6 +504,10 @@ pub enum Manipulator {
         /// to warn when a fiber would exceed its strain limit below it).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         max_curvature_per_mm: Option<f64>,
+        /// The manipulator's mechanics (optional): stiffness, actuation and what may load
+        /// it. Needed by `reconstruction.interpolation: mechanics`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        mechanics: Option<Mechanics>,
     },
     /// Bends in space; the channel sits at an angle in the sensor cross-section.
     Spatial {
@@ -519,6 +523,10 @@ pub enum Manipulator {
         /// Largest curvature the manipulator is meant to reach, in 1/mm (optional).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         max_curvature_per_mm: Option<f64>,
+        /// The manipulator's mechanics (optional; the mechanics reconstruction is planar
+        /// only, so a spatial manipulator with this section is refused for now).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        mechanics: Option<Mechanics>,
     },
 }
 
@@ -533,6 +541,11 @@ pub enum Interpolation {
     Natural,
     /// Piecewise linear.
     Linear,
+    /// The equilibrium of the manipulator's rod model (`manipulator.mechanics`) under
+    /// the cable moment and the least unlikely loads that agree with the node curvatures
+    /// within their noise; falls back to `not_a_knot`, with a diagnostic, when the fit
+    /// fails. Planar manipulators with a `mechanics` section only.
+    Mechanics,
 }
 
 /// What the curvature profile does past the end nodes.
@@ -595,4 +608,138 @@ impl Default for Reconstruction {
             twist: Twist::default(),
         }
     }
+}
+
+/// The mechanics of a planar manipulator's flexible segment, for the mechanics
+/// reconstruction: a Kirchhoff rod (inextensible, unshearable) clamped at the proximal end
+/// of the segment, bent by the cable moment and by loads fixed in space
+/// (docs/reference-model.md, "The mechanics reconstruction"). Only loads over stiffness
+/// shape the rod: what matters is that the stiffness and the load priors are stated in
+/// the same units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Mechanics {
+    /// Bending stiffness EI along the segment.
+    #[serde(deserialize_with = "crate::located::tagged")]
+    pub stiffness: Stiffness,
+    /// How the segment is actuated.
+    pub actuation: Actuation,
+    /// What may load the segment besides the cable, as priors (zero-mean, independent,
+    /// Gaussian). Default: none (the cable moment alone).
+    #[serde(default)]
+    pub loads: LoadPriors,
+    /// Wavelength noise the node curvatures are weighed by, in pm (each node's noise gain
+    /// times this is its curvature's standard deviation). Default 1 pm.
+    #[serde(default = "default_measurement_noise_pm")]
+    #[schemars(default = "default_measurement_noise_pm")]
+    pub measurement_noise_pm: f64,
+}
+
+fn default_measurement_noise_pm() -> f64 {
+    1.0
+}
+
+/// Bending stiffness of the flexible segment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Stiffness {
+    /// One EI over the whole segment.
+    Uniform {
+        /// EI, in N·mm².
+        bending_stiffness_n_mm2: f64,
+    },
+    /// EI piecewise constant in the arc length s' from the proximal end of the segment.
+    Piecewise {
+        /// The pieces, each from its `from_mm` to the next one's (the first from 0).
+        pieces: Vec<StiffnessPiece>,
+    },
+    /// The sensor's own cross-section (`cross_section`), in the bending plane: for a
+    /// sensor that is the manipulator.
+    FromSection,
+}
+
+/// One piece of a piecewise stiffness.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StiffnessPiece {
+    /// Where the piece starts, s' in mm from the proximal end of the segment.
+    pub from_mm: f64,
+    /// EI of the piece, in N·mm².
+    pub bending_stiffness_n_mm2: f64,
+}
+
+/// The actuation: a cable (tendon) terminated at the tip.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Actuation {
+    /// Distance of the cable from the segment's centreline, in mm: the cable moment is
+    /// the tension times this (reported as the fitted tension).
+    pub cable_offset_mm: f64,
+    /// How the cable's moment varies along the sheath. Default `none` (uniform).
+    #[serde(default, deserialize_with = "crate::located::tagged")]
+    pub friction: CableFriction,
+}
+
+/// Friction of the cable along its sheath, as a model (not a number per frame).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CableFriction {
+    /// The cable moment is the same along the whole segment.
+    #[default]
+    None,
+    /// The cable moment decays exponentially from the tip toward the base:
+    /// m(s') = M·exp(−c·(L − s')).
+    Exponential {
+        /// c, in 1/mm (≥ 0).
+        decay_per_mm: f64,
+    },
+}
+
+/// Priors on the loads, each a zero-mean Gaussian with the stated standard deviation;
+/// forces are lateral (perpendicular to the straight base tangent) and fixed in space.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LoadPriors {
+    /// A lateral force at the tip.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_force: Option<ForcePrior>,
+    /// Point contacts somewhere on an arc range (each modelled by four candidate forces
+    /// evenly spread over the range, each with the stated σ).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub point_contacts: Vec<ContactPrior>,
+    /// Uniform lateral loads over arc spans.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub distributed: Vec<DistributedPrior>,
+}
+
+/// The prior of one force.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ForcePrior {
+    /// Standard deviation of the force, in N.
+    pub sigma_n: f64,
+}
+
+/// A point contact somewhere on [from, to].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ContactPrior {
+    /// Start of the range, s' in mm from the proximal end.
+    pub from_mm: f64,
+    /// End of the range, mm (≥ `from_mm`; equal: a contact at one known place).
+    pub to_mm: f64,
+    /// Standard deviation of the contact force, in N.
+    pub sigma_n: f64,
+}
+
+/// A uniform lateral load over [from, to].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DistributedPrior {
+    /// Start of the span, s' in mm from the proximal end.
+    pub from_mm: f64,
+    /// End of the span, mm (> `from_mm`).
+    pub to_mm: f64,
+    /// Standard deviation of the load per length, in N/mm.
+    pub sigma_n_per_mm: f64,
 }

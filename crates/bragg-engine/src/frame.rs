@@ -103,4 +103,65 @@ pub struct Frame {
     pub diagnostics: FrameDiagnostics,
     /// How many nodes (the first ones) are on the flexible segment and shape the profile.
     pub active_nodes: usize,
+    /// The mechanics reconstruction's fit ([`MechanicsStatus::NotUsed`] unless the plan
+    /// reconstructs with its mechanics).
+    pub mechanics: MechanicsFit,
+}
+
+/// The mechanics reconstruction's result for one frame (see the engine's `mechanics`
+/// module and docs/reference-model.md, "The mechanics reconstruction").
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MechanicsFit {
+    /// Fitted, fell back to the interpolated profile, or not used.
+    pub status: MechanicsStatus,
+    /// Gauss–Newton iterations taken (each one rod integration).
+    pub iterations: usize,
+    /// Σ_j ((κ_model(s'_j) − κ_j)/σ_j)² over the nodes on the segment, at the fit: how
+    /// well the rod agrees with the node curvatures, in units of their noise.
+    pub chi_squared: f64,
+    /// The fitted cable moment at the tip, N·mm (NaN when the fit fell back).
+    pub cable_moment_nmm: f64,
+    /// The cable tension it implies, moment / cable offset, N.
+    pub cable_tension_n: f64,
+    /// The fitted loads, in the plan's `mechanics.loads` order: N for a force, N/mm for a
+    /// distributed load (NaN when the fit fell back).
+    pub loads: Vec<f64>,
+}
+
+/// Whether the mechanics fit made the frame's profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MechanicsStatus {
+    /// The plan does not reconstruct with its mechanics.
+    #[default]
+    NotUsed,
+    /// The profile is the fitted rod's curvature.
+    Fitted,
+    /// The fit failed; the profile is the interpolation through the nodes (not-a-knot).
+    FellBack(MechanicsFailure),
+}
+
+/// Why a mechanics fit failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum MechanicsFailure {
+    /// No convergence within the iteration limit.
+    NoConvergence,
+    /// The normal equations were not positive definite.
+    Singular,
+    /// The rod integration or a step was not finite.
+    NonFinite,
+    /// The fit converged to a load beyond 6σ of its prior
+    /// ([`crate::mechanics::IMPLAUSIBLE`]).
+    Implausible,
+}
+
+impl std::fmt::Display for MechanicsFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            MechanicsFailure::NoConvergence => "no convergence",
+            MechanicsFailure::Singular => "singular normal equations",
+            MechanicsFailure::NonFinite => "non-finite rod",
+            MechanicsFailure::Implausible => "implausible loads",
+        })
+    }
 }

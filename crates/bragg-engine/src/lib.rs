@@ -20,6 +20,7 @@
 
 mod error;
 mod frame;
+pub mod mechanics;
 mod planar;
 mod run;
 mod spatial;
@@ -27,7 +28,9 @@ pub mod uncertainty;
 
 pub use bragg_compile::{Geometry, Plan};
 pub use error::FrameError;
-pub use frame::{Frame, FrameDiagnostics, NodeState};
+pub use frame::{
+    Frame, FrameDiagnostics, MechanicsFailure, MechanicsFit, MechanicsStatus, NodeState,
+};
 pub use planar::Simd;
 pub use run::Engine;
 pub use uncertainty::{Jacobian, NoiseGain, Spread};

@@ -7,7 +7,8 @@ use bragg_model::node_matrix::{helix_bending_factor, twist_rate_exact};
 use bragg_numeric::spline::PiecewiseCubic;
 
 use crate::error::FrameError;
-use crate::frame::{Frame, FrameDiagnostics, NodeState};
+use crate::frame::{Frame, FrameDiagnostics, MechanicsFit, MechanicsStatus, NodeState};
+use crate::mechanics::{self, MechanicsScratch};
 use crate::planar::{self, PlanarScratch};
 use crate::spatial::{self, SpatialScratch};
 
@@ -43,6 +44,8 @@ pub struct Engine {
     planar: PlanarScratch,
     /// The spatial walk's columns (both profiles' jets, the segments' local points).
     spatial: SpatialScratch,
+    /// The mechanics fit's state and scratch (with `interpolation: mechanics`).
+    mechanics: Option<MechanicsScratch>,
     frame: Frame,
 }
 
@@ -56,6 +59,15 @@ impl Engine {
         let mut half_grid: Vec<f64> = (0..points).map(|i| i as f64 * half_step).collect();
         half_grid[points - 1] = plan.length_mm;
         let grid: Vec<f64> = half_grid.iter().step_by(2).copied().collect();
+        let mechanics = plan.mechanics.as_ref().map(|m| MechanicsScratch::new(m, n));
+        let profile_capacity = plan
+            .mechanics
+            .as_ref()
+            .map_or(n, |m| MechanicsScratch::profile_capacity(m, n).max(n));
+        let fit = MechanicsFit {
+            loads: vec![f64::NAN; plan.mechanics.as_ref().map_or(0, |m| m.parameters() - 1)],
+            ..MechanicsFit::default()
+        };
         let mut engine = Engine {
             reference_nm: vec![0.0; columns],
             inv_reference: vec![0.0; columns],
@@ -70,14 +82,16 @@ impl Engine {
             knots: vec![0.0; n],
             values: vec![0.0; n],
             values_z: vec![0.0; n],
-            profile: PiecewiseCubic::with_capacity(n),
+            profile: PiecewiseCubic::with_capacity(profile_capacity),
             profile_z: PiecewiseCubic::with_capacity(n),
             profile_twist: PiecewiseCubic::with_capacity(n),
             planar: PlanarScratch::new(&grid),
             spatial: SpatialScratch::new(&grid),
+            mechanics,
             frame: Frame {
                 nodes: vec![NodeState::default(); n],
                 centerline: vec![[0.0; 3]; plan.samples.get()],
+                mechanics: fit,
                 ..Frame::default()
             },
             plan,
@@ -140,6 +154,7 @@ impl Engine {
         self.node_states();
         self.manipulator_nodes()?;
         self.fit_profiles()?;
+        self.fit_mechanics();
         self.profile_diagnostics();
         match self.plan.geometry {
             Geometry::Planar => self.integrate_planar(),
@@ -400,6 +415,37 @@ impl Engine {
             // Knots are finite and strictly increasing here, values finite: a failed fit
             // can only mean non-finite curvatures, which the checks above exclude.
             Err(FrameError::ArcOrder { node: 0 })
+        }
+    }
+
+    /// With `interpolation: mechanics` (planar): the rod fitted to the nodes on the segment
+    /// replaces the interpolated profile, which stays where the fit fails.
+    fn fit_mechanics(&mut self) {
+        let (Some(plan), Some(scratch)) = (self.plan.mechanics.as_ref(), self.mechanics.as_mut())
+        else {
+            return;
+        };
+        let active = self.active;
+        mechanics::fit(
+            plan,
+            scratch,
+            &self.knots[..active],
+            &self.values[..active],
+            &self.order[..active],
+            &mut self.profile,
+            &mut self.frame.mechanics,
+        );
+        if self.frame.mechanics.status != MechanicsStatus::Fitted {
+            // The fallback: the interpolated profile of step 11, fitted again (the fit
+            // may have left the spline half-written).
+            let kind = self.plan.interpolation;
+            let extrapolation = self.plan.extrapolation;
+            let _ = self.profile.fit(
+                kind,
+                extrapolation,
+                &self.knots[..active],
+                &self.values[..active],
+            );
         }
     }
 

@@ -83,3 +83,36 @@ fn frames_allocate_nothing_after_construction() {
         }
     }
 }
+
+/// The mechanics reconstruction's fit (rod integrations, Gauss–Newton solves, the Hermite
+/// profile) runs in the scratch space `Engine::new` sized.
+#[test]
+fn mechanics_frames_allocate_nothing_after_construction() {
+    let s = common::sensor(common::MECHANICS);
+    let mut engine = bragg_engine::Engine::new(bragg_compile::compile(&s));
+    assert!(engine.plan().mechanics.is_some());
+    let frames: Vec<Vec<f64>> = (0..30)
+        .map(|i| {
+            let k = 0.0015 * f64::from(i) - 0.02;
+            // A bend that changes along the sensor, so the loads are not all zero.
+            let raw: Vec<(f64, f64)> = (0..s.nodes.len())
+                .map(|j| {
+                    let kj = k * (1.0 + 0.3 * j as f64);
+                    (kj.abs(), if kj < 0.0 { std::f64::consts::PI } else { 0.0 })
+                })
+                .collect();
+            common::wavelengths(&s, &raw, 0.0)
+        })
+        .collect();
+    let bad = vec![0.0; frames[0].len()];
+    let _ = engine.reconstruct(&frames[0]);
+    let before = allocations();
+    let mut fitted = 0;
+    for w in &frames {
+        let frame = engine.reconstruct(w).expect("frame");
+        fitted += usize::from(frame.mechanics.status == bragg_engine::MechanicsStatus::Fitted);
+        assert!(engine.reconstruct(&bad).is_err());
+    }
+    assert_eq!(allocations() - before, 0, "mechanics frames allocated");
+    assert!(fitted > 20, "only {fitted} of 30 frames fitted");
+}

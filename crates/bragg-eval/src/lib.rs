@@ -35,6 +35,7 @@ mod describe;
 pub mod frames;
 pub mod jig;
 pub mod jig_file;
+pub mod mechanics;
 pub mod paper;
 pub mod simulate;
 pub mod truth_file;
@@ -49,3 +50,10 @@ pub const REFERENCE_SENSOR: &str = include_str!("../../../sensors/reference-cdm.
 /// The shipped design-form reference sensor (`sensors/reference-cdm-design.yaml`: lever
 /// arms from the lumen geometry, gains 1), the calibration demo's starting point.
 pub const DESIGN_SENSOR: &str = include_str!("../../../sensors/reference-cdm-design.yaml");
+
+/// The reference sensor with its manipulator's mechanics and `interpolation: mechanics`
+/// (`sensors/reference-cdm-mechanics.yaml`).
+pub const MECHANICS_SENSOR: &str = include_str!("../../../sensors/reference-cdm-mechanics.yaml");
+
+/// The five-node two-fiber design (`sensors/two-fiber-five-node.yaml`).
+pub const FIVE_NODE_SENSOR: &str = include_str!("../../../sensors/two-fiber-five-node.yaml");

@@ -14,6 +14,7 @@
 pub mod acquisition;
 pub mod limits;
 pub mod math;
+pub mod mechanics;
 pub mod node_matrix;
 pub mod section;
 mod sensor;

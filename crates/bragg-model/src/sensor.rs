@@ -32,6 +32,8 @@ pub struct Sensor {
     /// Strain-free temperature-reference gratings (`reference_grating` compensation), in
     /// fiber order; their columns follow the nodes' in a frame.
     pub reference_gratings: Vec<ReferenceGrating>,
+    /// The manipulator's mechanics (`manipulator.mechanics`), when described.
+    pub mechanics: Option<crate::mechanics::Mechanics>,
 }
 
 impl Sensor {
@@ -312,6 +314,9 @@ pub enum Interpolation {
     Natural,
     /// Piecewise linear.
     Linear,
+    /// The rod equilibrium of [`Sensor::mechanics`] (which validation made sure exists),
+    /// not-a-knot where the fit fails.
+    Mechanics,
 }
 
 /// Behaviour past the end nodes.

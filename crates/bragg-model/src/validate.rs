@@ -20,6 +20,8 @@ use crate::node_matrix::{
 use crate::section::{self, ElementRole, SectionElement};
 use crate::sensor::*;
 
+mod mechanics;
+
 /// A validated sensor with the warnings found on the way.
 #[derive(Debug, Clone)]
 pub struct Validated {
@@ -152,6 +154,12 @@ impl Validator {
         let section = self.section(&d.cross_section);
         let manipulator = self.manipulator(&d.manipulator);
         let reconstruction = self.reconstruction(&d.reconstruction);
+        let mechanics = self.mechanics(
+            d,
+            manipulator.as_ref(),
+            section.as_ref().map(|s| &s.properties),
+            reconstruction.as_ref(),
+        );
         // The resource limits, before anything per node or per column is built.
         if d.nodes.len() > MAX_NODES {
             self.error(
@@ -211,6 +219,7 @@ impl Validator {
             manipulator: manipulator?,
             reconstruction: reconstruction?,
             reference_gratings: reference_gratings?,
+            mechanics: mechanics?,
         })
     }
 
@@ -1888,6 +1897,7 @@ impl Validator {
                 channel_offset_mm,
                 mount,
                 max_curvature_per_mm,
+                ..
             } => (
                 Some(ManipulatorKind::Planar),
                 *flexible_length_mm,
@@ -1901,6 +1911,7 @@ impl Validator {
                 channel_direction_deg,
                 mount,
                 max_curvature_per_mm,
+                ..
             } => {
                 let dir = self.finite(
                     "manipulator.channel_direction_deg",
@@ -1980,6 +1991,7 @@ impl Validator {
                 desc::Interpolation::NotAKnot => Interpolation::NotAKnot,
                 desc::Interpolation::Natural => Interpolation::Natural,
                 desc::Interpolation::Linear => Interpolation::Linear,
+                desc::Interpolation::Mechanics => Interpolation::Mechanics,
             },
             extrapolation: match r.extrapolation {
                 desc::Extrapolation::Extend => Extrapolation::Extend,

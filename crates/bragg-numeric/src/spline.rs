@@ -281,6 +281,13 @@ impl PiecewiseCubic {
             }
         }
 
+        self.finish()
+    }
+
+    /// Cumulative integrals and primitives of the pieces in `coeffs`, with the overflow
+    /// check of everything evaluation reads (the spline is left unfitted on overflow).
+    fn finish(&mut self) -> Result<(), SplineError> {
+        let n = self.n;
         // Cumulative integrals, and the overflow check of everything evaluation reads.
         let mut total = 0.0;
         let mut finite = true;
@@ -1094,6 +1101,7 @@ fn primitive(p: &[f64; 5], t: f64) -> f64 {
     t * (p[1] + t * (p[2] + t * (p[3] + t * p[4])))
 }
 
+mod hermite;
 mod range;
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ pub const REFERENCE: &str = include_str!("../../../../sensors/reference-cdm.yaml
 pub const DESIGN: &str = include_str!("../../../../sensors/reference-cdm-design.yaml");
 pub const THREE_FIBER: &str = include_str!("../../../../sensors/three-fiber-120.yaml");
 pub const FIVE_NODE: &str = include_str!("../../../../sensors/two-fiber-five-node.yaml");
+pub const MECHANICS: &str = include_str!("../../../../sensors/reference-cdm-mechanics.yaml");
 
 /// Validate a description given as YAML text (panics: tests only).
 pub fn sensor(yaml: &str) -> Sensor {
