@@ -205,4 +205,41 @@ criterion_group!(
     build_dense
 );
 criterion_group!(uncertainty_benches, uncertainty);
-criterion_main!(benches, uncertainty_benches);
+
+/// The mechanics reconstruction (`sensors/reference-cdm-mechanics.yaml`: the reference
+/// sensor, a cable moment and seven load parameters) beside the same sensor with
+/// not-a-knot, on a live-like sequence: 1024 frames from −90° to +90° and back (0.18°
+/// apart, so each fit is warm-started from a close frame).
+fn mechanics(c: &mut Criterion) {
+    let mut group = c.benchmark_group("mechanics");
+    for (name, yaml) in [
+        (
+            "reference-cdm",
+            include_str!("../sensors/reference-cdm.yaml"),
+        ),
+        (
+            "reference-cdm-mechanics",
+            include_str!("../sensors/reference-cdm-mechanics.yaml"),
+        ),
+    ] {
+        let s = sensor(yaml);
+        let mut engine = Engine::new(bragg::compile::compile(&s));
+        let mut sweep = frames(&s, 1024);
+        let back: Vec<Vec<f64>> = sweep.iter().rev().cloned().collect();
+        sweep.extend(back);
+        let mut i = 0;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                i = (i + 1) % sweep.len();
+                let frame = engine
+                    .reconstruct(black_box(&sweep[i]))
+                    .expect("good frame");
+                black_box(frame.tip);
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(mechanics_benches, mechanics);
+criterion_main!(benches, uncertainty_benches, mechanics_benches);

@@ -179,3 +179,73 @@ fn the_fit_recovers_a_rod_it_can_represent() {
         );
     }
 }
+
+/// `bragg reconstruct --format jsonl` reports the fit per frame: its status, the cable
+/// moment and every load the plan fits, labelled.
+#[test]
+fn json_lines_carry_the_fitted_loads() {
+    let dir = std::env::temp_dir().join(format!("bragg-mechanics-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let frames = dir.join("frames.csv");
+    let sensor = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/sensors/reference-cdm-mechanics.yaml"
+    );
+    let bin = env!("CARGO_BIN_EXE_bragg");
+    let sim = std::process::Command::new(bin)
+        .args([
+            "simulate",
+            "--shape",
+            "contact-middle",
+            "--steps",
+            "3",
+            "--output",
+        ])
+        .arg(&frames)
+        .arg(sensor)
+        .output()
+        .expect("simulate");
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let out = std::process::Command::new(bin)
+        .args(["reconstruct", sensor])
+        .arg(&frames)
+        .args(["--format", "jsonl"])
+        .output()
+        .expect("reconstruct");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).expect("utf-8");
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
+    assert_eq!(lines.len(), 3);
+    for line in &lines {
+        let m = &line["mechanics"];
+        assert_eq!(m["status"], "fitted", "{m}");
+        assert!(m["cable_moment_nmm"].is_f64());
+        let loads = m["loads"].as_array().expect("loads");
+        // The tip force, four contact candidates on 3–33 mm, one distributed load.
+        assert_eq!(loads.len(), 6);
+        assert_eq!(loads[0]["kind"], "force_n");
+        assert_eq!(loads[0]["from_mm"], 35.0);
+        assert_eq!(loads[5]["kind"], "load_n_per_mm");
+        assert_eq!(loads[5]["to_mm"], 35.0);
+    }
+    // The straight frame (the middle of the sweep) needs no load at all.
+    assert!(
+        lines[1]["mechanics"]["cable_moment_nmm"]
+            .as_f64()
+            .expect("f64")
+            .abs()
+            < 1e-6
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -33,7 +33,8 @@ pub struct MechanicsPlan {
     pub cable_decay_per_mm: f64,
     /// Cable offset, mm (tension = moment / offset).
     pub cable_offset_mm: f64,
-    /// Per plan node: the σ of its curvature, 1/mm (noise gain × measurement noise).
+    /// Per plan node: the σ of its curvature, 1/mm: the noise gain × the measurement
+    /// noise and the model error, in quadrature.
     pub node_sigma_per_mm: Vec<f64>,
 }
 
@@ -117,7 +118,11 @@ pub(crate) fn compile(sensor: &Sensor) -> Option<MechanicsPlan> {
     let node_sigma_per_mm = sensor
         .nodes
         .iter()
-        .map(|n| (n.noise.curvature_per_mm_per_pm * m.measurement_noise_pm).max(1e-12))
+        .map(|n| {
+            (n.noise.curvature_per_mm_per_pm * m.measurement_noise_pm)
+                .hypot(m.model_error_per_mm)
+                .max(1e-12)
+        })
         .collect();
     Some(MechanicsPlan {
         grid,

@@ -633,10 +633,20 @@ pub struct Mechanics {
     #[serde(default = "default_measurement_noise_pm")]
     #[schemars(default = "default_measurement_noise_pm")]
     pub measurement_noise_pm: f64,
+    /// How far the rod model may miss a node's curvature, in 1/mm: added in quadrature
+    /// to the measurement noise (the model is an idealisation; without this term a
+    /// 1 pm noise asks the rod to match every node to ~10⁻⁵ 1/mm). Default 2·10⁻⁴ 1/mm.
+    #[serde(default = "default_model_error_per_mm")]
+    #[schemars(default = "default_model_error_per_mm")]
+    pub model_error_per_mm: f64,
 }
 
 fn default_measurement_noise_pm() -> f64 {
     1.0
+}
+
+fn default_model_error_per_mm() -> f64 {
+    2e-4
 }
 
 /// Bending stiffness of the flexible segment.

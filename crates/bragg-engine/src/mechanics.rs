@@ -32,7 +32,7 @@
 //! (J̃ᵀJ̃ + I)·δu = −(J̃ᵀr̃ + u)   (Cholesky)
 //! ```
 //!
-//! until the step is below 10⁻⁶ (whitened) — then the profile is the last integration's:
+//! until the step is below 10⁻⁴ (whitened) — then the profile is the last integration's:
 //! cubic Hermite pieces between the grid points from κ = (m_c + F)/EI and
 //! κ' = (m_c' + F')/EI on each side, so the curvature's jumps (stiffness) and kinks (point
 //! forces) stay where they are.
@@ -46,7 +46,7 @@ use crate::frame::{MechanicsFailure, MechanicsFit, MechanicsStatus};
 pub const MAX_ITERATIONS: usize = 50;
 
 /// Convergence: the largest whitened step.
-const TOLERANCE: f64 = 1e-6;
+const TOLERANCE: f64 = 1e-4;
 
 /// A fitted load beyond this many σ of its prior makes the frame fall back.
 pub const IMPLAUSIBLE: f64 = 6.0;

@@ -85,6 +85,8 @@ pub struct Mechanics {
     pub distributed: Vec<DistributedPrior>,
     /// Wavelength noise the node curvatures are weighed by, pm (> 0).
     pub measurement_noise_pm: f64,
+    /// Model error added in quadrature to each node's noise, 1/mm (≥ 0).
+    pub model_error_per_mm: f64,
 }
 
 impl Mechanics {

@@ -89,6 +89,17 @@ impl Validator {
             "the measurement noise",
             m.measurement_noise_pm,
         );
+        let model_error = m.model_error_per_mm;
+        let model_error = if model_error >= 0.0 && model_error.is_finite() {
+            Some(model_error)
+        } else {
+            self.error(
+                format!("{PATH}.model_error_per_mm"),
+                format!("the model error must be a finite number ≥ 0, got {model_error}"),
+                "it is the curvature the rod may miss at a node, in 1/mm (default 2e-4)",
+            );
+            None
+        };
         Some(Some(Mechanics {
             stiffness: stiffness?,
             cable_offset_mm: offset?,
@@ -97,6 +108,7 @@ impl Validator {
             point_contacts: contacts?,
             distributed: distributed?,
             measurement_noise_pm: noise?,
+            model_error_per_mm: model_error?,
         }))
     }
 
