@@ -310,3 +310,73 @@ pub fn reference_mechanics() -> Option<bragg_desc::Mechanics> {
         bragg_desc::Manipulator::Spatial { .. } => None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sensors() -> (Sensor, Sensor) {
+        let desc = bragg_desc::parse(crate::REFERENCE_SENSOR.as_bytes()).expect("parses");
+        let base = bragg_model::validate(&desc).expect("valid").sensor;
+        let m = reference_mechanics().expect("the shipped mechanics section");
+        let mech = with_mechanics(&desc, &m).expect("valid with mechanics");
+        (base, mech)
+    }
+
+    #[test]
+    fn both_methods_run_on_the_same_frames() {
+        let (base, mech) = sensors();
+        let suite = Suite {
+            cases: vec!["rod-tip-force".to_owned(), "constant".to_owned()],
+            steps: 3,
+            noise_pm: vec![0.0, 1.0],
+            trials: 2,
+            seed: 7,
+        };
+        let report = evaluate(&base, &mech, &suite).expect("runs");
+        assert_eq!(report.rows.len(), 4);
+        for row in &report.rows {
+            let expected = if row.noise_pm > 0.0 { 6 } else { 3 };
+            assert_eq!(row.reconstructions, expected, "{row:?}");
+            for f in [row.baseline, row.mechanics] {
+                assert_eq!(f.rejected, 0, "{row:?}");
+                assert!(f.tip_mean_mm.is_finite() && f.tip_mean_mm < 0.5, "{row:?}");
+                assert!(f.tip_max_mm >= f.tip_mean_mm && f.shape_max_mm >= f.shape_mean_mm);
+            }
+            assert_eq!(row.mechanics.fell_back, 0, "{row:?}");
+            assert_eq!(row.baseline.fell_back, 0);
+        }
+        // Constant curvature is a pure cable moment: the fit needs no load, and the
+        // noise-free reconstruction is as close as not-a-knot's (both ≲ 10⁻² mm).
+        let constant = &report.rows[2];
+        assert!(constant.mechanics.tip_max_mm < 0.02, "{constant:?}");
+        let t = targets(&report, 0.0);
+        assert!(t.unassumed_baseline_mm > 0.0 && t.unassumed_mechanics_mm > 0.0);
+    }
+
+    #[test]
+    fn a_sensor_without_mechanics_and_a_bad_noise_are_refused() {
+        let (base, mech) = sensors();
+        let suite = Suite {
+            cases: vec!["constant".to_owned()],
+            steps: 1,
+            noise_pm: vec![0.0],
+            trials: 1,
+            seed: 1,
+        };
+        assert_eq!(evaluate(&base, &base, &suite), Err(Error::NotMechanics));
+        let bad = Suite {
+            noise_pm: vec![-1.0],
+            ..suite.clone()
+        };
+        assert_eq!(evaluate(&base, &mech, &bad), Err(Error::Noise(-1.0)));
+        let unknown = Suite {
+            cases: vec!["nope".to_owned()],
+            ..suite
+        };
+        assert!(matches!(
+            evaluate(&base, &mech, &unknown),
+            Err(Error::Case(_))
+        ));
+    }
+}
