@@ -15,6 +15,7 @@ pub mod acquisition;
 mod edit;
 pub mod limits;
 pub mod math;
+pub mod mechanics;
 pub mod node_matrix;
 pub mod section;
 mod sensor;

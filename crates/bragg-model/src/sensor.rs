@@ -40,6 +40,8 @@ pub struct Sensor {
     /// channel and peak window (`None` without the section). Read it with
     /// [`Sensor::acquisition`].
     pub(crate) acquisition: Option<crate::acquisition::PeakMap>,
+    /// The manipulator's mechanics (`manipulator.mechanics`), when described.
+    pub(crate) mechanics: Option<crate::mechanics::Mechanics>,
 }
 
 impl Sensor {
@@ -116,6 +118,11 @@ impl Sensor {
     /// window: the validated `acquisition` section, `None` when the description has none.
     pub fn acquisition(&self) -> Option<&crate::acquisition::PeakMap> {
         self.acquisition.as_ref()
+    }
+
+    /// The manipulator's mechanics (`manipulator.mechanics`), when described.
+    pub fn mechanics(&self) -> Option<&crate::mechanics::Mechanics> {
+        self.mechanics.as_ref()
     }
 
     /// The same sensor with `samples` output samples: the only part of a validated model
@@ -607,6 +614,9 @@ pub enum Interpolation {
     Natural,
     /// Piecewise linear.
     Linear,
+    /// The rod equilibrium of [`Sensor::mechanics`] (which validation made sure exists),
+    /// not-a-knot where the fit fails.
+    Mechanics,
 }
 
 /// Behaviour past the end nodes.
