@@ -10,7 +10,9 @@ pub const MAX_LINE_BYTES: usize = 1 << 20;
 /// One line of input.
 #[derive(Debug, PartialEq, Eq)]
 pub enum Line<'a> {
-    /// A line ended by `\n` (a `\r` before it is removed).
+    /// A line ended by `\n` (a `\r` before it is removed), or the last line of the input
+    /// ended by `\r` alone: a CRLF writer stopped between the two has written the whole
+    /// line (so a lone `\r` at the end is a blank line, not a cut one).
     Complete(&'a [u8]),
     /// The last line of the input, without its line end: a writer stopped mid-line.
     Truncated(&'a [u8]),
@@ -74,6 +76,9 @@ impl<R: BufRead> LineReader<R> {
                 self.number += 1;
                 let line = if length > self.limit as u64 {
                     Line::TooLong { bytes: length }
+                } else if self.buffer.last() == Some(&b'\r') {
+                    self.buffer.pop();
+                    Line::Complete(&self.buffer)
                 } else {
                     Line::Truncated(&self.buffer)
                 };
@@ -121,6 +126,20 @@ mod tests {
             out.push((n, text));
         }
         out
+    }
+
+    /// A CRLF writer stopped after the `\r` wrote the whole line: only the `\n` is missing.
+    #[test]
+    fn a_last_line_ended_by_a_carriage_return_is_complete() {
+        assert_eq!(
+            lines(b"a\r\nb\r", 10),
+            [(1, "ok a".into()), (2, "ok b".into())]
+        );
+        assert_eq!(lines(b"a\n\r", 10), [(1, "ok a".into()), (2, "ok ".into())]);
+        assert_eq!(
+            lines(b"a\nb", 10),
+            [(1, "ok a".into()), (2, "cut b".into())]
+        );
     }
 
     #[test]
