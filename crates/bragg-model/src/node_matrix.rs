@@ -155,9 +155,13 @@ fn stage_columns(n: usize) -> Vec<usize> {
 /// squares), then the other unknowns (bending, and twist where modelled) from the other
 /// rows with it subtracted, (B1, B2[, B4]) = P·(Λ_o − w_o·B3), P the pseudo-inverse of
 /// their columns. A left inverse of A_j whenever those columns have full rank. `None`
-/// without a reference row or without another row.
+/// without a reference row or without another row, or when `temperature_only` does not
+/// have one entry per row.
 pub fn reference_core_solve(matrix: &DMat, temperature_only: &[bool]) -> Option<DMat> {
     let (m, n) = matrix.shape();
+    if temperature_only.len() != m {
+        return None;
+    }
     let refs: Vec<usize> = (0..m).filter(|&i| temperature_only[i]).collect();
     let others: Vec<usize> = (0..m).filter(|&i| !temperature_only[i]).collect();
     if refs.is_empty() || others.is_empty() || n < 3 {
@@ -199,13 +203,17 @@ pub fn reference_core_solve(matrix: &DMat, temperature_only: &[bool]) -> Option<
 /// B = M·Λ + R·Λ_ref: B3 = Σ_r w_r Λ_r / Σ_r w_r² over the reference gratings (weights
 /// `reference_weights`), then (B1, B2[, B4]) = P·(Λ_o − w_o·B3) from the node's rows that
 /// bend (P the pseudo-inverse of their columns other than the temperature term;
-/// temperature-only rows take no part). `None` without references or bending rows.
+/// temperature-only rows take no part). `None` without references or bending rows, or
+/// when `temperature_only` does not have one entry per row.
 pub fn reference_grating_solve(
     matrix: &DMat,
     temperature_only: &[bool],
     reference_weights: &[f64],
 ) -> Option<(DMat, DMat)> {
     let (m, n) = matrix.shape();
+    if temperature_only.len() != m {
+        return None;
+    }
     let others: Vec<usize> = (0..m).filter(|&i| !temperature_only[i]).collect();
     let norm: f64 = reference_weights.iter().map(|w| w * w).sum();
     if others.is_empty() || reference_weights.is_empty() || !(norm > 0.0) || n < 3 {
@@ -323,6 +331,14 @@ pub fn scaled_condition_number(matrix: &DMat) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reference_solves_refuse_a_row_flag_list_of_another_length() {
+        let matrix = DMat::from_fn(3, 3, |i, j| if j == 2 { 1.0 } else { (i + j) as f64 });
+        assert!(reference_core_solve(&matrix, &[true]).is_none());
+        assert!(reference_core_solve(&matrix, &[]).is_none());
+        assert!(reference_grating_solve(&matrix, &[false; 5], &[1.0]).is_none());
+    }
 
     #[test]
     fn square_system_inverts_exactly() {
