@@ -97,13 +97,15 @@ def sse(url, counter):
 def view_run(header, rows, attach):
     p = subprocess.Popen([BRAGG, "view", SENSOR, "-"], stdin=subprocess.PIPE,
                          stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    # The stdin source reads its header before the page is served.
+    p.stdin.write(header)
+    p.stdin.flush()
     url = re.search(r"(http://\S+)", p.stdout.readline()).group(1).rstrip("/")
     events = [0]
     if attach:
         threading.Thread(target=sse, args=(url + "/events", events), daemon=True).start()
         time.sleep(0.2)
     start = time.perf_counter()
-    p.stdin.write(header)
     p.stdin.write("".join(rows))
     p.stdin.close()
     while True:

@@ -181,6 +181,10 @@ struct Slot {
     published_at: Option<Instant>,
     timestamp: Timestamp,
     closed: bool,
+    /// Senders waiting on [`Shared::wake`] (they count themselves under the lock), so
+    /// a publish that no one waits for makes no wake-up call: between its sends a
+    /// rate-limited sender sleeps instead.
+    waiting: usize,
 }
 
 struct Shared {
@@ -260,6 +264,7 @@ impl Publisher {
                 published_at: None,
                 timestamp: Timestamp::default(),
                 closed: false,
+                waiting: 0,
             }),
             wake: Condvar::new(),
             closed: AtomicBool::new(false),
@@ -324,15 +329,18 @@ impl Publisher {
     ) {
         let now = Instant::now();
         let timestamp = Timestamp::from_system_time(SystemTime::now());
-        {
+        let waiting = {
             let mut slot = self.shared.lock();
             slot.shape.set(centerline_mm, tip_mm, rotation);
             slot.generation += 1;
             slot.published_at = Some(now);
             slot.timestamp = timestamp;
-        }
+            slot.waiting
+        };
         self.published += 1;
-        self.shared.wake.notify_all();
+        if waiting > 0 {
+            self.shared.wake.notify_all();
+        }
     }
 
     /// Send the last shape to each connected peer, close everything, and report.
@@ -480,11 +488,13 @@ fn send_loop(shared: &Arc<Shared>, stream: &TcpStream, peer: SocketAddr) -> io::
         let (generation, published_at, timestamp) = {
             let mut slot = shared.lock();
             while slot.generation == last && !slot.closed {
+                slot.waiting += 1;
                 slot = shared
                     .wake
                     .wait_timeout(slot, Duration::from_millis(200))
                     .map(|(g, _)| g)
                     .unwrap_or_else(|e| e.into_inner().0);
+                slot.waiting -= 1;
             }
             if slot.generation == last {
                 return Ok(()); // closed, everything sent
