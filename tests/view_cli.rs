@@ -269,3 +269,32 @@ fn report_writes_one_self_contained_page() {
         .expect("report");
     assert_eq!(out.status.code(), Some(1));
 }
+
+/// `bragg view SENSOR -` serves its page before the first input line arrives: the
+/// address is on stdout while stdin is still silent.
+#[test]
+fn the_page_is_served_before_stdin_says_anything() {
+    let sensor = repo("sensors/reference-cdm.yaml");
+    let mut view = Command::new(BIN)
+        .args(["view", sensor.to_str().expect("UTF-8 path"), "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("run bragg view");
+    let stdout = view.stdout.take().expect("stdout");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut first = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut first);
+        let _ = tx.send(first);
+    });
+    let first = rx.recv_timeout(Duration::from_secs(20));
+    let _ = view.kill();
+    let _ = view.wait();
+    let first = first.expect("the address arrives with stdin silent");
+    assert!(
+        first.starts_with("listening on http://127.0.0.1:"),
+        "{first}"
+    );
+}

@@ -42,25 +42,38 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let mut engine = Engine::new(bragg_compile::compile(&sensor));
     let spec = crate::reference::source_spec(&request.source)?;
     let plan = engine.plan().clone();
-    let mut source = Source::open(
-        &spec,
-        plan.columns(),
-        sensor.acquisition(),
-        Limits::default(),
-    )
-    .map_err(Fatal)?;
-    let replay = matches!(spec, SourceSpec::File(_));
-    let name = source.name().to_owned();
-    let viewer = Viewer::start(SocketAddr::new(
-        IpAddr::V4(Ipv4Addr::LOCALHOST),
-        request.port,
-    ))
-    .map_err(|e| Fatal(e.to_string()))?;
-    {
+    let open = || {
+        Source::open(
+            &spec,
+            plan.columns(),
+            sensor.acquisition(),
+            Limits::default(),
+        )
+        .map_err(Fatal)
+    };
+    let serve = || -> Result<Viewer, Failure> {
+        let viewer = Viewer::start(SocketAddr::new(
+            IpAddr::V4(Ipv4Addr::LOCALHOST),
+            request.port,
+        ))
+        .map_err(|e| Fatal(e.to_string()))?;
         let mut out = io::stdout().lock();
         let _ = writeln!(out, "listening on http://{}/", viewer.local_addr());
         let _ = out.flush();
-    }
+        Ok(viewer)
+    };
+    // A file is opened first (a missing one is an error before anything is served); stdin
+    // and an interrogator only after the page is up, since opening them waits for their
+    // header or their connection.
+    let replay = matches!(spec, SourceSpec::File(_));
+    let (viewer, mut source) = if replay {
+        let source = open()?;
+        (serve()?, source)
+    } else {
+        let viewer = serve()?;
+        (viewer, open()?)
+    };
+    let name = source.name().to_owned();
     let interrupted = crate::live::interrupt_flag();
     source.stop_on(Arc::clone(&interrupted));
     let spatial = matches!(plan.geometry(), bragg_compile::Geometry::Spatial { .. });
