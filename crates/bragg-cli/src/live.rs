@@ -11,7 +11,7 @@ use std::time::Duration;
 use bragg_acq::server::{self, Peaks, ServeOptions};
 use bragg_acq::{Item, Limits, Source, SourceSpec};
 use bragg_engine::Engine;
-use bragg_io::{AtomicFile, FrameReader, STAMP_COLUMNS};
+use bragg_io::{AtomicFile, FrameReader};
 
 use crate::reconstruct::{self, Fatal, OutputFormat, Request};
 use crate::{Failure, diag};
@@ -103,16 +103,7 @@ pub fn reconstruct(request: &Request, spec: &SourceSpec) -> Result<u8, Failure> 
         None => None,
     };
     if let Some((file, what)) = &mut record {
-        let mut header = String::from("frame,time_s");
-        for c in STAMP_COLUMNS {
-            header.push(',');
-            header.push_str(c);
-        }
-        for c in engine.plan().columns() {
-            header.push(',');
-            header.push_str(c);
-        }
-        header.push('\n');
+        let header = bragg_io::record_header(engine.plan().columns());
         file.write_all(header.as_bytes())
             .map_err(Failure::write(&*what))?;
     }
@@ -225,29 +216,14 @@ fn run_live(
         };
         if let Some((file, rwhat)) = record.as_deref_mut() {
             line.clear();
-            use std::fmt::Write as _;
-            let _ = write!(line, "{id},{}", time.as_ref().map_or("", |t| t.as_str()));
-            match &stamp {
-                Some(s) => {
-                    let _ = write!(
-                        line,
-                        ",{},{},{}",
-                        s.timestamp_s.as_str(),
-                        csv_text(&s.serial),
-                        s.counter
-                    );
-                }
-                None => line.push_str(",,,"),
-            }
-            for c in 0..plan.columns().len() {
-                match &values {
-                    Some(v) => {
-                        let _ = write!(line, ",{}", v[c]);
-                    }
-                    None => line.push(','),
-                }
-            }
-            line.push('\n');
+            bragg_io::record_row(
+                &mut line,
+                &id,
+                time.as_ref(),
+                stamp.as_ref(),
+                values.as_deref(),
+                plan.columns().len(),
+            );
             file.write_all(line.as_bytes())
                 .map_err(Failure::write(&*rwhat))?;
         }
@@ -310,14 +286,6 @@ fn run_live(
         Ok(reconstruct::EXIT_SOME_REJECTED)
     } else {
         Ok(crate::EXIT_OK)
-    }
-}
-
-fn csv_text(text: &str) -> String {
-    if text.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text.to_owned()
     }
 }
 

@@ -20,6 +20,7 @@ mod frames;
 mod grid;
 mod lines;
 mod output;
+mod record;
 mod split;
 mod table;
 mod text;
@@ -31,6 +32,7 @@ pub use frames::{
 pub use grid::{COARSE_TURN_RAD, CoarseGrid, coarse_grid};
 pub use lines::{Line, LineReader, MAX_LINE_BYTES};
 pub use output::{AtomicFile, Clash, Inputs, distinct_outputs};
+pub use record::{record_header, record_row};
 pub use split::{Fields, SplitError};
 pub use table::{MAX_TABLE_ROWS, Table, TableError, TableRow, read_table};
 pub use text::{EXCERPT_CHARS, canonical_integer, excerpt, is_json_number, number};

@@ -243,3 +243,43 @@ fn the_mean_of_a_reference_file() {
     assert!(err.is_err_and(|e| e.starts_with("line 3:")));
     assert!(bragg_io::mean_rows(&b"f1.a,f2.a\n"[..], &wanted()).is_err());
 }
+
+/// A record written with `record_header`/`record_row` reads back, through the frame
+/// reader, as what was written: every wavelength to the bit, the frame id, the time, the
+/// stamp (a serial with a comma and a quote included), and a frame without values as an
+/// error record.
+#[test]
+fn a_record_reads_back_as_it_was_written() {
+    use bragg_io::{Stamp, TimeS, record_header, record_row};
+    let columns = wanted();
+    let mut text = record_header(&columns);
+    let values = [1_535.000_000_000_1_f64, 0.1 + 0.2];
+    let stamp = Stamp {
+        timestamp_s: TimeS::from_seconds(12.5).expect("finite"),
+        serial: "SN,\"7\"".to_owned(),
+        counter: 42,
+    };
+    let time = TimeS::from_seconds(0.25).expect("finite");
+    record_row(
+        &mut text,
+        &FrameId::Integer(7),
+        Some(&time),
+        Some(&stamp),
+        Some(&values),
+        2,
+    );
+    record_row(&mut text, &FrameId::Integer(8), None, None, None, 2);
+    let mut reader = FrameReader::new(text.as_bytes(), &columns).expect("header");
+    let mut out = [0.0; 2];
+    let first = reader.next_row(&mut out).expect("a row");
+    assert!(first.outcome.is_ok(), "{:?}", first.outcome);
+    assert_eq!(out.map(f64::to_bits), values.map(f64::to_bits));
+    assert_eq!(first.id, FrameId::Integer(7));
+    assert_eq!(first.time.as_ref().map(TimeS::as_str), Some("0.25"));
+    let back = first.stamp.expect("the stamp");
+    assert_eq!((back.serial.as_str(), back.counter), ("SN,\"7\"", 42));
+    assert_eq!(back.timestamp_s.as_str(), "12.5");
+    let second = reader.next_row(&mut out).expect("a row");
+    assert_eq!(second.id, FrameId::Integer(8));
+    assert!(second.outcome.is_err());
+}
