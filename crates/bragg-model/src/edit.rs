@@ -221,7 +221,10 @@ impl Sensor {
                 // SVD that did not converge from passing silently too.
                 None if !v.has_errors() => v.error(
                     format!("nodes[{j}].lever_arms"),
-                    format!("the matrix of node `{}` could not be analysed", n.id),
+                    format!(
+                        "the matrix of node `{}` could not be analysed: an entry is not finite",
+                        n.id
+                    ),
                     "",
                 ),
                 None => {}

@@ -54,6 +54,17 @@ pub fn validate(d: &desc::SensorDescription) -> Result<Validated, Vec<Diagnostic
                 warnings: v.diagnostics,
             })
         }
+        None if !v.has_errors() => {
+            // Every refusal of the validator is an error recorded; this keeps one that
+            // was not from passing as a refusal with nothing to say.
+            v.error(
+                "",
+                "the description could not be compiled into a sensor".to_owned(),
+                "this is a bug of Bragg's validator: please report the description",
+            );
+            v.diagnostics.sort_by_key(|d| std::cmp::Reverse(d.severity));
+            Err(v.diagnostics)
+        }
         _ => {
             // Errors first, then warnings, each in the order found.
             v.diagnostics.sort_by_key(|d| std::cmp::Reverse(d.severity));
@@ -1291,7 +1302,14 @@ impl Validator {
                         }
                         Some(sys)
                     }
-                    None => None,
+                    None => {
+                        self.error(
+                            format!("{base}.lever_arms"),
+                            format!("the matrix of node `{}` could not be analysed: an entry is not finite", n.id),
+                            "lever arms are in mm; one this large overflows the computation: check the units",
+                        );
+                        None
+                    }
                 }
             }
             _ => None,

@@ -220,3 +220,43 @@ fn refusals_name_the_field_and_the_rule() {
         Ok(s.nodes()[0].cores().to_vec())
     );
 }
+
+/// A lever arm so large that the node matrix cannot be analysed (found by the property
+/// above): both routes refuse it, with the same error at the node's lever arms.
+#[test]
+fn an_overflowing_lever_arm_is_refused_by_both_routes_with_an_error() {
+    let s = sensor(0);
+    let n = &s.nodes()[0];
+    let arms = [Vec2::new(-0.2236873564088556, 0.0), Vec2::new(1e300, 0.0)];
+    assert_eq!(n.cores().len(), arms.len());
+    let mut d = description(0);
+    d.nodes[0].lever_arms = desc::LeverArms::Cartesian {
+        cores: n
+            .cores()
+            .iter()
+            .zip(&arms)
+            .map(|(c, a)| desc::CartesianArm {
+                fiber: s.fibers()[c.fiber()].id().to_owned(),
+                lever_x_mm: a.x,
+                lever_z_mm: a.y,
+            })
+            .collect(),
+    };
+    let described = validated(&d).expect_err("the description is refused");
+    assert!(
+        described
+            .iter()
+            .any(|(path, message)| path == "nodes[0].lever_arms"
+                && message.contains("could not be analysed")),
+        "{described:?}"
+    );
+    let edited = errors(
+        &s.clone()
+            .with_lever_arms(0, &arms, LeverArmForm::Cartesian)
+            .expect_err("the edit is refused"),
+    );
+    assert!(!edited.is_empty());
+    for e in &edited {
+        assert!(described.contains(e), "{e:?} not in {described:?}");
+    }
+}
