@@ -1,8 +1,9 @@
 //! Live acquisition over loopback: the simulator serving the reference sensor, the
 //! client reading it, each frame reconstructed and written as a JSON-sized line.
 //!
-//! `cargo run --release --example acq_bench -- [SECONDS]` (default 60): an sm130 acquiring
-//! at 1 kHz, polled, then the Hyperion stream at 5 kHz. Reports frames received, frames lost (the
+//! `cargo run --release --example acq_bench -- [SECONDS]` (default 60 per source): an
+//! sm130 acquiring at 1 kHz polled through its buffer (`#GET_DATA`), the same polled for
+//! the latest acquisition (`#GET_UNBUFFERED_DATA`), then the Hyperion stream at 5 kHz. Reports frames received, frames lost (the
 //! interrogator counter's gaps), latency from the frame's arrival (`next_item`
 //! returning, i.e. after its last byte) to its output line written, p50 / p99 / max, and
 //! the process CPU time over wall time.
@@ -56,7 +57,12 @@ fn main() {
                 .collect()
         })
         .collect();
-    for (name, rate) in [("sm130", 1000.0), ("hyperion", 5000.0)] {
+    for (name, query, rate) in [
+        ("sm130 buffered", "?mode=buffered", 1000.0),
+        ("sm130 unbuffered", "", 1000.0),
+        ("hyperion", "", 5000.0),
+    ] {
+        let sm130 = name.starts_with("sm130");
         let peaks = Peaks::new(map, plan.columns(), &rows).expect("laid out");
         let options = ServeOptions {
             bind: SocketAddr::from(([127, 0, 0, 1], 0)),
@@ -64,15 +70,15 @@ fn main() {
             looping: true,
             faults: Faults::default(),
         };
-        let running = if name == "sm130" {
+        let running = if sm130 {
             server::serve_sm130(peaks, &options)
         } else {
             server::serve_hyperion(peaks, &options)
         }
         .expect("binds");
         let a = running.addrs();
-        let url = if name == "sm130" {
-            format!("sm130://{}", a[0])
+        let url = if sm130 {
+            format!("sm130://{}{query}", a[0])
         } else {
             format!("hyperion://{}?stream_port={}", a[0], a[1].port())
         };
@@ -90,9 +96,10 @@ fn main() {
         let mut latency_us = Vec::with_capacity((seconds * rate) as usize + 16);
         let (cpu0, wall0) = (cpu_seconds(), Instant::now());
         // sm130 polling: the Source polls as soon as a frame is handled; a poll that finds
-        // the frame already seen waits 1/8 of the measured frame period before the next
-        // (a fixed 1 ms poll against a 1 kHz instrument would skip a frame whenever the
-        // poll drifts past a release).
+        // the frame already seen (unbuffered: no new acquisition; buffered: the buffer
+        // empty) waits 1/8 of the measured frame period before the next (a fixed 1 ms
+        // poll against a 1 kHz instrument would skip a frame whenever the poll drifts past
+        // a release, unbuffered).
         while let Some(item) = source.next_item() {
             let arrived = Instant::now();
             match item {

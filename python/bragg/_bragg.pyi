@@ -402,8 +402,10 @@ class Item:
 class Interrogator:
     """Frames from a frames file or an interrogator, as an iterator of ``Item``.
 
-    ``url``: a frames CSV path, ``sm130://HOST[:PORT][?streaming=1]`` (Micron Optics /
-    Luna x30 core; port 1852 by default; polls, or reads the streamed frames), or
+    ``url``: a frames CSV path,
+    ``sm130://HOST[:PORT][?mode=unbuffered|buffered|streaming]`` (Micron Optics / Luna
+    x30 core; port 1852 by default; polls the latest acquisition, polls the instrument's
+    buffer, or reads the streamed frames), or
     ``hyperion://HOST[:PORT][?stream_port=N]`` (Luna Hyperion x55; port 51971, peaks on
     the next port). An interrogator needs the sensor's ``acquisition`` section.
 

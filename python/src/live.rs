@@ -232,7 +232,7 @@ impl Interrogator {
 
 #[pymethods]
 impl Interrogator {
-    /// Open `url` (a frames file, `sm130://HOST[:PORT][?streaming=1]`,
+    /// Open `url` (a frames file, `sm130://HOST[:PORT][?mode=buffered|streaming]`,
     /// `hyperion://HOST[:PORT][?stream_port=N]`) for `sensor`'s columns.
     #[new]
     #[pyo3(signature = (url, sensor, timeout_s = 2.0, frames = None, duration_s = None))]

@@ -241,10 +241,11 @@ def test_frames_missed_by_a_slow_reader_are_counted(sensor, frames):
                for i in lost)
 
 
-@pytest.mark.parametrize("protocol", ["sm130", "hyperion"])
-def test_the_command_lines_server_too(sensor, frames, protocol, bragg_bin, tmp_path):
-    """The package's client against `bragg serve` (a separate process), streaming sm130
-    included: the same frames as from the in-process simulator."""
+@pytest.mark.parametrize("protocol,mode", [("sm130", "streaming=1"), ("sm130", "mode=buffered"),
+                                           ("hyperion", "")])
+def test_the_command_lines_server_too(sensor, frames, protocol, mode, bragg_bin, tmp_path):
+    """The package's client against `bragg serve` (a separate process), streaming and
+    buffered sm130 included: the same frames as from the in-process simulator."""
     path = tmp_path / "frames.csv"
     write_frames(path, sensor.columns, frames)
     server = subprocess.Popen(
@@ -256,7 +257,7 @@ def test_the_command_lines_server_too(sensor, frames, protocol, bragg_bin, tmp_p
         ports = re.findall(r"127\.0\.0\.1:(\d+)", line)
         assert line.startswith("listening on") and ports, line
         url = (f"hyperion://127.0.0.1:{ports[0]}?stream_port={ports[1]}"
-               if protocol == "hyperion" else f"sm130://127.0.0.1:{ports[0]}?streaming=1")
+               if protocol == "hyperion" else f"sm130://127.0.0.1:{ports[0]}?{mode}")
         with bragg.Interrogator(url, sensor, timeout_s=2.0, frames=len(frames)) as src:
             got = [i for i in items(src) if i.kind == "frame"]
     finally:

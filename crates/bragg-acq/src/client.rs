@@ -1,17 +1,22 @@
 //! Blocking interrogator clients over `std::net`: the sockets around `bragg-wire`.
 //!
 //! Each client connects, identifies the instrument (its serial number), and then hands
-//! out one [`Acquired`] frame per call: polled (`#GET_UNBUFFERED_DATA`) or streamed. Every
+//! out one [`Acquired`] frame per call: polled (`#GET_UNBUFFERED_DATA`, or `#GET_DATA` for
+//! the sm130's buffer) or streamed. Every
 //! read has a timeout. A client never retries on its own: [`crate::Source`] owns the
 //! reconnection policy.
 
 use std::io::{self, Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
-use std::time::Duration;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use bragg_wire::hyperion::{self, PeakFrame, Request, Response};
 use bragg_wire::sm130::{self, Command, DataFrame};
 use bragg_wire::{Decoded, WireError};
+
+use crate::spec::Sm130Mode;
 
 /// One acquisition as the instrument reported it.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -44,6 +49,9 @@ pub enum ClientError {
     /// A reply whose framing is lost (the connection must be reopened).
     #[error("unreadable reply: {0}")]
     Desynchronised(WireError),
+    /// The stop flag was set while waiting for a reply.
+    #[error("stopped while waiting for a reply")]
+    Stopped,
     /// The instrument answered a command with an error.
     #[error("the instrument refused `{command}`: {message}")]
     Refused {
@@ -79,7 +87,13 @@ pub trait Interrogator: Send {
     /// # Errors
     /// As [`ClientError`]; after any but `Malformed`, reconnect.
     fn next_frame(&mut self) -> Result<Acquired, ClientError>;
+    /// Give up waiting (with [`ClientError::Stopped`], within [`STOP_SLICE`]) once `flag`
+    /// is set, rather than at the end of the read timeout.
+    fn stop_on(&mut self, flag: Arc<AtomicBool>);
 }
+
+/// How long a read waits before it looks at the stop flag again.
+pub const STOP_SLICE: Duration = Duration::from_millis(50);
 
 fn open(host: &str, port: u16, timeout: Duration) -> Result<TcpStream, ClientError> {
     let addrs: Vec<_> = (host, port)
@@ -90,7 +104,7 @@ fn open(host: &str, port: u16, timeout: Duration) -> Result<TcpStream, ClientErr
     for a in addrs {
         match TcpStream::connect_timeout(&a, timeout) {
             Ok(s) => {
-                s.set_read_timeout(Some(timeout))?;
+                s.set_read_timeout(Some(timeout.min(STOP_SLICE)))?;
                 s.set_write_timeout(Some(timeout))?;
                 s.set_nodelay(true)?;
                 return Ok(s);
@@ -101,23 +115,57 @@ fn open(host: &str, port: u16, timeout: Duration) -> Result<TcpStream, ClientErr
     Err(io_error(last, timeout))
 }
 
-/// Read one item with a splitter, reading exactly what it asks for.
+/// Fill `buf` from the socket (whose read timeout is at most [`STOP_SLICE`]) by
+/// `deadline`, giving up early once `stop` is set.
+fn read_full(
+    stream: &mut TcpStream,
+    buf: &mut [u8],
+    deadline: Instant,
+    timeout: Duration,
+    stop: Option<&AtomicBool>,
+) -> Result<(), ClientError> {
+    let mut at = 0;
+    while at < buf.len() {
+        match stream.read(&mut buf[at..]) {
+            Ok(0) => return Err(ClientError::Io(io::ErrorKind::UnexpectedEof.into())),
+            Ok(n) => at += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
+                if stop.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                    return Err(ClientError::Stopped);
+                }
+                if Instant::now() >= deadline {
+                    return Err(ClientError::Timeout(timeout));
+                }
+            }
+            Err(e) => return Err(ClientError::Io(e)),
+        }
+    }
+    Ok(())
+}
+
+/// Read one item with a splitter, reading exactly what it asks for, within `timeout`.
 fn read_item<T>(
     stream: &mut TcpStream,
     buffer: &mut Vec<u8>,
     timeout: Duration,
+    stop: Option<&AtomicBool>,
     split: impl Fn(&[u8]) -> Result<Decoded<T>, WireError>,
 ) -> Result<T, ClientError> {
     buffer.clear();
+    let deadline = Instant::now() + timeout;
     loop {
         match split(buffer).map_err(ClientError::Desynchronised)? {
             Decoded::Complete(item, _) => return Ok(item),
             Decoded::Incomplete(n) => {
                 let at = buffer.len();
                 buffer.resize(at + n, 0);
-                stream
-                    .read_exact(&mut buffer[at..])
-                    .map_err(|e| io_error(e, timeout))?;
+                read_full(stream, &mut buffer[at..], deadline, timeout, stop)?;
             }
         }
     }
@@ -128,24 +176,27 @@ fn read_item<T>(
 pub struct Sm130Client {
     host: String,
     port: u16,
-    streaming: bool,
+    mode: Sm130Mode,
     timeout: Duration,
     stream: Option<TcpStream>,
     buffer: Vec<u8>,
     serial: String,
+    stop: Option<Arc<AtomicBool>>,
 }
 
 impl Sm130Client {
-    /// A client for `host:port`, polling or streaming, with a read timeout.
-    pub fn new(host: &str, port: u16, streaming: bool, timeout: Duration) -> Sm130Client {
+    /// A client for `host:port`, polling (the latest or the buffer) or streaming, with a
+    /// read timeout.
+    pub fn new(host: &str, port: u16, mode: Sm130Mode, timeout: Duration) -> Sm130Client {
         Sm130Client {
             host: host.to_owned(),
             port,
-            streaming,
+            mode,
             timeout,
             stream: None,
             buffer: Vec::with_capacity(4096),
             serial: String::new(),
+            stop: None,
         }
     }
 
@@ -164,7 +215,13 @@ impl Sm130Client {
         stream
             .write_all(&line)
             .map_err(|e| io_error(e, self.timeout))?;
-        let range = read_item(stream, &mut self.buffer, self.timeout, sm130::split_reply)?;
+        let range = read_item(
+            stream,
+            &mut self.buffer,
+            self.timeout,
+            self.stop.as_deref(),
+            sm130::split_reply,
+        )?;
         Ok(self.buffer[range].to_vec())
     }
 }
@@ -173,7 +230,7 @@ impl Interrogator for Sm130Client {
     fn connect(&mut self) -> Result<(), ClientError> {
         self.stream = Some(open(&self.host, self.port, self.timeout)?);
         self.serial = self.command_text(&Command::GetSn)?;
-        if self.streaming {
+        if self.mode == Sm130Mode::Streaming {
             self.command_text(&Command::SetStreaming(true))?;
         }
         Ok(())
@@ -191,20 +248,35 @@ impl Interrogator for Sm130Client {
         &self.serial
     }
 
+    fn stop_on(&mut self, flag: Arc<AtomicBool>) {
+        self.stop = Some(flag);
+    }
+
     fn next_frame(&mut self) -> Result<Acquired, ClientError> {
         let stream = self
             .stream
             .as_mut()
             .ok_or_else(|| ClientError::Io(io::ErrorKind::NotConnected.into()))?;
-        if !self.streaming {
+        let poll = match self.mode {
+            Sm130Mode::Unbuffered => Some(Command::GetUnbufferedData),
+            Sm130Mode::Buffered => Some(Command::GetData),
+            Sm130Mode::Streaming => None,
+        };
+        if let Some(poll) = &poll {
             let mut line = Vec::with_capacity(24);
-            Command::GetUnbufferedData.encode(&mut line);
+            poll.encode(&mut line);
             stream
                 .write_all(&line)
                 .map_err(|e| io_error(e, self.timeout))?;
         }
-        let range = read_item(stream, &mut self.buffer, self.timeout, sm130::split_reply)?;
-        let frame = DataFrame::decode_body(&self.buffer[range], self.streaming)
+        let range = read_item(
+            stream,
+            &mut self.buffer,
+            self.timeout,
+            self.stop.as_deref(),
+            sm130::split_reply,
+        )?;
+        let frame = DataFrame::decode_body(&self.buffer[range], poll.is_none())
             .map_err(ClientError::Malformed)?;
         let h = *frame.header();
         let instrument_fault = match (h.status, h.error_code) {
@@ -235,6 +307,7 @@ pub struct HyperionClient {
     stream: Option<TcpStream>,
     buffer: Vec<u8>,
     serial: String,
+    stop: Option<Arc<AtomicBool>>,
 }
 
 impl HyperionClient {
@@ -248,6 +321,7 @@ impl HyperionClient {
             stream: None,
             buffer: Vec::with_capacity(4096),
             serial: String::new(),
+            stop: None,
         }
     }
 
@@ -267,7 +341,7 @@ impl HyperionClient {
             .encode(&mut out)
             .map_err(ClientError::Malformed)?;
         stream.write_all(&out).map_err(|e| io_error(e, timeout))?;
-        let r = read_item(stream, buffer, timeout, Response::split)?;
+        let r = read_item(stream, buffer, timeout, None, Response::split)?;
         if r.status != hyperion::SUCCESS {
             return Err(ClientError::Refused {
                 command: command.to_owned(),
@@ -305,12 +379,22 @@ impl Interrogator for HyperionClient {
         &self.serial
     }
 
+    fn stop_on(&mut self, flag: Arc<AtomicBool>) {
+        self.stop = Some(flag);
+    }
+
     fn next_frame(&mut self) -> Result<Acquired, ClientError> {
         let stream = self
             .stream
             .as_mut()
             .ok_or_else(|| ClientError::Io(io::ErrorKind::NotConnected.into()))?;
-        let r = read_item(stream, &mut self.buffer, self.timeout, Response::split)?;
+        let r = read_item(
+            stream,
+            &mut self.buffer,
+            self.timeout,
+            self.stop.as_deref(),
+            Response::split,
+        )?;
         let instrument_fault =
             (r.status != hyperion::SUCCESS).then(|| format!("status {}: {}", r.status, r.message));
         if let Some(fault) = instrument_fault {

@@ -27,4 +27,4 @@ mod source;
 mod spec;
 
 pub use source::{Event, Frame, Item, Limits, Rejected, Source};
-pub use spec::{Protocol, SourceSpec};
+pub use spec::{Protocol, Sm130Mode, SourceSpec};

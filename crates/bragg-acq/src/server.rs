@@ -4,8 +4,11 @@
 //! Fibers go on the channels of the sensor's `acquisition` section, each channel's peaks
 //! in ascending wavelength. Without a rate every poll (and every streamed frame, as fast
 //! as the client reads) is the next row, and every connection starts at the first row;
-//! with a rate, rows are released at that rate from the server's start and a poll gets
-//! the latest. Faults can be injected: a dropped or a ghost peak every K frames, a
+//! with a rate, rows are released at that rate from the server's start (acquisitions, the
+//! counter is the row's release index): `#GET_UNBUFFERED_DATA` (and Hyperion's `#GetPeaks`)
+//! gets the latest, sm130 `#GET_DATA` the oldest of the last [`SM130_BUFFER_DEPTH`] not yet
+//! served on the connection (the latest again when none is left), and a stream sends every
+//! acquisition once, in order, from the latest when it began. Faults can be injected: a dropped or a ghost peak every K frames, a
 //! disconnect or a stall after N frames, an sm130 granularity other than 1e6.
 //!
 //! One thread per listener and per connection, blocking `std::net` sockets; every loop
@@ -129,7 +132,11 @@ impl Peaks {
     }
 }
 
-/// Which row the n-th frame (0-based) of a connection serves, `None` when done.
+/// The acquisitions an sm130 keeps for `#GET_DATA` (4 s at 1 kHz): a client that falls
+/// further behind loses the oldest, and sees the gap in the counter.
+pub const SM130_BUFFER_DEPTH: u64 = 4096;
+
+/// When rows are released, and which row an acquisition serves.
 struct Clock {
     start: Instant,
     rate_hz: Option<f64>,
@@ -138,25 +145,31 @@ struct Clock {
 }
 
 impl Clock {
-    fn row(&self, n: u64) -> Option<(usize, u64)> {
-        let (index, counter) = match self.rate_hz {
-            None => (n, n),
-            Some(r) => {
-                let k = (self.start.elapsed().as_secs_f64() * r) as u64;
-                (k, k)
-            }
-        };
+    /// The row and acquisition counter of acquisition `k`, `None` past the last row.
+    fn at(&self, k: u64) -> Option<(usize, u64)> {
         let rows = self.rows as u64;
-        if index < rows {
-            Some((index as usize, counter))
-        } else if self.looping {
-            Some(((index % rows) as usize, counter))
+        if k < rows {
+            Some((k as usize, k))
+        } else if self.looping && rows > 0 {
+            Some(((k % rows) as usize, k))
         } else {
             None
         }
     }
 
-    /// With a rate: wait until row `k` is released.
+    /// With a rate, the latest acquisition released (`None` without a rate).
+    fn latest(&self) -> Option<u64> {
+        self.rate_hz
+            .map(|r| (self.start.elapsed().as_secs_f64() * r) as u64)
+    }
+
+    /// Which row the n-th frame (0-based) of a connection serves, `None` when done:
+    /// without a rate the n-th row, with one the latest (`#GET_UNBUFFERED_DATA`).
+    fn row(&self, n: u64) -> Option<(usize, u64)> {
+        self.at(self.latest().unwrap_or(n))
+    }
+
+    /// With a rate: wait until acquisition `k` is released.
     fn wait_for(&self, k: u64, stop: &AtomicBool) {
         if let Some(r) = self.rate_hz {
             let due = Duration::from_secs_f64(k as f64 / r);
@@ -168,6 +181,57 @@ impl Clock {
                 std::thread::sleep((due - now).min(Duration::from_millis(50)));
             }
         }
+    }
+}
+
+/// What a data frame of an sm130 connection serves.
+enum Serve {
+    /// `#GET_UNBUFFERED_DATA`: the latest acquisition.
+    Latest,
+    /// `#GET_DATA`: the oldest buffered one.
+    Oldest,
+    /// The next streamed frame.
+    Streamed,
+}
+
+/// A connection's place in the acquisitions: what it was last served, for the modes that
+/// hand out every acquisition once (a stream, a buffer) rather than the latest.
+#[derive(Default)]
+struct Cursor {
+    next: Option<u64>,
+}
+
+impl Cursor {
+    /// A stream's next frame: with a rate, every acquisition once in order from the
+    /// latest when it began, each when it is released; without, the n-th row.
+    fn streamed(&mut self, clock: &Clock, n: u64, stop: &AtomicBool) -> Option<(usize, u64)> {
+        let Some(latest) = clock.latest() else {
+            return clock.at(n);
+        };
+        let k = *self.next.get_or_insert(latest);
+        clock.wait_for(k, stop);
+        self.next = Some(k + 1);
+        clock.at(k)
+    }
+
+    /// `#GET_DATA`: with a rate, the oldest acquisition not yet served (of the last
+    /// [`SM130_BUFFER_DEPTH`]), or the latest again when every one was; without, the
+    /// n-th row.
+    fn buffered(&mut self, clock: &Clock, n: u64) -> Option<(usize, u64)> {
+        let Some(latest) = clock.latest() else {
+            return clock.at(n);
+        };
+        let next = self.next.get_or_insert(latest);
+        if latest >= *next + SM130_BUFFER_DEPTH {
+            *next = latest + 1 - SM130_BUFFER_DEPTH;
+        }
+        let k = if *next <= latest {
+            *next += 1;
+            *next - 1
+        } else {
+            latest
+        };
+        clock.at(k)
     }
 }
 
@@ -402,6 +466,7 @@ fn sm130_connection(
     let result = (|| -> io::Result<()> {
         let mut n: u64 = 0;
         let mut streaming = false;
+        let (mut stream, mut buffer) = (Cursor::default(), Cursor::default());
         let mut out = Vec::with_capacity(256);
         loop {
             if stop.load(Ordering::Relaxed) {
@@ -422,23 +487,27 @@ fn sm130_connection(
             };
             out.clear();
             let data = match command {
-                None => true,
-                Some(Ok(Command::GetData | Command::GetUnbufferedData)) => true,
+                None => Some(Serve::Streamed),
+                Some(Ok(Command::GetData)) => Some(Serve::Oldest),
+                Some(Ok(Command::GetUnbufferedData)) => Some(Serve::Latest),
                 Some(Ok(Command::SetStreaming(on))) => {
+                    if on && !streaming {
+                        stream = Cursor::default();
+                    }
                     streaming = on;
                     text_reply(
                         &format!("Streaming data {}", if on { "on" } else { "off" }),
                         &mut out,
                     );
-                    false
+                    None
                 }
                 Some(Ok(Command::Idn)) => {
                     text_reply(SM130_IDN, &mut out);
-                    false
+                    None
                 }
                 Some(Ok(Command::GetSn)) => {
                     text_reply(&SM130_SERIAL.to_string(), &mut out);
-                    false
+                    None
                 }
                 Some(Ok(Command::Other { name, .. })) => {
                     if name.starts_with("SET_") || name.starts_with("FLUSH") {
@@ -446,14 +515,14 @@ fn sm130_connection(
                     } else {
                         text_reply(&format!("ERROR: unknown command #{name}"), &mut out);
                     }
-                    false
+                    None
                 }
                 Some(Err(e)) => {
                     text_reply(&format!("ERROR: {e}"), &mut out);
-                    false
+                    None
                 }
             };
-            if data {
+            if let Some(kind) = data {
                 if faults.disconnect_after.is_some_and(|k| n >= k) {
                     return Ok(());
                 }
@@ -464,10 +533,12 @@ fn sm130_connection(
                     }
                     return Ok(());
                 }
-                if streaming {
-                    clock.wait_for(n, stop);
-                }
-                let Some((row, counter)) = clock.row(n) else {
+                let served = match kind {
+                    Serve::Oldest => buffer.buffered(clock, n),
+                    Serve::Latest => clock.row(n),
+                    Serve::Streamed => stream.streamed(clock, n, stop),
+                };
+                let Some((row, counter)) = served else {
                     return Ok(());
                 };
                 let frame = sm130_frame(peaks, row, n, counter, faults);
@@ -646,7 +717,7 @@ fn hyperion_stream(
 ) -> io::Result<()> {
     let mut out = Vec::with_capacity(512);
     let mut n: u64 = 0;
-    let mut released: u64 = 0;
+    let mut cursor = Cursor::default();
     loop {
         if stop.load(Ordering::Relaxed) {
             return Ok(());
@@ -661,32 +732,13 @@ fn hyperion_stream(
             return Ok(());
         }
         // With a rate, each released row once, from the latest at connection time.
-        let (row, counter) = if clock.rate_hz.is_some() {
-            if n == 0 {
-                released = clock.row(0).map_or(0, |r| r.1);
-            }
-            clock.wait_for(released, stop);
-            match clock.row(0) {
-                Some(_) => {
-                    let rows = clock.rows as u64;
-                    if released >= rows && !clock.looping {
-                        return Ok(());
-                    }
-                    ((released % rows) as usize, released)
-                }
-                None => return Ok(()),
-            }
-        } else {
-            match clock.row(n) {
-                Some(r) => r,
-                None => return Ok(()),
-            }
+        let Some((row, counter)) = cursor.streamed(clock, n, stop) else {
+            return Ok(());
         };
         let content = hyperion_peaks(peaks, row, n, counter, faults);
         out.clear();
         let _ = Response::ok(content).encode(&mut out);
         s.write_all(&out)?;
         n += 1;
-        released += 1;
     }
 }

@@ -256,18 +256,14 @@ impl Source {
                 })?;
                 let assigner = Assigner::new(map, columns).map_err(|e| format!("{name}: {e}"))?;
                 let client: Box<dyn Interrogator> = match live {
-                    SourceSpec::Sm130 {
-                        host,
-                        port,
-                        streaming,
-                    } => {
+                    SourceSpec::Sm130 { host, port, mode } => {
                         if assigner.channels() > bragg_wire::sm130::CHANNELS {
                             return Err(format!(
                                 "{name}: the acquisition section uses channel {}, but an sm130 has 4",
                                 assigner.channels()
                             ));
                         }
-                        Box::new(Sm130Client::new(host, *port, *streaming, timeout))
+                        Box::new(Sm130Client::new(host, *port, *mode, timeout))
                     }
                     SourceSpec::Hyperion {
                         host,
@@ -303,10 +299,14 @@ impl Source {
     }
 
     /// End the run, as a [`Limits`] would, once `flag` is set (by a Ctrl-C handler, say):
-    /// `next_item` then returns `None` — at once between frames, within the read timeout
-    /// while it waits for one, within a backoff step while reconnecting. Items already
+    /// `next_item` then returns `None` — at once between frames, within
+    /// [`crate::client::STOP_SLICE`] (50 ms) while it waits for one, within a backoff step
+    /// (20 ms) while reconnecting. Items already
     /// received are still handed out first.
     pub fn stop_on(&mut self, flag: Arc<AtomicBool>) {
+        if let Inner::Live(live) = &mut self.inner {
+            live.client.stop_on(Arc::clone(&flag));
+        }
         self.stop = Some(flag);
     }
 
@@ -408,6 +408,10 @@ impl Source {
                         live.backoff = BACKOFF_START;
                         return Some(Item::Event(event));
                     }
+                    Err(ClientError::Stopped) => {
+                        live.client.disconnect();
+                        return None;
+                    }
                     Err(e) => {
                         live.client.disconnect();
                         live.disconnected_at.get_or_insert_with(Instant::now);
@@ -464,6 +468,7 @@ impl Source {
                 Err(ClientError::Malformed(e)) => {
                     return Some(self.reject(None, format!("malformed frame: {e}")));
                 }
+                Err(ClientError::Stopped) => return None,
                 Err(e) => {
                     let event = match e {
                         ClientError::Timeout(_) => Event::Timeout {

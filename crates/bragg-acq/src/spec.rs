@@ -23,6 +23,31 @@ impl fmt::Display for Protocol {
     }
 }
 
+/// How an sm130 client reads acquisitions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sm130Mode {
+    /// Poll `#GET_UNBUFFERED_DATA`: the latest acquisition; one acquired while the client
+    /// was not polling is lost (and reported as lost frames).
+    #[default]
+    Unbuffered,
+    /// Poll `#GET_DATA`: the instrument's buffer, oldest first, so a client that falls
+    /// behind for a while catches up without losing frames.
+    Buffered,
+    /// `#SET_STREAMING_DATA 1`: the instrument sends every acquisition.
+    Streaming,
+}
+
+impl Sm130Mode {
+    /// The query value naming the mode (`?mode=…`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Sm130Mode::Unbuffered => "unbuffered",
+            Sm130Mode::Buffered => "buffered",
+            Sm130Mode::Streaming => "streaming",
+        }
+    }
+}
+
 /// A parsed SOURCE argument.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum SourceSpec {
@@ -30,15 +55,16 @@ pub enum SourceSpec {
     File(PathBuf),
     /// Frames CSV on standard input (`-`).
     Stdin,
-    /// `sm130://HOST[:PORT][?streaming=1]`: polls `#GET_UNBUFFERED_DATA` (port 1852 by
-    /// default), or, with `streaming=1`, reads the instrument's streamed frames.
+    /// `sm130://HOST[:PORT][?mode=unbuffered|buffered|streaming]`: polls
+    /// `#GET_UNBUFFERED_DATA` (port 1852 by default), polls `#GET_DATA` (`buffered`), or
+    /// reads the instrument's streamed frames (`streaming`; `?streaming=1` says the same).
     Sm130 {
         /// Host name or address.
         host: String,
         /// Command port.
         port: u16,
-        /// Streaming mode instead of polling.
-        streaming: bool,
+        /// How acquisitions are read.
+        mode: Sm130Mode,
     },
     /// `hyperion://HOST[:PORT][?stream_port=N]`: identification on the command port
     /// (51971 by default), peaks from the stream port (the command port + 1 unless
@@ -81,26 +107,48 @@ impl SourceSpec {
             Protocol::Hyperion => hyperion::COMMAND_PORT,
         };
         let port = port.unwrap_or(default_port);
-        let mut streaming = false;
+        let mut mode: Option<Sm130Mode> = None;
         let mut stream_port = None;
         for pair in query.split('&').filter(|p| !p.is_empty()) {
             let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
-            match (protocol, key) {
-                (Protocol::Sm130, "streaming") => {
-                    streaming = match value {
-                        "1" | "true" => true,
-                        "0" | "false" => false,
-                        _ => {
-                            return Err(format!("`{text}`: streaming takes 0 or 1, not `{value}`"));
-                        }
+            let chosen = match (protocol, key) {
+                (Protocol::Sm130, "streaming") => match value {
+                    "1" | "true" => Some(Sm130Mode::Streaming),
+                    "0" | "false" => Some(Sm130Mode::Unbuffered),
+                    _ => {
+                        return Err(format!("`{text}`: streaming takes 0 or 1, not `{value}`"));
                     }
+                },
+                (Protocol::Sm130, "mode") => match value {
+                    "unbuffered" => Some(Sm130Mode::Unbuffered),
+                    "buffered" => Some(Sm130Mode::Buffered),
+                    "streaming" => Some(Sm130Mode::Streaming),
+                    _ => {
+                        return Err(format!(
+                            "`{text}`: mode is unbuffered, buffered or streaming, not `{value}`"
+                        ));
+                    }
+                },
+                _ => None,
+            };
+            if let Some(m) = chosen {
+                if mode.is_some_and(|old| old != m) {
+                    return Err(format!(
+                        "`{text}`: two modes ({} and {}); give one",
+                        mode.map_or("", Sm130Mode::as_str),
+                        m.as_str()
+                    ));
                 }
+                mode = Some(m);
+                continue;
+            }
+            match (protocol, key) {
                 (Protocol::Hyperion, "stream_port") => {
                     stream_port = Some(parse_port(value).map_err(|e| format!("`{text}`: {e}"))?);
                 }
                 _ => {
                     let known = match protocol {
-                        Protocol::Sm130 => "streaming",
+                        Protocol::Sm130 => "mode, streaming",
                         Protocol::Hyperion => "stream_port",
                     };
                     return Err(format!(
@@ -113,7 +161,7 @@ impl SourceSpec {
             Protocol::Sm130 => SourceSpec::Sm130 {
                 host,
                 port,
-                streaming,
+                mode: mode.unwrap_or_default(),
             },
             Protocol::Hyperion => SourceSpec::Hyperion {
                 host,
@@ -139,14 +187,10 @@ impl fmt::Display for SourceSpec {
         match self {
             SourceSpec::File(p) => write!(f, "{}", p.display()),
             SourceSpec::Stdin => f.write_str("<stdin>"),
-            SourceSpec::Sm130 {
-                host,
-                port,
-                streaming,
-            } => {
+            SourceSpec::Sm130 { host, port, mode } => {
                 write!(f, "sm130://{}:{port}", bracket(host))?;
-                if *streaming {
-                    f.write_str("?streaming=1")?;
+                if *mode != Sm130Mode::Unbuffered {
+                    write!(f, "?mode={}", mode.as_str())?;
                 }
                 Ok(())
             }
@@ -215,7 +259,7 @@ mod tests {
             SourceSpec::Sm130 {
                 host: "10.0.0.5".into(),
                 port: 1852,
-                streaming: false
+                mode: Sm130Mode::Unbuffered
             }
         );
         assert_eq!(
@@ -239,9 +283,27 @@ mod tests {
             SourceSpec::Sm130 {
                 host: "h".into(),
                 port: 1,
-                streaming: true
+                mode: Sm130Mode::Streaming
             }
         );
+        for (url, mode) in [
+            ("sm130://h?mode=buffered", Sm130Mode::Buffered),
+            ("sm130://h?mode=streaming&streaming=1", Sm130Mode::Streaming),
+            ("sm130://h?mode=unbuffered", Sm130Mode::Unbuffered),
+        ] {
+            let spec = SourceSpec::parse(url).unwrap_or(SourceSpec::Stdin);
+            assert_eq!(
+                spec,
+                SourceSpec::Sm130 {
+                    host: "h".into(),
+                    port: 1852,
+                    mode
+                },
+                "{url}"
+            );
+            // Displayed as it parses back.
+            assert_eq!(SourceSpec::parse(&spec.to_string()), Ok(spec.clone()));
+        }
         assert_eq!(SourceSpec::parse("-"), Ok(SourceSpec::Stdin));
         assert_eq!(
             SourceSpec::parse("frames.csv"),
@@ -253,6 +315,8 @@ mod tests {
             "hyperion://h?port=3",
             "ftp://x",
             "sm130://h?streaming=maybe",
+            "sm130://h?mode=fast",
+            "sm130://h?mode=buffered&streaming=1",
             "hyperion://h:65535",
         ] {
             assert!(SourceSpec::parse(bad).is_err(), "{bad}");

@@ -369,3 +369,147 @@ fn a_server_that_is_not_there_is_retried_with_backoff() {
     assert_eq!(retries[1], Duration::from_millis(200));
     assert!(frames(&items).is_empty());
 }
+
+/// Rows released at `rate` from a looping server; the first `n` frames of `url_query`,
+/// the client pausing `pause` after every `every`-th frame. Returns the counters and the
+/// frames reported lost.
+fn paced(query: &str, rate: f64, n: u64, every: usize, pause: Duration) -> (Vec<u64>, u64) {
+    let data = rows(50);
+    let mut o = options(Faults::default());
+    o.rate_hz = Some(rate);
+    o.looping = true;
+    let srv = server::serve_sm130(Peaks::new(&map(), &columns(), &data).expect("laid out"), &o)
+        .expect("binds");
+    let spec = SourceSpec::parse(&format!("sm130://{}{query}", srv.addrs()[0])).expect("a URL");
+    let mut s = Source::open(&spec, &columns(), Some(&map()), limits(n)).expect("opens");
+    let (mut lost, mut counters) = (0, Vec::new());
+    while let Some(item) = s.next_item() {
+        match item {
+            Item::Event(Event::Lost { frames, .. }) => lost += frames,
+            Item::Frame(f) => {
+                let c = f.stamp.expect("stamped").counter;
+                // The row an acquisition serves is its counter modulo the rows.
+                let want: Vec<f64> = data[(c % 50) as usize]
+                    .iter()
+                    .map(|&v| quantised(v, 1e6))
+                    .collect();
+                assert_eq!(f.wavelengths_nm, want, "counter {c}");
+                counters.push(c);
+                if counters.len().is_multiple_of(every) {
+                    std::thread::sleep(pause);
+                }
+            }
+            Item::Rejected(r) => panic!("rejected: {}", r.message),
+            _ => {}
+        }
+    }
+    (counters, lost)
+}
+
+#[test]
+fn buffered_polling_catches_up_after_a_pause_and_loses_nothing() {
+    // 2 kHz, the client stops for 20 ms (40 acquisitions) after every 10th frame: the
+    // unbuffered poll loses the acquisitions of each pause, `#GET_DATA` hands every one
+    // out, in order, from the instrument's buffer.
+    let (counters, lost) = paced("?mode=buffered", 2000.0, 60, 10, Duration::from_millis(20));
+    assert_eq!(counters.len(), 60);
+    assert_eq!(lost, 0, "{counters:?}");
+    for w in counters.windows(2) {
+        assert_eq!(w[1], w[0] + 1, "{counters:?}");
+    }
+    let (counters, lost) = paced("", 2000.0, 30, 10, Duration::from_millis(20));
+    assert_eq!(counters.len(), 30);
+    assert_eq!(lost, counters[29] - counters[0] - 29);
+    assert!(
+        lost >= 2 * 30,
+        "two pauses of ~40 acquisitions lost: {lost}"
+    );
+}
+
+#[test]
+fn a_rate_limited_stream_sends_every_acquisition_once_in_order() {
+    // Streaming at 2 kHz with the same pauses: the socket buffers what the client has not
+    // read, and no acquisition is sent twice or skipped.
+    let (counters, lost) = paced("?mode=streaming", 2000.0, 60, 10, Duration::from_millis(20));
+    assert_eq!(counters.len(), 60);
+    assert_eq!(lost, 0);
+    for w in counters.windows(2) {
+        assert_eq!(w[1], w[0] + 1, "{counters:?}");
+    }
+}
+
+#[test]
+fn a_buffer_overrun_is_reported_as_lost_frames() {
+    // 20 kHz with a 300 ms pause: 6000 acquisitions, more than the buffer's depth, so
+    // the oldest are lost and the counter gap says how many.
+    let depth = server::SM130_BUFFER_DEPTH;
+    let (counters, lost) = paced("?mode=buffered", 20_000.0, 4, 2, Duration::from_millis(300));
+    assert_eq!(counters.len(), 4);
+    assert_eq!(lost, counters[3] - counters[0] - 3);
+    // After the pause the client resumes at most `depth` acquisitions behind.
+    assert!(counters[2] - counters[1] > 1, "{counters:?}");
+    assert!(counters[2] - counters[1] < 6000 + depth, "{counters:?}");
+    assert!(counters[2] >= counters[1] + 6000 - depth, "{counters:?}");
+}
+
+#[test]
+fn a_stop_flag_ends_a_stalled_read_without_waiting_for_the_timeout() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    for url in [
+        "sm130://{}",
+        "sm130://{}?mode=buffered",
+        "hyperion://{}?stream_port={}",
+    ] {
+        let faults = Faults {
+            stall_after: Some(2),
+            ..Faults::default()
+        };
+        let peaks = Peaks::new(&map(), &columns(), &rows(10)).expect("laid out");
+        let srv = if url.starts_with("sm130") {
+            server::serve_sm130(peaks, &options(faults))
+        } else {
+            server::serve_hyperion(peaks, &options(faults))
+        }
+        .expect("binds");
+        let a = srv.addrs();
+        let url = url.replacen("{}", &a[0].to_string(), 1).replacen(
+            "{}",
+            &a.get(1).map_or(0, |s| s.port()).to_string(),
+            1,
+        );
+        let spec = SourceSpec::parse(&url).expect("a URL");
+        // A read timeout of 20 s: only the flag can end the wait in time.
+        let lim = Limits {
+            frames: None,
+            duration: Some(Duration::from_secs(30)),
+            timeout: Some(Duration::from_secs(20)),
+        };
+        let mut s = Source::open(&spec, &columns(), Some(&map()), lim).expect("opens");
+        let flag = Arc::new(AtomicBool::new(false));
+        s.stop_on(Arc::clone(&flag));
+        let mut got = 0;
+        while got < 2 {
+            if let Some(Item::Frame(_)) = s.next_item() {
+                got += 1;
+            }
+        }
+        let setter = {
+            let flag = Arc::clone(&flag);
+            std::thread::spawn(move || {
+                std::thread::sleep(Duration::from_millis(200));
+                flag.store(true, Ordering::Relaxed);
+            })
+        };
+        let t = std::time::Instant::now();
+        // The server now answers nothing: the read waits until the flag is set.
+        assert!(s.next_item().is_none(), "{url}");
+        let waited = t.elapsed();
+        assert!(s.stopped());
+        assert!(
+            waited >= Duration::from_millis(150) && waited < Duration::from_secs(5),
+            "{url}: {waited:?}"
+        );
+        setter.join().expect("joins");
+    }
+}

@@ -54,7 +54,9 @@ pub enum Command {
         /// Sensor description (YAML).
         sensor: PathBuf,
         /// Frames CSV; `-` or absent reads stdin; or an interrogator:
-        /// `sm130://HOST[:PORT][?streaming=1]` (port 1852), `hyperion://HOST[:PORT]
+        /// `sm130://HOST[:PORT][?mode=unbuffered|buffered|streaming]` (port 1852; polls
+        /// the latest acquisition, the instrument's buffer, or reads its stream),
+        /// `hyperion://HOST[:PORT]
         /// [?stream_port=N]` (port 51971, the peak stream on the next port). An
         /// interrogator needs the sensor's `acquisition` section; Ctrl-C ends its run
         /// cleanly (outputs complete, exit 0 or 3), a second Ctrl-C at once (exit 130).
@@ -364,8 +366,10 @@ pub enum Command {
         /// Address to listen on (port 0: a free port).
         #[arg(long, default_value = "127.0.0.1:0")]
         bind: std::net::SocketAddr,
-        /// Release rows at R Hz (a poll gets the latest); without it each poll or
-        /// streamed frame is the next row.
+        /// Release rows at R Hz, as acquisitions: `#GET_UNBUFFERED_DATA` (and
+        /// `#GetPeaks`) gets the latest, sm130 `#GET_DATA` the oldest not yet served (of
+        /// the last 4096), a stream every one in order. Without it each poll or streamed
+        /// frame is the next row.
         #[arg(long, value_name = "R")]
         rate_hz: Option<f64>,
         /// Start again at the first row after the last.
@@ -572,7 +576,7 @@ fn parse_temperature_change(text: &str) -> Result<f64, String> {
 /// The instruments `bragg serve` acts as.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ServeProtocol {
-    /// Micron Optics / Luna x30 core (sm130), polled or streaming.
+    /// Micron Optics / Luna x30 core (sm130), polled (latest or buffered) or streaming.
     Sm130,
     /// Luna Hyperion x55: commands and a peak stream.
     Hyperion,
