@@ -16,8 +16,13 @@
 //! window that does not fit), or when fewer frames than asked arrived.
 
 use std::fmt;
+use std::io::BufRead;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
-use crate::{Event, Item, Source};
+use bragg_model::acquisition::PeakMap;
+
+use crate::{Event, Item, Limits, Source, SourceSpec};
 
 /// Frames a live capture takes unless told otherwise.
 pub const DEFAULT_FRAMES: u64 = 200;
@@ -288,4 +293,90 @@ pub fn capture(
         }));
     }
     Ok(Reference { spread })
+}
+
+/// The reference wavelengths `--reference SOURCE` gives, and how they were obtained.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Obtained {
+    /// The mean of a frames file's (or standard input's) rows.
+    Mean(Vec<f64>),
+    /// A capture of [`DEFAULT_FRAMES`] frames from an interrogator, accepted.
+    Captured(Reference),
+}
+
+impl Obtained {
+    /// The reference wavelengths per column, nm.
+    pub fn wavelengths_nm(&self) -> &[f64] {
+        match self {
+            Obtained::Mean(m) => m,
+            Obtained::Captured(r) => r.mean_nm(),
+        }
+    }
+}
+
+/// Why `--reference SOURCE` gives no reference.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Unusable {
+    /// The file cannot be read, has a bad row or none, or the source cannot be opened.
+    Source(String),
+    /// The interrogator's capture was refused (with what it saw).
+    Refused(Box<Refused>),
+}
+
+impl fmt::Display for Unusable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Unusable::Source(m) => f.write_str(m),
+            Unusable::Refused(r) => write!(f, "no reference: {}", r.reason),
+        }
+    }
+}
+
+impl std::error::Error for Unusable {}
+
+/// The rule of `--reference SOURCE`: a frames file (or `-`) gives the mean of its rows,
+/// any bad row refusing it (a reference must be exact, not the mean of what parsed); an
+/// interrogator gives a capture of [`DEFAULT_FRAMES`] frames with the default
+/// [`Settings`], refused as `bragg reference` refuses. Columns in the order of
+/// `columns`; `map` is the sensor's acquisition section (needed for an interrogator),
+/// `stop` ends a capture early (then refused as too short), and events of the capture
+/// go to `on_event`.
+///
+/// # Errors
+/// [`Unusable`].
+pub fn obtain(
+    spec: &SourceSpec,
+    map: Option<&PeakMap>,
+    columns: &[String],
+    stop: Option<Arc<AtomicBool>>,
+    on_event: impl FnMut(&Event),
+) -> Result<Obtained, Unusable> {
+    let name = spec.to_string();
+    let rows = |reader: Box<dyn BufRead>| {
+        bragg_io::mean_rows(reader, columns)
+            .map(Obtained::Mean)
+            .map_err(|e| Unusable::Source(format!("{name}: {e}")))
+    };
+    match spec {
+        SourceSpec::File(path) => {
+            let file = std::fs::File::open(path)
+                .map_err(|e| Unusable::Source(format!("cannot read {name}: {e}")))?;
+            rows(Box::new(std::io::BufReader::new(file)))
+        }
+        SourceSpec::Stdin => rows(Box::new(std::io::stdin().lock())),
+        live => {
+            let settings = Settings::default();
+            let limits = Limits {
+                frames: settings.frames,
+                ..Limits::default()
+            };
+            let mut source = Source::open(live, columns, map, limits).map_err(Unusable::Source)?;
+            if let Some(flag) = stop {
+                source.stop_on(flag);
+            }
+            capture(&mut source, columns, &settings, on_event)
+                .map(Obtained::Captured)
+                .map_err(Unusable::Refused)
+        }
+    }
 }

@@ -209,3 +209,78 @@ fn a_file_shorter_than_asked_is_too_few_and_a_whole_file_is_its_mean() {
     assert!(matches!(refused.reason, Refusal::Moving { .. }));
     let _ = std::fs::remove_file(&path);
 }
+
+#[test]
+fn reference_obtains_a_file_mean_or_a_capture_of_the_default_frames() {
+    use reference::{Obtained, Unusable};
+    // A file: the plain mean of every row, even rows a capture would refuse as moving
+    // (±30 pm): a reference file is what the user measured, not a capture to judge.
+    let path = std::env::temp_dir().join(format!("bragg-acq-obtain-{}.csv", std::process::id()));
+    let mut text = columns().join(",") + "\n";
+    for row in alternating(4, 0.03) {
+        let cells: Vec<String> = row.iter().map(f64::to_string).collect();
+        text.push_str(&cells.join(","));
+        text.push('\n');
+    }
+    std::fs::write(&path, &text).expect("writes");
+    let got = reference::obtain(
+        &SourceSpec::File(path.clone()),
+        None,
+        &columns(),
+        None,
+        |_| {},
+    )
+    .expect("a mean");
+    assert!(matches!(got, Obtained::Mean(_)));
+    for (m, l0) in got.wavelengths_nm().iter().zip(REF_NM) {
+        assert!((m - l0).abs() < 1e-12, "{m} against {l0}");
+    }
+    // A bad row makes the file unusable, naming the line.
+    std::fs::write(&path, text + "1535,x,1545,1550,1555,1560\n").expect("writes");
+    let bad = reference::obtain(
+        &SourceSpec::File(path.clone()),
+        None,
+        &columns(),
+        None,
+        |_| {},
+    )
+    .expect_err("a bad row");
+    assert!(
+        matches!(&bad, Unusable::Source(m) if m.contains("line 6")),
+        "{bad}"
+    );
+    let _ = std::fs::remove_file(&path);
+    let missing = SourceSpec::File(path.clone());
+    assert!(matches!(
+        reference::obtain(&missing, None, &columns(), None, |_| {}),
+        Err(Unusable::Source(m)) if m.starts_with("cannot read")
+    ));
+    // An interrogator: a capture of DEFAULT_FRAMES frames, accepted when still.
+    let n = reference::DEFAULT_FRAMES as usize;
+    let peaks = Peaks::new(&map(), &columns(), &alternating(n, 0.001)).expect("laid out");
+    let srv = server::serve_sm130(peaks, &options(Faults::default())).expect("binds");
+    let spec = SourceSpec::parse(&format!("sm130://{}", srv.addrs()[0])).expect("a URL");
+    let got = reference::obtain(&spec, Some(&map()), &columns(), None, |_| {}).expect("accepted");
+    let Obtained::Captured(r) = &got else {
+        panic!("a capture");
+    };
+    assert_eq!(r.spread().frames, reference::DEFAULT_FRAMES);
+    for (m, l0) in got.wavelengths_nm().iter().zip(REF_NM) {
+        assert!((m - l0).abs() < 1e-9, "{m} against {l0}");
+    }
+    // The same capture of a moving sensor is refused, with what it saw.
+    let peaks = Peaks::new(&map(), &columns(), &alternating(n, 0.03)).expect("laid out");
+    let srv = server::serve_sm130(peaks, &options(Faults::default())).expect("binds");
+    let spec = SourceSpec::parse(&format!("sm130://{}", srv.addrs()[0])).expect("a URL");
+    let refused =
+        reference::obtain(&spec, Some(&map()), &columns(), None, |_| {}).expect_err("moving");
+    assert!(
+        matches!(&refused, Unusable::Refused(r) if matches!(r.reason, Refusal::Moving { .. })),
+        "{refused}"
+    );
+    // Without an acquisition section an interrogator cannot be used.
+    assert!(matches!(
+        reference::obtain(&spec, None, &columns(), None, |_| {}),
+        Err(Unusable::Source(m)) if m.contains("acquisition")
+    ));
+}

@@ -14,7 +14,6 @@ mod demo_calibration;
 pub mod evaluate;
 mod figure;
 pub mod igtl;
-mod input;
 pub mod live;
 pub mod reconstruct;
 pub mod reference;

@@ -238,25 +238,21 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     Ok(crate::EXIT_OK)
 }
 
-/// `--reference ARG` of `reconstruct`, `evaluate` and `calibrate`: the mean of a
-/// reference file's rows, or a capture of [`reference::DEFAULT_FRAMES`] frames from an
-/// interrogator (refused as `bragg reference` refuses), in the order of `columns`.
+/// `--reference ARG` of `reconstruct`, `evaluate` and `calibrate`, by
+/// [`reference::obtain`]'s rule (the mean of a file's rows, or a capture from an
+/// interrogator), rendered: a capture's summary, or its refusal, on stderr.
 ///
 /// # Errors
 /// An unreadable file, an unusable source, a refused capture.
 pub fn wavelengths(arg: &Path, sensor: &Sensor, columns: &[String]) -> Result<Vec<f64>, Fatal> {
     let spec = source_spec(arg)?;
-    if !spec.is_live() {
-        return crate::input::mean_reference(arg, columns);
-    }
-    let settings = Settings::default();
-    let limits = Limits {
-        frames: settings.frames,
-        ..Limits::default()
-    };
-    let (name, outcome) = capture(sensor, columns, &spec, &settings, limits)?;
-    match outcome {
-        Ok(r) => {
+    let name = spec.to_string();
+    let stop = spec.is_live().then(crate::live::interrupt_flag);
+    match reference::obtain(&spec, sensor.acquisition(), columns, stop, |e| {
+        diag!("{name}: {e}")
+    }) {
+        Ok(reference::Obtained::Mean(mean)) => Ok(mean),
+        Ok(reference::Obtained::Captured(r)) => {
             diag!(
                 "--reference {name}: the mean of {} frames (largest spread {:.3} pm)",
                 r.spread().frames,
@@ -264,8 +260,9 @@ pub fn wavelengths(arg: &Path, sensor: &Sensor, columns: &[String]) -> Result<Ve
             );
             Ok(r.mean_nm().to_vec())
         }
-        Err(refused) => {
-            render(&name, &refused.spread, settings.noise_pm);
+        Err(reference::Unusable::Source(message)) => Err(Fatal(message)),
+        Err(reference::Unusable::Refused(refused)) => {
+            render(&name, &refused.spread, reference::DEFAULT_NOISE_PM);
             Err(Fatal(format!(
                 "--reference {name}: no reference: {}",
                 refused.reason
