@@ -337,6 +337,16 @@ def sweep(sensor: Sensor, count: int) -> FloatArray:
     """(count, m) the frames ``bragg bench`` times: constant-curvature bends sweeping the
     tip angle from −90° to +90° at ΔT = 0.5 K, nm."""
 
+def release_cached_arrays() -> int:
+    """Let go of the large output arrays ``reconstruct`` keeps for reuse; the bytes freed.
+
+    The centreline and point spreads of a large batch (at most four arrays, 256 MiB in
+    all) are kept after the result that held them is gone, so that the next batch writes
+    into memory the process already has instead of memory the kernel must fault in and
+    zero. An array still referred to anywhere (a result, a view) is never reused.
+    """
+    ...
+
 def shapes() -> list[str]:
     """The shape families of ``simulate`` (planar ones, then spatial ones)."""
 

@@ -8,6 +8,79 @@ use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use std::sync::Mutex;
+
+/// Arrays at least this large (bytes) are kept for reuse: the centreline and the point
+/// spreads of a large batch.
+const CACHED_MIN_BYTES: usize = 1 << 20;
+/// At most this many cached arrays, and this many bytes in all: two batches' worth of the
+/// largest outputs, so that `r = sensor.reconstruct(w)` in a loop reuses the arrays of the
+/// result it replaces.
+const CACHED_MAX_ARRAYS: usize = 4;
+const CACHED_MAX_BYTES: usize = 256 << 20;
+
+/// Large output arrays handed out before, kept so that their memory can serve a later
+/// batch once nothing else refers to them (the cache's reference the only one left).
+///
+/// Memory that is new to the process costs as much as writing it: the kernel faults it in
+/// and zeroes it first (a fifth of a 10 000-frame batch). A batch's centreline is written
+/// whole (every point of every frame; a rejected frame's row NaN), so an array nobody
+/// holds any more can be written over without zeroing; one that is still referred to
+/// (a result, a view, a buffer export all count) is never touched. Oldest first out.
+static CACHE: Mutex<Vec<Py<PyArrayDyn<f64>>>> = Mutex::new(Vec::new());
+
+/// Is the cache's reference to `a` the only one?
+///
+/// (`get_refcnt` is deprecated in favour of the `unsafe` `ffi::Py_REFCNT`, which this
+/// crate's lints forbid; on the GIL builds the abi3 wheel targets the two are the same
+/// read.)
+#[allow(deprecated)]
+fn unreferenced(a: &Bound<'_, PyArrayDyn<f64>>) -> bool {
+    a.get_refcnt() == 1
+}
+
+/// An f64 array of `shape` for outputs that the batch writes whole: a free cached array of
+/// that shape, or new zeros (kept in the cache when large).
+fn whole_output<'py>(py: Python<'py>, shape: &[usize]) -> Bound<'py, PyArrayDyn<f64>> {
+    let bytes = shape.iter().product::<usize>() * std::mem::size_of::<f64>();
+    if !(CACHED_MIN_BYTES..=CACHED_MAX_BYTES).contains(&bytes) {
+        return PyArrayDyn::zeros(py, IxDyn(shape), false);
+    }
+    let mut cache = CACHE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some(free) = cache.iter().find(|a| {
+        let a = a.bind(py);
+        // Only the cache refers to it, and it can still be written (not made read-only).
+        unreferenced(a) && a.shape() == shape && a.is_contiguous() && a.try_readwrite().is_ok()
+    }) {
+        return free.bind(py).clone();
+    }
+    let array = PyArrayDyn::zeros(py, IxDyn(shape), false);
+    cache.push(array.clone().unbind());
+    let size = |a: &Py<PyArrayDyn<f64>>| a.bind(py).len() * std::mem::size_of::<f64>();
+    while cache.len() > CACHED_MAX_ARRAYS
+        || cache.iter().map(size).sum::<usize>() > CACHED_MAX_BYTES
+    {
+        cache.remove(0);
+    }
+    array
+}
+
+/// Let go of every cached array (`bragg.release_cached_arrays()`); returns the bytes that
+/// were kept for reuse (those still in use elsewhere stay alive there).
+pub fn release_cached_arrays(py: Python<'_>) -> usize {
+    let mut cache = CACHE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let bytes = cache
+        .iter()
+        .filter(|a| unreferenced(a.bind(py)))
+        .map(|a| a.bind(py).len() * std::mem::size_of::<f64>())
+        .sum();
+    cache.clear();
+    bytes
+}
 
 /// The f64 outputs, in buffer order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -186,13 +259,19 @@ pub struct Outputs<'py> {
 }
 
 impl<'py> Outputs<'py> {
-    /// Zeroed arrays for `frames` frames (written once by the frames); a rejected frame's
-    /// rows are set to NaN (its strain column to −1) when it is rejected.
+    /// Arrays for `frames` frames (written once by the frames): zeroed, or for the
+    /// centreline and the point spreads, which every frame writes whole, a cached array
+    /// nothing refers to any more ([`whole_output`]); a rejected frame's rows are set to
+    /// NaN (its strain column to −1) when it is rejected.
     pub fn new(py: Python<'py>, layout: &Layout, frames: usize) -> Outputs<'py> {
         Outputs {
             f: ALL_F
                 .iter()
-                .map(|&f| PyArrayDyn::zeros(py, IxDyn(&layout.shape(f, frames)), false))
+                .map(|&f| match f {
+                    // Written whole by every frame (a rejected one: NaN).
+                    F::Centerline | F::PointStd => whole_output(py, &layout.shape(f, frames)),
+                    _ => PyArrayDyn::zeros(py, IxDyn(&layout.shape(f, frames)), false),
+                })
                 .collect(),
             b: ALL_B
                 .iter()
@@ -491,11 +570,99 @@ fn degrees(rad: f64) -> f64 {
     rad.to_degrees() + 0.0
 }
 
-fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], mut out: Chunk<'_>) {
+/// Write a frame's centreline points (their first `d` coordinates) into its row.
+///
+/// A batch's centrelines are the bulk of its output (56 MB for 10 000 frames of 351
+/// points) and are not read again by the batch: on x86-64, when a run's centrelines are
+/// larger than a core's cache (`streaming`, [`CACHED_MIN_BYTES`] and up; smaller ones
+/// are better left in the cache for the caller), they are written with non-temporal
+/// stores, which go to memory without first reading each cache line in and
+/// without evicting the engine's working set. Point by point with the width known at
+/// compile time elsewhere: a `copy_from_slice` of a run-time width is a `memcpy` call per
+/// point, which costs more than the walk. The values are the same either way.
+fn store_points(row: &mut [f64], points: &[[f64; 3]], d: usize, streaming: bool) {
+    #[cfg(target_arch = "x86_64")]
+    if streaming && streamed::store(row, points, d) {
+        return;
+    }
+    if d == 2 {
+        for (dst, p) in row.as_chunks_mut::<2>().0.iter_mut().zip(points) {
+            *dst = [p[0], p[1]];
+        }
+    } else {
+        for (dst, p) in row.as_chunks_mut::<3>().0.iter_mut().zip(points) {
+            *dst = *p;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod streamed {
+    use std::arch::x86_64::{__m128d, _mm_set_pd, _mm_sfence, _mm_stream_pd, _mm_stream_si64};
+
+    /// Non-temporal stores of the points into `row` (SSE2, which every x86-64 has); false
+    /// (nothing written) when `row` does not have the points' length or, for 2-D points,
+    /// is not 16-byte aligned.
+    pub fn store(row: &mut [f64], points: &[[f64; 3]], d: usize) -> bool {
+        if row.len() != d * points.len() {
+            return false;
+        }
+        if d == 2 {
+            if !(row.as_ptr() as usize).is_multiple_of(16) {
+                return false;
+            }
+            for (dst, p) in row.as_chunks_mut::<2>().0.iter_mut().zip(points) {
+                // SAFETY: SSE2 is part of every x86-64 processor; `dst` is two writable f64,
+                // 16 bytes, at a 16-byte aligned address (the row is aligned and each point
+                // is 16 bytes).
+                unsafe {
+                    let v: __m128d = _mm_set_pd(p[1], p[0]);
+                    _mm_stream_pd(dst.as_mut_ptr(), v);
+                }
+            }
+        } else if d == 3 {
+            for (dst, p) in row.as_chunks_mut::<3>().0.iter_mut().zip(points) {
+                for (x, &v) in dst.iter_mut().zip(p) {
+                    // SAFETY: `x` is one writable, 8-byte aligned f64; the store writes its
+                    // bits (`to_bits` as i64), nothing else.
+                    unsafe {
+                        _mm_stream_si64(std::ptr::from_mut(x).cast::<i64>(), v.to_bits() as i64)
+                    };
+                }
+            }
+        } else {
+            return false;
+        }
+        true
+    }
+
+    /// Order the non-temporal stores before whatever the thread does next (its results are
+    /// read by another thread once it is joined).
+    pub fn fence() {
+        // SAFETY: SSE is part of every x86-64 processor.
+        unsafe { _mm_sfence() };
+    }
+}
+
+fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], out: Chunk<'_>) {
+    frames_into(engine, batch, layout, w, out);
+    #[cfg(target_arch = "x86_64")]
+    streamed::fence();
+}
+
+fn frames_into(
+    engine: &mut Engine,
+    batch: &Batch<'_>,
+    layout: &Layout,
+    w: &[f64],
+    mut out: Chunk<'_>,
+) {
     let columns = batch.plan.columns().len().max(1);
     let plan = batch.plan;
     let kt = plan.temperature_coefficient_per_k();
     let d = layout.dim;
+    let streaming = std::mem::size_of_val(out.f[F::Centerline as usize]) >= CACHED_MIN_BYTES;
     for (i, frame_nm) in w.chunks_exact(columns).enumerate() {
         let spread = match batch.uncertainty_pm {
             None => engine.reconstruct(frame_nm).map(|_| None),
@@ -519,28 +686,12 @@ fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], mut 
         out.brow(layout, B::Ok, i)[0] = true;
         out.row(layout, F::Tip, i).copy_from_slice(&frame.tip[..d]);
         out.row(layout, F::TipAngleDeg, i)[0] = frame.tip_angle_rad.to_degrees();
-        // Point by point with the width known at compile time: a `copy_from_slice` of a
-        // run-time width is a `memcpy` call per point, which costs more than the walk.
-        let centerline = out.row(layout, F::Centerline, i);
-        if d == 2 {
-            for (dst, p) in centerline
-                .as_chunks_mut::<2>()
-                .0
-                .iter_mut()
-                .zip(&frame.centerline)
-            {
-                *dst = [p[0], p[1]];
-            }
-        } else {
-            for (dst, p) in centerline
-                .as_chunks_mut::<3>()
-                .0
-                .iter_mut()
-                .zip(&frame.centerline)
-            {
-                *dst = *p;
-            }
-        }
+        store_points(
+            out.row(layout, F::Centerline, i),
+            &frame.centerline,
+            d,
+            streaming,
+        );
         for (j, n) in frame.nodes.iter().enumerate() {
             out.row(layout, F::Curvature, i)[j] = n.curvature_per_mm + 0.0;
             out.row(layout, F::DirectionDeg, i)[j] = degrees(n.direction_rad);

@@ -998,6 +998,17 @@ fn shapes() -> Vec<&'static str> {
     bragg::sim::ALL_SHAPES.to_vec()
 }
 
+/// Let go of the large output arrays kept for reuse; returns the bytes freed.
+///
+/// `reconstruct` keeps its largest outputs (the centreline and the point spreads of a
+/// large batch, at most four arrays and 256 MiB) after the result that held them is gone,
+/// so that the next batch writes into memory the process already has instead of memory
+/// the kernel must fault in and zero; this hands that memory back.
+#[pyfunction]
+fn release_cached_arrays(py: Python<'_>) -> usize {
+    batch::release_cached_arrays(py)
+}
+
 #[pymodule]
 fn _bragg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -1016,6 +1027,7 @@ fn _bragg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(shapes, m)?)?;
     m.add_function(wrap_pyfunction!(serve, m)?)?;
+    m.add_function(wrap_pyfunction!(release_cached_arrays, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -330,3 +330,55 @@ def test_out_errors_say_what_to_fix():
     r.diagnostics.pop("max_strain")
     with pytest.raises(ValueError, match="no `max_strain`"):
         sensor.reconstruct(frames, out=r)
+
+
+def test_large_outputs_reuse_only_arrays_nobody_holds():
+    """The centreline of a large batch is written into a cached array once nothing refers
+    to it: the values are a fresh result's (rejected rows included), and an array still
+    held — a result, a view, one made read-only — is never written over."""
+    import gc
+
+    sensor = bragg.load(REFERENCE)
+    n = 400  # 400 × 351 × 2 float64 = 2.2 MB: above the 1 MiB the cache keeps
+    w1 = bragg.simulate(sensor, shape="constant", steps=n).wavelengths_nm
+    w2 = bragg.simulate(sensor, shape="s-curve", steps=n, noise_pm=1.0).wavelengths_nm
+    w2[7, 3] = np.nan  # a rejected frame: its row must be NaN, not the old values
+    bragg.release_cached_arrays()
+    expected = sensor.reconstruct(w2)
+    want = expected.centerline_mm.copy()
+    assert np.isnan(want[7]).all()
+    for uncertainty in (None, True):
+        first = sensor.reconstruct(w1, uncertainty=uncertainty)
+        held = first.centerline_mm
+        held_copy = held.copy()
+        address = held.__array_interface__["data"][0]
+        second = sensor.reconstruct(w2, uncertainty=uncertainty)
+        # Still held: not reused, not touched.
+        assert second.centerline_mm.__array_interface__["data"][0] != address
+        assert np.array_equal(held, held_copy)
+        np.testing.assert_array_equal(second.centerline_mm, want)
+        # Let go of the first batch: its memory serves the next, written whole.
+        del first, held
+        gc.collect()
+        third = sensor.reconstruct(w2, uncertainty=uncertainty)
+        assert third.centerline_mm.__array_interface__["data"][0] == address
+        np.testing.assert_array_equal(third.centerline_mm, want)
+        if uncertainty:
+            fresh = sensor.reconstruct(w2, uncertainty=True)
+            np.testing.assert_array_equal(third.point_std_mm, fresh.point_std_mm)
+        # A view keeps its array from reuse, and so does a read-only flag.
+        view = third.centerline_mm[3:5]
+        kept = view.copy()
+        readonly = second.centerline_mm
+        readonly.flags.writeable = False
+        frozen = readonly.copy()
+        del third, second
+        gc.collect()
+        for _ in range(3):
+            sensor.reconstruct(w1, uncertainty=uncertainty)
+        assert np.array_equal(view, kept)
+        assert np.array_equal(readonly, frozen, equal_nan=True)
+        del view, readonly
+        gc.collect()
+    assert bragg.release_cached_arrays() > 0
+    assert bragg.release_cached_arrays() == 0
