@@ -382,3 +382,23 @@ def test_large_outputs_reuse_only_arrays_nobody_holds():
         gc.collect()
     assert bragg.release_cached_arrays() > 0
     assert bragg.release_cached_arrays() == 0
+
+
+@pytest.mark.parametrize("name", ["reference-cdm.yaml", "needle-three-fiber.yaml"])
+def test_a_large_batch_streams_the_same_centrelines_as_small_ones(name):
+    """A batch whose centrelines exceed 1 MiB writes them with non-temporal stores (2-D
+    and 3-D points); small batches write them plainly: the same bits either way."""
+    sensor = bragg.load(ROOT / "sensors" / name)
+    n = 400
+    w = bragg.simulate(sensor, shape=bragg.shapes()[0], steps=n, noise_pm=1.0).wavelengths_nm
+    w = w + np.linspace(-0.2, 0.2, n)[:, None]  # a spread of shapes
+    w[11, 0] = np.nan
+    large = sensor.reconstruct(w)
+    assert large.centerline_mm.nbytes > 1 << 20
+    small = np.concatenate([sensor.reconstruct(w[i:i + 20]).centerline_mm
+                            for i in range(0, n, 20)])
+    assert small.shape == large.centerline_mm.shape
+    assert np.array_equal(large.centerline_mm, small, equal_nan=True)
+    assert np.isnan(large.centerline_mm[11]).all() and not large.ok[11]
+    two = sensor.reconstruct(w, threads=2)
+    assert np.array_equal(two.centerline_mm, small, equal_nan=True)
