@@ -8,6 +8,7 @@
 
 use std::io::{self, Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
+use std::ops::Range;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -201,28 +202,32 @@ impl Sm130Client {
     }
 
     fn command_text(&mut self, command: &Command) -> Result<String, ClientError> {
-        let reply = self.command(command)?;
-        Ok(String::from_utf8_lossy(&reply).trim().to_owned())
+        let range = self.exchange(Some(command))?;
+        Ok(String::from_utf8_lossy(&self.buffer[range])
+            .trim()
+            .to_owned())
     }
 
-    fn command(&mut self, command: &Command) -> Result<Vec<u8>, ClientError> {
+    /// Send `command` (if any) and read one reply: its body's range in `self.buffer`.
+    fn exchange(&mut self, command: Option<&Command>) -> Result<Range<usize>, ClientError> {
         let stream = self
             .stream
             .as_mut()
             .ok_or_else(|| ClientError::Io(io::ErrorKind::NotConnected.into()))?;
-        let mut line = Vec::new();
-        command.encode(&mut line);
-        stream
-            .write_all(&line)
-            .map_err(|e| io_error(e, self.timeout))?;
-        let range = read_item(
+        if let Some(command) = command {
+            let mut line = Vec::with_capacity(24);
+            command.encode(&mut line);
+            stream
+                .write_all(&line)
+                .map_err(|e| io_error(e, self.timeout))?;
+        }
+        read_item(
             stream,
             &mut self.buffer,
             self.timeout,
             self.stop.as_deref(),
             sm130::split_reply,
-        )?;
-        Ok(self.buffer[range].to_vec())
+        )
     }
 }
 
@@ -253,29 +258,12 @@ impl Interrogator for Sm130Client {
     }
 
     fn next_frame(&mut self) -> Result<Acquired, ClientError> {
-        let stream = self
-            .stream
-            .as_mut()
-            .ok_or_else(|| ClientError::Io(io::ErrorKind::NotConnected.into()))?;
         let poll = match self.mode {
             Sm130Mode::Unbuffered => Some(Command::GetUnbufferedData),
             Sm130Mode::Buffered => Some(Command::GetData),
             Sm130Mode::Streaming => None,
         };
-        if let Some(poll) = &poll {
-            let mut line = Vec::with_capacity(24);
-            poll.encode(&mut line);
-            stream
-                .write_all(&line)
-                .map_err(|e| io_error(e, self.timeout))?;
-        }
-        let range = read_item(
-            stream,
-            &mut self.buffer,
-            self.timeout,
-            self.stop.as_deref(),
-            sm130::split_reply,
-        )?;
+        let range = self.exchange(poll.as_ref())?;
         let frame = DataFrame::decode_body(&self.buffer[range], poll.is_none())
             .map_err(ClientError::Malformed)?;
         let h = *frame.header();

@@ -75,6 +75,23 @@ fn agree(
     Ok(())
 }
 
+/// The description edit that gives node `node` of `s` the Cartesian lever arms `arms`
+/// (one per core, in the node's core order).
+fn set_cartesian(d: &mut desc::SensorDescription, s: &Sensor, node: usize, arms: &[Vec2]) {
+    d.nodes[node].lever_arms = desc::LeverArms::Cartesian {
+        cores: s.nodes()[node]
+            .cores()
+            .iter()
+            .zip(arms)
+            .map(|(c, a)| desc::CartesianArm {
+                fiber: s.fibers()[c.fiber()].id().to_owned(),
+                lever_x_mm: a.x,
+                lever_z_mm: a.y,
+            })
+            .collect(),
+    };
+}
+
 /// Values an edit may set: ordinary, zero, negative, tiny, huge, non-finite.
 fn value() -> impl Strategy<Value = f64> {
     prop_oneof![
@@ -114,18 +131,7 @@ proptest! {
             prop_assert!(s.with_lever_arms(node, &arms, LeverArmForm::Cartesian).is_err());
             return Ok(());
         }
-        d.nodes[node].lever_arms = desc::LeverArms::Cartesian {
-            cores: n
-                .cores()
-                .iter()
-                .zip(&arms)
-                .map(|(c, a)| desc::CartesianArm {
-                    fiber: s.fibers()[c.fiber()].id().to_owned(),
-                    lever_x_mm: a.x,
-                    lever_z_mm: a.y,
-                })
-                .collect(),
-        };
+        set_cartesian(&mut d, &s, node, &arms);
         agree(s.clone().with_lever_arms(node, &arms, LeverArmForm::Cartesian), validated(&d))?;
     }
 
@@ -230,18 +236,7 @@ fn an_overflowing_lever_arm_is_refused_by_both_routes_with_an_error() {
     let arms = [Vec2::new(-0.2236873564088556, 0.0), Vec2::new(1e300, 0.0)];
     assert_eq!(n.cores().len(), arms.len());
     let mut d = description(0);
-    d.nodes[0].lever_arms = desc::LeverArms::Cartesian {
-        cores: n
-            .cores()
-            .iter()
-            .zip(&arms)
-            .map(|(c, a)| desc::CartesianArm {
-                fiber: s.fibers()[c.fiber()].id().to_owned(),
-                lever_x_mm: a.x,
-                lever_z_mm: a.y,
-            })
-            .collect(),
-    };
+    set_cartesian(&mut d, &s, 0, &arms);
     let described = validated(&d).expect_err("the description is refused");
     assert!(
         described
