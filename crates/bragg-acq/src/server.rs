@@ -54,6 +54,24 @@ impl Default for Faults {
     }
 }
 
+impl Faults {
+    /// Before the n-th frame (0-based) of a connection: should the connection end? After
+    /// `disconnect_after` frames at once; after `stall_after` frames once the server
+    /// stops, answering nothing until then (the connection kept open).
+    fn end_before(&self, n: u64, stop: &AtomicBool) -> bool {
+        if self.disconnect_after.is_some_and(|k| n >= k) {
+            return true;
+        }
+        if self.stall_after.is_some_and(|k| n >= k) {
+            while !stop.load(Ordering::Relaxed) {
+                std::thread::sleep(TICK);
+            }
+            return true;
+        }
+        false
+    }
+}
+
 /// How to serve.
 #[derive(Debug, Clone)]
 pub struct ServeOptions {
@@ -523,14 +541,7 @@ fn sm130_connection(
                 }
             };
             if let Some(kind) = data {
-                if faults.disconnect_after.is_some_and(|k| n >= k) {
-                    return Ok(());
-                }
-                if faults.stall_after.is_some_and(|k| n >= k) {
-                    // Keep the connection, answer nothing.
-                    while !stop.load(Ordering::Relaxed) {
-                        std::thread::sleep(TICK);
-                    }
+                if faults.end_before(n, stop) {
                     return Ok(());
                 }
                 let served = match kind {
@@ -722,13 +733,7 @@ fn hyperion_stream(
         if stop.load(Ordering::Relaxed) {
             return Ok(());
         }
-        if faults.disconnect_after.is_some_and(|k| n >= k) {
-            return Ok(());
-        }
-        if faults.stall_after.is_some_and(|k| n >= k) {
-            while !stop.load(Ordering::Relaxed) {
-                std::thread::sleep(TICK);
-            }
+        if faults.end_before(n, stop) {
             return Ok(());
         }
         // With a rate, each released row once, from the latest at connection time.
