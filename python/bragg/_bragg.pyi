@@ -102,7 +102,9 @@ class Sensor:
     def describe(self) -> str:
         """The compiled plan in words (``bragg compile``)."""
     def with_samples(self, samples: int) -> Sensor:
-        """The same sensor with ``samples`` ≥ 2 centreline points (``--samples``)."""
+        """The same sensor with ``samples`` ≥ 2 centreline points (``--samples``); warns
+        (``UserWarning``) when the grid is coarse for the sensor's curvatures (a tangent
+        turn above 0.1 rad per step at its strain limit), as the command line does."""
     def check(self) -> dict[str, Any]:
         """What ``bragg check --format json`` reports: ``neutral_axis`` (mm),
         ``bending_stiffness_n_mm2``, per node its matrix, pseudo-inverse, rank, singular

@@ -536,11 +536,18 @@ impl PySensor {
         self.plan.describe()
     }
 
-    /// The same sensor with `samples` centreline points per frame (`--samples`).
-    fn with_samples(&self, samples: usize) -> PyResult<PySensor> {
-        let samples = bragg::model::Samples::new(samples)
+    /// The same sensor with `samples` centreline points per frame (`--samples`); a grid
+    /// too coarse for the sensor's curvatures warns as the command line does.
+    fn with_samples(&self, py: Python<'_>, samples: usize) -> PyResult<PySensor> {
+        let count = bragg::model::Samples::new(samples)
             .map_err(|e| PyValueError::new_err(format!("samples {samples}: {e}")))?;
-        let sensor = self.sensor.clone().with_samples(samples);
+        let sensor = self.sensor.clone().with_samples(count);
+        if let Some(warning) = bragg::eval::coarse_grid_warning(&sensor, samples) {
+            let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+            let message = std::ffi::CString::new(format!("samples {samples}: {warning}"))
+                .map_err(|e| PyValueError::new_err(e.to_string()))?;
+            PyErr::warn(py, &category, &message, 1)?;
+        }
         Ok(PySensor::new(
             self.file.clone(),
             sensor,

@@ -65,7 +65,16 @@ def test_loads_is_load():
 
 def test_with_samples():
     sensor = bragg.load(REFERENCE)
-    assert sensor.with_samples(11).samples == 11
+    # 11 points over 35 mm: 3.5 mm steps, a turn of 3.5 mm × κ_max ≈ 0.38 rad per step at
+    # the strain limit, against 0.1 rad; the command line's words for `--samples 11`
+    # (tests/nothing_lost.rs: 40 samples needed for this sensor).
+    with pytest.warns(UserWarning, match=r"samples 11: the output step of 3\.5 mm .* "
+                                          r"use at least 40 samples"):
+        assert sensor.with_samples(11).samples == 11
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert sensor.with_samples(40).samples == 40  # fine grids do not warn
     with pytest.raises(ValueError, match="at least 2"):
         sensor.with_samples(1)
 

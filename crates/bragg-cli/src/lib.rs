@@ -140,21 +140,8 @@ pub fn load_sensor(
                 let count = bragg_model::Samples::new(n)
                     .map_err(|e| reconstruct::Fatal(format!("--samples {n}: {e}")))?;
                 sensor = sensor.with_samples(count);
-                let kappa = sensor
-                    .nodes()
-                    .iter()
-                    .map(|node| node.max_curvature_per_mm())
-                    .fold(0.0, f64::max);
-                let length = sensor.manipulator().flexible_length_mm;
-                if let Some(g) = bragg_io::coarse_grid(length, n, kappa) {
-                    diag!(
-                        "warning: --samples {n}: the output step of {} mm turns the tangent by up to {:.1}° at the sensor's largest readable curvature {} 1/mm; the centreline (and the tip) is a coarse approximation — use at least {} samples for at most {:.1}° per step",
-                        bragg_io::number(g.step_mm),
-                        g.turn_rad.to_degrees(),
-                        bragg_io::number(kappa),
-                        g.samples_needed,
-                        bragg_io::COARSE_TURN_RAD.to_degrees()
-                    );
+                if let Some(warning) = bragg_eval::coarse_grid_warning(&sensor, n) {
+                    diag!("warning: --samples {n}: {warning}");
                 }
             }
             Ok(sensor)

@@ -1,7 +1,31 @@
-//! A rejected frame's reason in words, with the plan's column and node names.
+//! A rejected frame's reason in words, with the plan's column and node names; the
+//! warning a coarse output grid gets.
 
 use bragg_compile::Plan;
 use bragg_engine::FrameError;
+use bragg_model::Sensor;
+
+/// The warning for a sensor sampled on `samples` output points when the grid is coarse
+/// ([`bragg_io::coarse_grid`] at the sensor's largest readable curvature, the largest node
+/// `max_curvature_per_mm`); `None` when it is not. The command line prints it after
+/// `warning: --samples N: `, the Python package warns with it.
+pub fn coarse_grid_warning(sensor: &Sensor, samples: usize) -> Option<String> {
+    let kappa = sensor
+        .nodes()
+        .iter()
+        .map(|node| node.max_curvature_per_mm())
+        .fold(0.0, f64::max);
+    let length = sensor.manipulator().flexible_length_mm;
+    let g = bragg_io::coarse_grid(length, samples, kappa)?;
+    Some(format!(
+        "the output step of {} mm turns the tangent by up to {:.1}° at the sensor's largest readable curvature {} 1/mm; the centreline (and the tip) is a coarse approximation — use at least {} samples for at most {:.1}° per step",
+        bragg_io::number(g.step_mm),
+        g.turn_rad.to_degrees(),
+        bragg_io::number(kappa),
+        g.samples_needed,
+        bragg_io::COARSE_TURN_RAD.to_degrees()
+    ))
+}
 
 /// A rejected frame's reason in words, naming its column or node rather than an index.
 ///

@@ -41,7 +41,7 @@ pub mod simulate;
 pub mod truth_file;
 pub mod writeback;
 
-pub use describe::describe_frame_error;
+pub use describe::{coarse_grid_warning, describe_frame_error};
 
 /// The shipped calibrated reference sensor (`sensors/reference-cdm.yaml`: Tables II and
 /// III), embedded so the demo needs no file.
