@@ -863,3 +863,45 @@ fn a_temperature_gradient_is_separated_by_three_cores() {
     assert_eq!(per_dt.len(), 2);
     assert_eq!(per_dt[1]["temperature_k"], -5.0);
 }
+
+/// The mechanics reconstruction as a layout beside the interpolated one: the same sensor
+/// compared on a rod-contact case, where the rod (which models a point contact) has the
+/// smaller noise-free tip error (README, "Mechanics reconstruction": 0.49 → 0.19 mm), and
+/// on a constant bend (the rod's exact solution under the cable moment), which both
+/// reconstruct to the reference matrices' minimum-norm projection error (≈ 6e-3 mm at the
+/// tip at −90°, docs/reference-model.md).
+#[test]
+fn the_mechanics_reconstruction_compares_as_a_layout() {
+    let v = compare_json(&[
+        &repo("sensors/reference-cdm.yaml"),
+        &repo("sensors/reference-cdm-mechanics.yaml"),
+        "--cases",
+        "contact-middle,constant",
+        "--steps",
+        "5",
+        "--trials",
+        "2",
+    ]);
+    let layouts = v["layouts"].as_array().expect("layouts");
+    assert_eq!(layouts.len(), 2);
+    assert_eq!(layouts[1]["sensor"], "reference-cdm-mechanics");
+    let bias = |l: &Value, case: &str| {
+        let c = l["cases"]
+            .as_array()
+            .expect("cases")
+            .iter()
+            .find(|c| c["case"] == case)
+            .expect("the case");
+        number(c, "noise_free_tip_mean_mm")
+    };
+    let (interpolated, mechanics) = (
+        bias(&layouts[0], "contact-middle"),
+        bias(&layouts[1], "contact-middle"),
+    );
+    assert!(
+        mechanics < 0.6 * interpolated,
+        "{mechanics} against {interpolated}"
+    );
+    assert!(bias(&layouts[1], "constant") < 6e-3, "{v}");
+    assert!(bias(&layouts[0], "constant") < 6e-3, "{v}");
+}

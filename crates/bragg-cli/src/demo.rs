@@ -88,13 +88,24 @@ fn free_bending(out: &mut String, level: &FreeBending) {
             step_cells(&row.negative)
         );
     }
-    for (sign, ours, theirs) in [
-        ("positive", &level.positive, paper::TABLE_IV_POSITIVE),
-        ("negative", &level.negative, paper::TABLE_IV_NEGATIVE),
+    for (sign, ours, mechanics, theirs) in [
+        (
+            "positive",
+            &level.positive,
+            &level.mechanics_positive,
+            paper::TABLE_IV_POSITIVE,
+        ),
+        (
+            "negative",
+            &level.negative,
+            &level.mechanics_negative,
+            paper::TABLE_IV_NEGATIVE,
+        ),
     ] {
+        let m = &mechanics.errors;
         let _ = writeln!(
             out,
-            "{}Overall, {sign}: shape {} ± {} mm, tip {} ± {} mm (paper: {} ± {}, {} ± {}).",
+            "{}Overall, {sign}: shape {} ± {} mm, tip {} ± {} mm (paper: {} ± {}, {} ± {}; mechanics reconstruction: shape {} ± {} mm, tip {} ± {} mm{}).",
             if sign == "positive" { "\n" } else { "" },
             mm(ours.shape_mean_mm),
             mm(ours.shape_std_mm),
@@ -103,7 +114,12 @@ fn free_bending(out: &mut String, level: &FreeBending) {
             theirs.shape_mm.mean,
             theirs.shape_mm.std,
             theirs.tip_mm.mean,
-            theirs.tip_mm.std
+            theirs.tip_mm.std,
+            mm(m.shape_mean_mm),
+            mm(m.shape_std_mm),
+            mm(m.tip_mean_mm),
+            mm(m.tip_std_mm),
+            fell_back(mechanics)
         );
     }
 }
@@ -141,9 +157,9 @@ fn obstacles(out: &mut String, o: &Obstacles) {
     );
     let _ = writeln!(
         out,
-        "| case | + shape mean ± std | + max | + tip mean ± std | − shape mean ± std | − max | − tip mean ± std | all: shape | all: tip | paper: shape | paper: tip |"
+        "| case | + shape mean ± std | + max | + tip mean ± std | − shape mean ± std | − max | − tip mean ± std | all: shape | all: tip | paper: shape | paper: tip | mechanics: shape | mechanics: tip |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for row in &o.rows {
         let (paper_shape, paper_tip) = match &row.paper {
             Some(v) => (
@@ -155,7 +171,7 @@ fn obstacles(out: &mut String, o: &Obstacles) {
         let (p, q, a) = (&row.positive, &row.negative, &row.all);
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {paper_shape} | {paper_tip} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {paper_shape} | {paper_tip} | {} | {}{} |",
             row.case,
             pm(p, true),
             mm(p.shape_max_mm),
@@ -164,13 +180,25 @@ fn obstacles(out: &mut String, o: &Obstacles) {
             mm(q.shape_max_mm),
             pm(q, false),
             pm(a, true),
-            pm(a, false)
+            pm(a, false),
+            pm(&row.mechanics.errors, true),
+            pm(&row.mechanics.errors, false),
+            fell_back(&row.mechanics)
         );
     }
     let _ = writeln!(
         out,
-        "\nThe obstacle cases are idealised (κ = 0 on a 10 mm segment, a kink at each end): a parabola through three\nnode curvatures cannot follow them — the three-node limit of the reference model. The contact cases are\nKirchhoff-rod shapes under the cable moment and a point obstacle: smooth, closer to what a real obstacle does."
+        "\nThe obstacle cases are idealised (κ = 0 on a 10 mm segment, a kink at each end): a parabola through three\nnode curvatures cannot follow them — the three-node limit of the reference model. The contact cases are\nKirchhoff-rod shapes under the cable moment and a point obstacle: smooth, closer to what a real obstacle does.\nThe mechanics columns reconstruct the same frames with `sensors/reference-cdm-mechanics.yaml` (`interpolation:\nmechanics`: the rod equilibrium that agrees with the node curvatures, README \"Mechanics reconstruction\")."
     );
+}
+
+/// `, N of M fell back` when some mechanics fits fell back to the interpolated profile.
+fn fell_back(m: &bragg_eval::demo::MechanicsErrors) -> String {
+    if m.fell_back == 0 {
+        String::new()
+    } else {
+        format!("; {} of {} fell back", m.fell_back, m.frames)
+    }
 }
 
 fn mm(x: f64) -> String {

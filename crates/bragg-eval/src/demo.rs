@@ -22,6 +22,12 @@
 //! 3. **Obstacles and contacts** (Table V): the `obstacle-*` and `contact-*` shape
 //!    families, 10 shapes each from −90° to +90°, split by the sign of the tip's x.
 //!
+//! Experiments 2 and 3 also reconstruct every frame with the mechanics reconstruction
+//! (`sensors/reference-cdm-mechanics.yaml`: the same sensor with `manipulator.mechanics`
+//! and `interpolation: mechanics`), the same noisy wavelengths, beside the paper's
+//! three-node interpolation; the reports carry its pooled errors and how many frames fell
+//! back to the interpolated profile.
+//!
 //! **The working noise level.** Experiments 1 and 3 run once, at one σ:
 //! [`working_noise_pm`], the largest requested level capped at [`WORKING_NOISE_CAP_PM`]
 //! (1 pm). Asking the demo for 0, 1 and 5 pm shows how free bending degrades with a noisy
@@ -38,7 +44,7 @@
 use std::fmt;
 
 use bragg_calibrate::{Calibration, Fitted, Groove, Jig};
-use bragg_engine::Engine;
+use bragg_engine::{Engine, MechanicsStatus};
 use bragg_model::Sensor;
 use bragg_sim::{ForwardOptions, FrameMetrics, Noise, Overall, Profile};
 use serde::Serialize;
@@ -223,11 +229,14 @@ pub struct Report {
 /// Run the three experiments.
 pub fn run(settings: &Settings) -> Result<Report, DemoError> {
     let truth = embedded(crate::REFERENCE_SENSOR)?;
-    let mut engine = Engine::new(bragg_compile::compile(&truth));
+    let mut engines = Engines {
+        interpolated: Engine::new(bragg_compile::compile(&truth)),
+        mechanics: Engine::new(bragg_compile::compile(&embedded(crate::MECHANICS_SENSOR)?)),
+    };
     let mut drawn = Vec::new();
     let calibration = calibration(settings)?;
-    let free_bending = free_bending(&mut engine, &truth, settings, &mut drawn)?;
-    let obstacles = obstacles(&mut engine, &truth, settings, &mut drawn)?;
+    let free_bending = free_bending(&mut engines, &truth, settings, &mut drawn)?;
+    let obstacles = obstacles(&mut engines, &truth, settings, &mut drawn)?;
     Ok(Report {
         sensor: truth.name().to_owned(),
         seed: settings.seed,
@@ -238,12 +247,27 @@ pub fn run(settings: &Settings) -> Result<Report, DemoError> {
     })
 }
 
-/// A scored frame: its metrics, the true and the reconstructed centrelines.
-type Scored = (FrameMetrics, Vec<[f64; 3]>, Vec<[f64; 3]>);
+/// The reference sensor's two reconstructions: its own (the paper's three-node
+/// interpolation) and the mechanics reconstruction of `reference-cdm-mechanics.yaml`
+/// (the same sensor with `manipulator.mechanics`), run on the same noisy frames.
+struct Engines {
+    interpolated: Engine,
+    mechanics: Engine,
+}
 
-/// Simulate `profile` on `truth` with noise, reconstruct with `engine`, score it.
+/// A scored frame: its metrics, the true and the reconstructed centrelines; and the
+/// mechanics reconstruction's metrics of the same frame, with whether its fit fell back.
+struct Scored {
+    metrics: FrameMetrics,
+    truth: Vec<[f64; 3]>,
+    reconstructed: Vec<[f64; 3]>,
+    mechanics: FrameMetrics,
+    fell_back: bool,
+}
+
+/// Simulate `profile` on `truth` with noise, reconstruct with both engines, score them.
 fn score(
-    engine: &mut Engine,
+    engines: &mut Engines,
     truth: &Sensor,
     profile: &Profile,
     noise: &mut Noise,
@@ -252,7 +276,8 @@ fn score(
         .map_err(|e| e.to_string())?;
     let mut wavelengths = sim.wavelengths_nm;
     noise.apply(&mut wavelengths);
-    let frame = engine
+    let frame = engines
+        .interpolated
         .reconstruct(&wavelengths)
         .map_err(|e| e.to_string())?;
     let metrics = bragg_sim::frame_metrics(
@@ -261,7 +286,45 @@ fn score(
         &frame.centerline,
         frame.tip,
     );
-    Ok((metrics, sim.truth.centerline, frame.centerline.clone()))
+    let reconstructed = frame.centerline.clone();
+    let frame = engines
+        .mechanics
+        .reconstruct(&wavelengths)
+        .map_err(|e| format!("mechanics: {e}"))?;
+    let mechanics = bragg_sim::frame_metrics(
+        &sim.truth.centerline,
+        sim.truth.tip,
+        &frame.centerline,
+        frame.tip,
+    );
+    let fell_back = matches!(frame.mechanics.status, MechanicsStatus::FellBack(_));
+    Ok(Scored {
+        metrics,
+        truth: sim.truth.centerline,
+        reconstructed,
+        mechanics,
+        fell_back,
+    })
+}
+
+/// The mechanics reconstruction's errors over a set of frames, and how many fell back.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MechanicsErrors {
+    /// Shape and tip errors, as [`Errors`].
+    pub errors: Errors,
+    /// Frames whose fit fell back to the interpolated profile.
+    pub fell_back: usize,
+    /// Frames in all.
+    pub frames: usize,
+}
+
+fn mechanics_errors(scored: &[(FrameMetrics, bool)]) -> MechanicsErrors {
+    let frames: Vec<FrameMetrics> = scored.iter().map(|(m, _)| *m).collect();
+    MechanicsErrors {
+        errors: errors(&frames),
+        fell_back: scored.iter().filter(|(_, f)| *f).count(),
+        frames: scored.len(),
+    }
 }
 
 fn xy(points: &[[f64; 3]]) -> Vec<(f64, f64)> {
@@ -281,6 +344,11 @@ pub struct FreeBending {
     pub positive: Errors,
     /// All negative-deflection frames pooled.
     pub negative: Errors,
+    /// The same frames reconstructed with the reference sensor's mechanics: positive
+    /// deflections pooled.
+    pub mechanics_positive: MechanicsErrors,
+    /// Negative deflections pooled.
+    pub mechanics_negative: MechanicsErrors,
 }
 
 /// One step of Table IV, simulated.
@@ -302,7 +370,7 @@ pub struct FreeBendingRow {
 
 /// Free bending and straightening (Table IV) at every requested noise level.
 fn free_bending(
-    engine: &mut Engine,
+    engines: &mut Engines,
     truth: &Sensor,
     settings: &Settings,
     drawn: &mut Vec<Drawn>,
@@ -312,6 +380,7 @@ fn free_bending(
     for (n, &sigma) in settings.noise_pm.iter().enumerate() {
         let mut rows = Vec::with_capacity(paper::TABLE_IV.len());
         let mut pooled: [Vec<FrameMetrics>; 2] = [Vec::new(), Vec::new()];
+        let mut pooled_mechanics: [Vec<(FrameMetrics, bool)>; 2] = [Vec::new(), Vec::new()];
         for row in paper::TABLE_IV {
             let angle_deg = row.tip_angle_deg();
             let mut sides = Vec::with_capacity(2);
@@ -321,8 +390,10 @@ fn free_bending(
                     noise(sigma, settings.seed, free_bending_stream(n, row.step, side))?;
                 let mut frames = Vec::new();
                 for trial in 0..settings.trials {
-                    let (m, t, r) = score(engine, truth, &profile, &mut noise)
+                    let scored = score(engines, truth, &profile, &mut noise)
                         .map_err(failed(format!("free bending {angle_deg}°")))?;
+                    pooled_mechanics[side].push((scored.mechanics, scored.fell_back));
+                    let (m, t, r) = (scored.metrics, scored.truth, scored.reconstructed);
                     if n + 1 == settings.noise_pm.len()
                         && trial == 0
                         && row.cycle == paper::Cycle::Bending
@@ -356,6 +427,8 @@ fn free_bending(
             rows,
             positive: errors(&pooled[0]),
             negative: errors(&pooled[1]),
+            mechanics_positive: mechanics_errors(&pooled_mechanics[0]),
+            mechanics_negative: mechanics_errors(&pooled_mechanics[1]),
         });
     }
     Ok(levels)
@@ -387,11 +460,13 @@ pub struct ObstacleRow {
     pub all: Errors,
     /// The paper's Table V row (the `obstacle-*` cases).
     pub paper: Option<paper::TableVRow>,
+    /// All shapes reconstructed with the reference sensor's mechanics.
+    pub mechanics: MechanicsErrors,
 }
 
 /// Obstacles and contacts (Table V): each case's family swept over both deflections.
 fn obstacles(
-    engine: &mut Engine,
+    engines: &mut Engines,
     truth: &Sensor,
     settings: &Settings,
     drawn: &mut Vec<Drawn>,
@@ -404,8 +479,11 @@ fn obstacles(
             .map_err(|e| failed(*case)(e.to_string()))?;
         let mut noise = noise(sigma, settings.seed, OBSTACLE_STREAM_BASE + c as u64)?;
         let mut sides: [Vec<FrameMetrics>; 2] = [Vec::new(), Vec::new()];
+        let mut mechanics = Vec::with_capacity(profiles.len());
         for (i, profile) in profiles.iter().enumerate() {
-            let (m, t, r) = score(engine, truth, profile, &mut noise).map_err(failed(*case))?;
+            let scored = score(engines, truth, profile, &mut noise).map_err(failed(*case))?;
+            mechanics.push((scored.mechanics, scored.fell_back));
+            let (m, t, r) = (scored.metrics, scored.truth, scored.reconstructed);
             let side = usize::from(t.last().is_some_and(|p| p[0] < 0.0));
             if i + 1 == profiles.len() && matches!(c, 0 | 3) {
                 drawn.push(Drawn {
@@ -430,6 +508,7 @@ fn obstacles(
                 .starts_with("obstacle")
                 .then(|| paper::table_v(place).copied())
                 .flatten(),
+            mechanics: mechanics_errors(&mechanics),
         });
     }
     Ok(Obstacles {
@@ -640,6 +719,68 @@ pub fn calibration(settings: &Settings) -> Result<CalibrationReport, DemoError> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The mechanics columns are the mechanics sensor's reconstructions of the very frames
+    /// the interpolated columns score: recomputed here frame by frame from the family, the
+    /// forward model and a fresh engine of `reference-cdm-mechanics.yaml` (noise-free).
+    #[test]
+    fn the_mechanics_columns_score_the_same_frames_with_the_mechanics_sensor() {
+        let truth = embedded(crate::REFERENCE_SENSOR).expect("valid");
+        let mechanics_sensor = embedded(crate::MECHANICS_SENSOR).expect("valid");
+        let mut engines = Engines {
+            interpolated: Engine::new(bragg_compile::compile(&truth)),
+            mechanics: Engine::new(bragg_compile::compile(&mechanics_sensor)),
+        };
+        let settings = Settings {
+            noise_pm: vec![0.0],
+            trials: 1,
+            seed: 0,
+        };
+        let report = obstacles(&mut engines, &truth, &settings, &mut Vec::new()).expect("runs");
+        let length = truth.manipulator().flexible_length_mm;
+        let mut engine = Engine::new(bragg_compile::compile(&mechanics_sensor));
+        for (row, case) in report.rows.iter().zip(OBSTACLE_CASES) {
+            let mut frames = Vec::new();
+            let mut fell_back = 0;
+            for profile in bragg_sim::family(case, OBSTACLE_STEPS, length, 0).expect("a family") {
+                let sim = bragg_sim::simulate(&truth, &profile, &ForwardOptions::default())
+                    .expect("simulates");
+                let frame = engine
+                    .reconstruct(&sim.wavelengths_nm)
+                    .expect("reconstructs");
+                fell_back += usize::from(matches!(
+                    frame.mechanics.status,
+                    MechanicsStatus::FellBack(_)
+                ));
+                frames.push(bragg_sim::frame_metrics(
+                    &sim.truth.centerline,
+                    sim.truth.tip,
+                    &frame.centerline,
+                    frame.tip,
+                ));
+            }
+            let want = errors(&frames);
+            let got = &row.mechanics;
+            assert_eq!(got.frames, OBSTACLE_STEPS, "{case}");
+            assert_eq!(got.fell_back, fell_back, "{case}");
+            // The warm start carries over between frames in both runs alike.
+            assert!(
+                (got.errors.tip_mean_mm - want.tip_mean_mm).abs() <= 1e-9
+                    && (got.errors.shape_mean_mm - want.shape_mean_mm).abs() <= 1e-9,
+                "{case}: {got:?} against {want:?}"
+            );
+        }
+        // The rod models a point contact: on `contact-middle` it beats the three-node
+        // parabola (README, "Mechanics reconstruction": 0.49 → 0.19 mm over 19 shapes).
+        let middle = &report.rows[OBSTACLE_CASES
+            .iter()
+            .position(|c| *c == "contact-middle")
+            .expect("a case")];
+        assert!(
+            middle.mechanics.errors.tip_mean_mm < 0.6 * middle.all.tip_mean_mm,
+            "{middle:?}"
+        );
+    }
 
     #[test]
     fn the_working_noise_level_is_the_largest_capped_at_one_pm() {
