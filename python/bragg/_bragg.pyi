@@ -342,8 +342,8 @@ def sweep(sensor: Sensor, count: int) -> FloatArray:
 def release_cached_arrays() -> int:
     """Let go of the large output arrays ``reconstruct`` keeps for reuse; the bytes freed.
 
-    The centreline and point spreads of a large batch (at most four arrays, 256 MiB in
-    all) are kept after the result that held them is gone, so that the next batch writes
+    The centreline and point spreads of a large batch (at most 256 MiB of them) are kept
+    after the result that held them is gone, so that the next batch writes
     into memory the process already has instead of memory the kernel must fault in and
     zero. An array still referred to anywhere (a result, a view) is never reused.
     """

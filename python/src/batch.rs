@@ -13,11 +13,12 @@ use std::sync::Mutex;
 /// Arrays at least this large (bytes) are kept for reuse: the centreline and the point
 /// spreads of a large batch.
 const CACHED_MIN_BYTES: usize = 1 << 20;
-/// At most this many cached arrays, and this many bytes in all: two batches' worth of the
-/// largest outputs, so that `r = sensor.reconstruct(w)` in a loop reuses the arrays of the
-/// result it replaces.
-const CACHED_MAX_ARRAYS: usize = 4;
+/// At most this many bytes of cached arrays nobody else holds (the memory the cache keeps
+/// alive), and at most this many arrays tracked (those still held elsewhere cost nothing
+/// but their place in the list): `r = sensor.reconstruct(w)` in a loop reuses the arrays
+/// of the result it replaces.
 const CACHED_MAX_BYTES: usize = 256 << 20;
+const CACHED_MAX_ARRAYS: usize = 16;
 
 /// Large output arrays handed out before, kept so that their memory can serve a later
 /// batch once nothing else refers to them (the cache's reference the only one left).
@@ -49,20 +50,43 @@ fn whole_output<'py>(py: Python<'py>, shape: &[usize]) -> Bound<'py, PyArrayDyn<
     let mut cache = CACHE
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner);
-    if let Some(free) = cache.iter().find(|a| {
+    if let Some(i) = cache.iter().position(|a| {
         let a = a.bind(py);
         // Only the cache refers to it, and it can still be written (not made read-only).
         unreferenced(a) && a.shape() == shape && a.is_contiguous() && a.try_readwrite().is_ok()
     }) {
-        return free.bind(py).clone();
+        // The most recently used last.
+        let free = cache.remove(i);
+        let array = free.bind(py).clone();
+        cache.push(free);
+        return array;
     }
     let array = PyArrayDyn::zeros(py, IxDyn(shape), false);
     cache.push(array.clone().unbind());
     let size = |a: &Py<PyArrayDyn<f64>>| a.bind(py).len() * std::mem::size_of::<f64>();
-    while cache.len() > CACHED_MAX_ARRAYS
-        || cache.iter().map(size).sum::<usize>() > CACHED_MAX_BYTES
-    {
-        cache.remove(0);
+    // The memory kept: the least recently used free arrays go first.
+    loop {
+        let free: usize = cache
+            .iter()
+            .filter(|a| unreferenced(a.bind(py)))
+            .map(size)
+            .sum();
+        if free <= CACHED_MAX_BYTES {
+            break;
+        }
+        match cache.iter().position(|a| unreferenced(a.bind(py))) {
+            Some(i) => drop(cache.remove(i)),
+            None => break,
+        }
+    }
+    // The list: arrays still held elsewhere leave it first (nothing is freed), then the
+    // least recently used.
+    while cache.len() > CACHED_MAX_ARRAYS {
+        let i = cache
+            .iter()
+            .position(|a| !unreferenced(a.bind(py)))
+            .unwrap_or(0);
+        drop(cache.remove(i));
     }
     array
 }

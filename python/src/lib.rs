@@ -1008,7 +1008,7 @@ fn shapes() -> Vec<&'static str> {
 /// Let go of the large output arrays kept for reuse; returns the bytes freed.
 ///
 /// `reconstruct` keeps its largest outputs (the centreline and the point spreads of a
-/// large batch, at most four arrays and 256 MiB) after the result that held them is gone,
+/// large batch, at most 256 MiB of them) after the result that held them is gone,
 /// so that the next batch writes into memory the process already has instead of memory
 /// the kernel must fault in and zero; this hands that memory back.
 #[pyfunction]

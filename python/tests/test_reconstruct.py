@@ -348,6 +348,7 @@ def test_large_outputs_reuse_only_arrays_nobody_holds():
     want = expected.centerline_mm.copy()
     assert np.isnan(want[7]).all()
     for uncertainty in (None, True):
+        bragg.release_cached_arrays()  # no free array left from the round before
         first = sensor.reconstruct(w1, uncertainty=uncertainty)
         held = first.centerline_mm
         held_copy = held.copy()
