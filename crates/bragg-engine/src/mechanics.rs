@@ -72,8 +72,11 @@ pub(crate) struct MechanicsScratch {
     /// θ and F at the grid points.
     theta: Vec<f64>,
     moment: Vec<f64>,
-    /// dF/dv at the grid points, v = μ then u (points × (1 + p)).
+    /// dF/dv and dθ/dv at the grid points, v = μ then u (points × (1 + p)).
     dmoment: Vec<f64>,
+    dtheta: Vec<f64>,
+    /// The constraint's derivatives at the last iterate: ∂F(L)/∂v, v = μ then u.
+    constraint: Vec<f64>,
     /// The Runge–Kutta state and stages: [θ, F, dθ_v…, dF_v…].
     z: Vec<f64>,
     stage: Vec<f64>,
@@ -106,6 +109,8 @@ impl MechanicsScratch {
             theta: Vec::with_capacity(points),
             moment: Vec::with_capacity(points),
             dmoment: Vec::with_capacity(points * d),
+            dtheta: Vec::with_capacity(points * d),
+            constraint: vec![0.0; d],
             z: vec![0.0; 2 + 2 * d],
             stage: vec![0.0; 2 + 2 * d],
             k: std::array::from_fn(|_| vec![0.0; 2 + 2 * d]),
@@ -182,11 +187,14 @@ impl MechanicsScratch {
         self.theta.clear();
         self.moment.clear();
         self.dmoment.clear();
+        self.dtheta.clear();
         let store = |s: &mut MechanicsScratch| {
             s.theta.push(s.z[0]);
             s.moment.push(s.z[1]);
             let dm = &s.z[2 + d..2 + 2 * d];
             s.dmoment.extend_from_slice(dm);
+            let dt = &s.z[2..2 + d];
+            s.dtheta.extend_from_slice(dt);
         };
         store(self);
         for g in 0..self.arcs.len() - 1 {
@@ -283,6 +291,7 @@ pub(crate) fn fit(
         let c = scratch.moment[last];
         let dc = &scratch.dmoment[last * d..(last + 1) * d];
         let c_mu = dc[0];
+        scratch.constraint.copy_from_slice(dc);
         if !(c.is_finite() && c_mu.is_finite() && c_mu.abs() > 1e-12) {
             status = MechanicsStatus::FellBack(MechanicsFailure::NonFinite);
             break;
@@ -431,6 +440,172 @@ fn solve_step(s: &mut MechanicsScratch, n: usize, pn: usize) -> bool {
         s.rhs[v] = s.w[v] - s.u[v];
     }
     true
+}
+
+/// The fitted rod's profile, linearised at a converged fit: its Hermite pieces, their
+/// derivatives with respect to the parameters v = (μ, u), and the derivatives of the
+/// fitted v with respect to the fit's data (the node curvatures κ_j and their arcs s'_j),
+/// for [`Engine::uncertainty`](crate::Engine::uncertainty). Allocates.
+///
+/// At the MAP estimate the Gauss–Newton stationarity J̃ᵀr̃ + u = 0 holds; differentiated
+/// with respect to the data (Gauss–Newton, the curvature of r̃ neglected as in the fit),
+///
+/// ```text
+/// (J̃ᵀJ̃ + I)·du = J̃ᵀ·diag(1/σ_j)·(dκ_j − κ'(s'_j)·ds'_j),   dμ = −(c_u·du)/c_μ
+/// ```
+///
+/// (a node's residual moves with its curvature and, through the rod's slope κ', with its
+/// arc), taken as J̃ᵀ(J̃J̃ᵀ + I)⁻¹ as the fit takes its steps when there are fewer nodes
+/// than parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linearised {
+    /// The profile's knots (the frame's grid), mm.
+    pub arcs: Vec<f64>,
+    /// Per piece its ends [κ(s_g⁺), κ(s_{g+1}⁻), κ'(s_g⁺), κ'(s_{g+1}⁻)].
+    pub ends: Vec<[f64; 4]>,
+    /// Per piece g and parameter v: ∂ends/∂v at `g·params + v`.
+    pub dends: Vec<[f64; 4]>,
+    /// ∂v/∂κ_j at `v·nodes + j` (the fit's node order: ascending arc).
+    pub dv_dvalue: Vec<f64>,
+    /// ∂v/∂s'_j at `v·nodes + j`.
+    pub dv_dknot: Vec<f64>,
+    /// Parameters v: μ, then the whitened u.
+    pub params: usize,
+    /// Nodes fitted.
+    pub nodes: usize,
+}
+
+/// The end values and slopes of piece `g` (at points g and g + 1, with the stiffness and
+/// the load rows of its interval) and their derivatives with respect to v.
+fn piece_ends(
+    plan: &MechanicsPlan,
+    s: &MechanicsScratch,
+    length: f64,
+    g: usize,
+    dends: &mut [[f64; 4]],
+) -> [f64; 4] {
+    let d = 1 + s.params;
+    let loads = s.params - 1;
+    let k = s.interval[g];
+    let inv_ei = plan.inv_stiffness[k];
+    let row = &plan.resultant[k * loads..(k + 1) * loads];
+    let mut out = [0.0; 4];
+    for (side, point) in [g, g + 1].into_iter().enumerate() {
+        let arc = s.arcs[point];
+        let decay = MechanicsScratch::decay(plan, length, arc);
+        let cable = s.p[0] * decay;
+        let mut n = 0.0;
+        for (i, &[a, b]) in row.iter().enumerate() {
+            n += s.p[1 + i] * (a + b * arc);
+        }
+        let (sin, cos) = s.theta[point].sin_cos();
+        let c = plan.cable_decay_per_mm;
+        out[side] = (cable + s.moment[point]) * inv_ei;
+        out[2 + side] = (c * cable - cos * n) * inv_ei;
+        for v in 0..d {
+            let cable_v = if v == 1 { plan.sigma[0] * decay } else { 0.0 };
+            let dn = if v >= 2 {
+                let [a, b] = row[v - 2];
+                plan.sigma[v - 1] * (a + b * arc)
+            } else {
+                0.0
+            };
+            let dm = s.dmoment[point * d + v];
+            let dt = s.dtheta[point * d + v];
+            dends[v][side] = (cable_v + dm) * inv_ei;
+            dends[v][2 + side] = (c * cable_v + sin * dt * n - cos * dn) * inv_ei;
+        }
+    }
+    out
+}
+
+/// [`Linearised`] for the fit just made (`knots`, `order` as given to [`fit`]); `None`
+/// unless it converged (its state is still in `scratch`).
+pub(crate) fn linearise(
+    plan: &MechanicsPlan,
+    scratch: &MechanicsScratch,
+    knots: &[f64],
+    order: &[usize],
+) -> Option<Linearised> {
+    let length = plan.grid[plan.grid.len() - 1];
+    let pn = scratch.params;
+    let d = 1 + pn;
+    let n = knots.len();
+    let pieces = scratch.arcs.len() - 1;
+    let mut ends = Vec::with_capacity(pieces);
+    let mut dends = vec![[0.0; 4]; pieces * d];
+    for g in 0..pieces {
+        ends.push(piece_ends(
+            plan,
+            scratch,
+            length,
+            g,
+            &mut dends[g * d..(g + 1) * d],
+        ));
+    }
+    // κ'(s'_j): the slope of the piece that starts at the node's point (ends there, at
+    // the tip).
+    let slope_at = |j: usize| -> f64 {
+        let g = scratch.node_point[j];
+        if g < pieces {
+            ends[g][2]
+        } else {
+            ends[pieces - 1][3]
+        }
+    };
+    // G = J̃J̃ᵀ + I (n × n), its Cholesky factor; then column j of J̃ᵀG⁻¹ is J̃ᵀG⁻¹e_j.
+    let jac = &scratch.jac[..n * pn];
+    let mut g = vec![0.0; n * n];
+    for a in 0..n {
+        for b in 0..=a {
+            let mut sum = if a == b { 1.0 } else { 0.0 };
+            for v in 0..pn {
+                sum += jac[a * pn + v] * jac[b * pn + v];
+            }
+            g[a * n + b] = sum;
+        }
+    }
+    let mut dv_dvalue = vec![0.0; d * n];
+    let mut dv_dknot = vec![0.0; d * n];
+    for j in 0..n {
+        let mut factor = g.clone();
+        let mut y = vec![0.0; n];
+        y[j] = 1.0;
+        if !cholesky_solve(&mut factor, &mut y, n) {
+            return None;
+        }
+        let sigma = plan.node_sigma_per_mm[order[j]];
+        let slope = slope_at(j);
+        let mut dmu_value = 0.0;
+        for v in 0..pn {
+            let mut w = 0.0;
+            for i in 0..n {
+                w += jac[i * pn + v] * y[i];
+            }
+            let du = w / sigma; // ∂u_v/∂κ_j
+            dv_dvalue[(1 + v) * n + j] = du;
+            dv_dknot[(1 + v) * n + j] = -du * slope;
+            dmu_value -= scratch.constraint[1 + v] * du;
+        }
+        let c_mu = scratch.constraint[0];
+        dv_dvalue[j] = dmu_value / c_mu;
+        dv_dknot[j] = -dmu_value / c_mu * slope;
+    }
+    let all_finite = dv_dvalue
+        .iter()
+        .chain(&dv_dknot)
+        .chain(dends.iter().flatten())
+        .chain(ends.iter().flatten())
+        .all(|x| x.is_finite());
+    all_finite.then(|| Linearised {
+        arcs: scratch.arcs.clone(),
+        ends,
+        dends,
+        dv_dvalue,
+        dv_dknot,
+        params: d,
+        nodes: n,
+    })
 }
 
 /// The fitted rod's curvature as Hermite pieces on the frame's grid; false if the spline

@@ -421,6 +421,19 @@ impl Engine {
         }
     }
 
+    /// The last frame's converged mechanics fit, linearised for the uncertainty (`None`
+    /// without mechanics, or when the fit fell back to the interpolated profile).
+    pub(crate) fn mechanics_linearised(&self) -> Option<mechanics::Linearised> {
+        let (Some(plan), Some(scratch)) = (self.plan.mechanics(), self.mechanics.as_ref()) else {
+            return None;
+        };
+        if self.frame.mechanics.status != MechanicsStatus::Fitted {
+            return None;
+        }
+        let active = self.active;
+        mechanics::linearise(plan, scratch, &self.knots[..active], &self.order[..active])
+    }
+
     /// With `interpolation: mechanics` (planar): the rod fitted to the nodes on the segment
     /// replaces the interpolated profile, which stays where the fit fails.
     fn fit_mechanics(&mut self) {

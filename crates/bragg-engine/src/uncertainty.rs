@@ -23,6 +23,13 @@
 //! the tests require 1e-6). [`Engine::uncertainty`] turns it into a [`Spread`]; no finite
 //! differences are taken outside the tests.
 //!
+//! **Mechanics plans.** Where the rod fit converged, the profile of step 11 is the rod's:
+//! its Hermite pieces on duals, their derivatives those of the fitted parameters through
+//! the fit's data (the nodes' curvature and arc duals), by the implicit-function theorem
+//! at the MAP estimate (`mechanics::linearise`; docs/reference-model.md, "The mechanics
+//! reconstruction"). A frame whose fit fell back is linearised on the interpolated
+//! profile, which is the one it used.
+//!
 //! Scope and caveats:
 //!
 //! * The linearisation point is this frame, with the engine's current reference
@@ -54,11 +61,13 @@
 use bragg_compile::{Geometry, Mount, Plan};
 use bragg_model::node_matrix::{helix_bending_factor, twist_rate_exact};
 use bragg_numeric::Extrapolation;
+use bragg_numeric::SplineError;
 use bragg_numeric::dual::Dual;
 use bragg_numeric::generic_spline::{GenericCubic, GenericJet};
 use bragg_numeric::rotation::cis;
 
 use crate::error::FrameError;
+use crate::mechanics::{Linearised, MechanicsScratch};
 use crate::run::Engine;
 
 /// The linearised spread of one frame's shape under wavelength noise σ (see the
@@ -201,12 +210,14 @@ impl Engine {
     /// gain switch the derivative is one-sided (the branch `reconstruct` takes). Allocates.
     pub fn jacobian(&mut self, wavelengths_nm: &[f64]) -> Result<Jacobian, FrameError> {
         self.reconstruct(wavelengths_nm)?;
+        let rod = self.mechanics_linearised();
         linearise(
             self.plan(),
             self.reference_nm(),
             wavelengths_nm,
             GainSlope::Branch,
             self.frame().active_nodes,
+            rod.as_ref(),
             None,
         )
     }
@@ -230,6 +241,7 @@ impl Engine {
         }
         let sigma_nm = sigma_pm * 1e-3;
         self.reconstruct(wavelengths_nm)?;
+        let rod = self.mechanics_linearised();
         let mut squares = Vec::new();
         let jacobian = linearise(
             self.plan(),
@@ -237,6 +249,7 @@ impl Engine {
             wavelengths_nm,
             GainSlope::NoiseAveraged(sigma_nm),
             self.frame().active_nodes,
+            rod.as_ref(),
             Some(&mut squares),
         )?;
         Ok(jacobian.spread_with(sigma_nm, &squares))
@@ -252,24 +265,28 @@ fn linearise(
     wavelengths_nm: &[f64],
     slope: GainSlope,
     active: usize,
+    rod: Option<&Linearised>,
     squares: Option<&mut Vec<f64>>,
 ) -> Result<Jacobian, FrameError> {
     // Gradient width: the column count rounded up to an even number (whole SIMD pairs),
     // chunks of eight beyond that.
+    let (p, r, w) = (plan, reference_nm, wavelengths_nm);
     match plan.columns().len() {
-        0..=2 => linearise_in::<2>(plan, reference_nm, wavelengths_nm, slope, active, squares),
-        3..=4 => linearise_in::<4>(plan, reference_nm, wavelengths_nm, slope, active, squares),
-        5..=6 => linearise_in::<6>(plan, reference_nm, wavelengths_nm, slope, active, squares),
-        _ => linearise_in::<8>(plan, reference_nm, wavelengths_nm, slope, active, squares),
+        0..=2 => linearise_in::<2>(p, r, w, slope, active, rod, squares),
+        3..=4 => linearise_in::<4>(p, r, w, slope, active, rod, squares),
+        5..=6 => linearise_in::<6>(p, r, w, slope, active, rod, squares),
+        _ => linearise_in::<8>(p, r, w, slope, active, rod, squares),
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn linearise_in<const N: usize>(
     plan: &Plan,
     reference_nm: &[f64],
     wavelengths_nm: &[f64],
     slope: GainSlope,
     active: usize,
+    rod: Option<&Linearised>,
     squares: Option<&mut Vec<f64>>,
 ) -> Result<Jacobian, FrameError> {
     let m = plan.columns().len();
@@ -281,7 +298,15 @@ fn linearise_in<const N: usize>(
         sq.resize(plan.samples().get(), 0.0);
     }
     for start in (0..m).step_by(N) {
-        work.run(plan, reference_nm, wavelengths_nm, start, slope, active)?;
+        work.run(
+            plan,
+            reference_nm,
+            wavelengths_nm,
+            start,
+            slope,
+            active,
+            rod,
+        )?;
         work.store(start, m, &mut jacobian, squares.as_deref_mut());
     }
     Ok(jacobian)
@@ -302,6 +327,8 @@ struct Work<const N: usize> {
     values: Vec<Dual<N>>,
     values_z: Vec<Dual<N>>,
     profile: GenericCubic<Dual<N>>,
+    /// The profile's value at its last knot (a constant extrapolation's).
+    profile_last: Dual<N>,
     profile_z: GenericCubic<Dual<N>>,
     /// Per node: the twist rate (0 where not estimated), and its profile.
     twist: Vec<Dual<N>>,
@@ -339,7 +366,12 @@ impl<const N: usize> Work<N> {
             knots: vec![zero; n],
             values: vec![zero; n],
             values_z: vec![zero; n],
-            profile: GenericCubic::with_capacity(n),
+            // With mechanics the profile is the fitted rod's, on the frame's grid.
+            profile: GenericCubic::with_capacity(
+                plan.mechanics()
+                    .map_or(n, |m| n.max(MechanicsScratch::profile_capacity(m, n))),
+            ),
+            profile_last: zero,
             profile_z: GenericCubic::with_capacity(n),
             twist: vec![zero; n],
             profile_twist: GenericCubic::with_capacity(n),
@@ -351,6 +383,7 @@ impl<const N: usize> Work<N> {
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn run(
         &mut self,
         plan: &Plan,
@@ -359,6 +392,7 @@ impl<const N: usize> Work<N> {
         start: usize,
         slope: GainSlope,
         active: usize,
+        rod: Option<&Linearised>,
     ) -> Result<(), FrameError> {
         // Step 1: Λ = (λ − λ₀)/λ₀, lane c − start seeded with ∂Λ_c/∂λ_c = 1/λ₀.
         for (c, r) in self.ratio.iter_mut().enumerate() {
@@ -542,6 +576,20 @@ impl<const N: usize> Work<N> {
             }
         }
         let spatial = matches!(plan.geometry(), Geometry::Spatial { .. });
+        if let Some(rod) = rod {
+            // The mechanics fit converged: the profile is the rod's, its derivatives those
+            // of the fitted parameters through the fit's data (`mechanics::linearise`).
+            if rod.nodes != active {
+                return Err(FrameError::ArcOrder { node: 0 });
+            }
+            let fitted = self.fit_rod(rod, active).is_ok();
+            if !fitted {
+                return Err(FrameError::ArcOrder { node: 0 });
+            }
+            self.integrate_planar(plan);
+            return Ok(());
+        }
+        self.profile_last = self.values[active - 1];
         let fitted = self
             .profile
             .fit(
@@ -574,6 +622,39 @@ impl<const N: usize> Work<N> {
         Ok(())
     }
 
+    /// The rod's Hermite pieces on duals: each end value and slope plus
+    /// Σ_v ∂end/∂v · dv, with dv = Σ_j ∂v/∂κ_j·dκ_j + ∂v/∂s'_j·ds'_j from the nodes'
+    /// curvature and arc duals (their gradients only: the values are the fit's).
+    fn fit_rod(&mut self, rod: &Linearised, active: usize) -> Result<(), SplineError> {
+        let zero = Dual::<N>::constant(0.0);
+        let grad = |d: Dual<N>| d - Dual::<N>::constant(d.value);
+        let mut dv = vec![zero; rod.params];
+        for (v, dv) in dv.iter_mut().enumerate() {
+            for j in 0..active {
+                *dv += grad(self.values[j]) * rod.dv_dvalue[v * rod.nodes + j]
+                    + grad(self.knots[j]) * rod.dv_dknot[v * rod.nodes + j];
+            }
+        }
+        let arcs: Vec<Dual<N>> = rod.arcs.iter().map(|&a| Dual::<N>::constant(a)).collect();
+        let ends: Vec<[Dual<N>; 4]> = rod
+            .ends
+            .iter()
+            .enumerate()
+            .map(|(g, e)| {
+                std::array::from_fn(|c| {
+                    let mut x = Dual::<N>::constant(e[c]);
+                    for (v, &d) in dv.iter().enumerate() {
+                        x += d * rod.dends[g * rod.params + v][c];
+                    }
+                    x
+                })
+            })
+            .collect();
+        self.profile_last = ends[ends.len() - 1][1];
+        self.profile
+            .fit_hermite(Extrapolation::Extend, &arcs, &ends)
+    }
+
     /// Steps 12–13, planar: `Engine::integrate_planar`'s Euler–Maclaurin corrected
     /// trapezoid with f = e^{iθ} carried by the same small-angle steps, and its
     /// derivatives written out lane by lane (forward mode by hand: this loop is most of
@@ -590,9 +671,8 @@ impl<const N: usize> Work<N> {
         let h = plan.step_mm();
         let c2 = h * h / 12.0;
         let c4 = h * h * h * h / 720.0;
-        let n = self.profile.len();
         let constant = plan.extrapolation() == Extrapolation::Constant;
-        let mut walker = Walker::new(&self.profile, self.values[n - 1], constant);
+        let mut walker = Walker::new(&self.profile, self.profile_last, constant);
         // The engine's f' and f‴ of f = (c, s), values only.
         let ends = |k: f64, slope: f64, curvature: f64, c: f64, s: f64| {
             let (a, b) = (-3.0 * k * slope, curvature - k * k * k);

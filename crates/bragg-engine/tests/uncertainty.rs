@@ -397,3 +397,85 @@ mod arbitrary {
         }
     }
 }
+
+/// A seed per pose, so that the poses' Monte Carlo draws are independent.
+fn c_seed(tip_deg: f64) -> u64 {
+    (tip_deg + 180.0) as u64
+}
+
+/// The reference sensor with its mechanics (`interpolation: mechanics`): the spread is
+/// the fitted rod's — the derivative of the converged fit through its data (the node
+/// curvatures and arcs) — against central differences of `reconstruct` (each a fresh fit,
+/// warm-started) and a seeded Monte Carlo, and not the interpolated profile's.
+#[test]
+fn the_mechanics_reconstruction_has_the_fitted_rods_spread() {
+    let text = include_str!("../../../sensors/reference-cdm-mechanics.yaml");
+    let s = bragg_model::load(text.as_bytes()).expect("valid").sensor;
+    let s = s.with_samples(bragg_model::Samples::new(71).expect("a valid sample count"));
+    let mut e = engine(&s);
+    let points = [1, 20, 35, 60, 69];
+    for tip_deg in [-60.0, 30.0, 75.0] {
+        let w = bend(&s, tip_deg);
+        let jacobian = e.jacobian(&w).expect("frame within reach");
+        assert_eq!(
+            e.frame().mechanics.status,
+            bragg_engine::MechanicsStatus::Fitted,
+            "{tip_deg}°"
+        );
+        // 10 pm steps (the tip moves 0.03 mm). Each difference is of two fits stopped at
+        // the fit's tolerance (a whitened step of 1e-4), which limits the agreement to
+        // about 2e-3 of the largest derivative; with the tolerance at 1e-11 the same
+        // comparison agrees to 4e-5 (30°, 75°) and 5e-4 (−60°).
+        let step = 1e-2;
+        let mut worst = 0.0_f64;
+        for c in 0..w.len() {
+            let (mut plus, mut minus) = (w.to_vec(), w.to_vec());
+            plus[c] += step;
+            minus[c] -= step;
+            let (p, m) = (
+                outputs(&mut e, &plus, &points),
+                outputs(&mut e, &minus, &points),
+            );
+            let ad = analytic(&jacobian, c, &points);
+            let fd: Vec<f64> = p
+                .iter()
+                .zip(&m)
+                .map(|(p, m)| (p - m) / (2.0 * step))
+                .collect();
+            let scale = fd.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+            for (k, (a, f)) in ad.iter().zip(&fd).enumerate() {
+                let err = (a - f).abs() / scale;
+                worst = worst.max(err);
+                assert!(
+                    err < 5e-3,
+                    "{tip_deg}°, column {c}, output {k}: {a:e} vs {f:e}"
+                );
+            }
+        }
+        // And not the interpolated profile's: the plain sensor's Jacobian differs.
+        let plain = engine(
+            &sensor(REFERENCE)
+                .with_samples(bragg_model::Samples::new(71).expect("a valid sample count")),
+        )
+        .jacobian(&w)
+        .expect("frame");
+        let differs = (0..w.len()).any(|c| {
+            (plain.tip_mm_per_nm[0][c] - jacobian.tip_mm_per_nm[0][c]).abs()
+                > 1e-3 * jacobian.tip_mm_per_nm[0][c].abs().max(1e-9)
+        });
+        let spread = e.uncertainty(&w, 1.0).expect("frame");
+        let mc = monte_carlo(&mut e, &w, 1.0, 4000, 11 + c_seed(tip_deg));
+        let ratio = spread.tip_std_mm / mc.tip_std_mm;
+        eprintln!(
+            "mechanics {tip_deg:>4}°: worst FD disagreement {worst:e}; tip std {:.4e} predicted, \
+             {:.4e} Monte Carlo (ratio {ratio:.4}); differs from the interpolated: {differs}",
+            spread.tip_std_mm, mc.tip_std_mm
+        );
+        // 4000 trials: the sampling error of a standard deviation is about 1.1 %.
+        assert!(
+            (ratio - 1.0).abs() < 0.06,
+            "{tip_deg}°: predicted/Monte Carlo {ratio}"
+        );
+        assert!(differs, "{tip_deg}°: the interpolated profile's Jacobian");
+    }
+}

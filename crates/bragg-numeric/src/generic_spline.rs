@@ -115,6 +115,73 @@ impl<T: Real> GenericCubic<T> {
                 self.hermite(n, y);
             }
         }
+        self.finish(n)
+    }
+
+    /// Fit cubic Hermite pieces from each piece's end values and slopes, as
+    /// [`PiecewiseCubic::fit_hermite`](crate::spline::PiecewiseCubic::fit_hermite) does
+    /// (same layout of `ends`: [y(x_i⁺), y(x_{i+1}⁻), y'(x_i⁺), y'(x_{i+1}⁻)], same
+    /// errors): the mechanics reconstruction's rod profile, carried on duals.
+    pub fn fit_hermite(
+        &mut self,
+        extrapolation: Extrapolation,
+        x: &[T],
+        ends: &[[T; 4]],
+    ) -> Result<(), SplineError> {
+        self.n = 0;
+        let n = x.len();
+        if n < 2 {
+            return Err(SplineError::Empty);
+        }
+        if ends.len() + 1 != n {
+            return Err(SplineError::LengthMismatch {
+                knots: n,
+                values: ends.len() + 1,
+            });
+        }
+        if n > self.capacity {
+            return Err(SplineError::TooManyKnots {
+                knots: n,
+                capacity: self.capacity,
+            });
+        }
+        for i in 0..n {
+            if !x[i].is_finite() {
+                return Err(SplineError::NonFiniteKnot { index: i });
+            }
+            if i > 0 {
+                if x[i].value() <= x[i - 1].value() {
+                    return Err(SplineError::NotIncreasing { index: i });
+                }
+                let h = x[i] - x[i - 1];
+                if !h.is_finite() {
+                    return Err(SplineError::Overflow);
+                }
+                self.spacing[i - 1] = h;
+            }
+        }
+        if let Some(i) = ends.iter().position(|e| !e.iter().all(|v| v.is_finite())) {
+            return Err(SplineError::NonFiniteValue { index: i });
+        }
+        self.pieces = n - 1;
+        self.kind = SplineKind::NotAKnot;
+        self.extrapolation = extrapolation;
+        self.knots[..n].copy_from_slice(x);
+        self.y_last = ends[n - 2][1];
+        for (i, &[y0, y1, d0, d1]) in ends.iter().enumerate() {
+            let h = self.spacing[i];
+            let m = (y1 - y0) / h;
+            let tau = (d0 + d1 - m * 2.0) / h;
+            self.secant[i] = m;
+            self.coeffs[i] = [y0, d0, (m - d0) / h - tau, tau / h];
+        }
+        self.finish(n)
+    }
+
+    /// The primitives and cumulative integrals of the pieces in `coeffs`; the fit counts
+    /// only when every coefficient and the total are finite.
+    fn finish(&mut self, n: usize) -> Result<(), SplineError> {
+        let zero = T::constant(0.0);
         let mut total = zero;
         let mut finite = true;
         for i in 0..self.pieces {
@@ -398,6 +465,54 @@ mod tests {
         q.extend_from_slice(x);
         q.sort_by(f64::total_cmp);
         q
+    }
+
+    /// Hermite pieces with jumps in value and slope at the knots: the same coefficients
+    /// and integrals as `PiecewiseCubic::fit_hermite`, bit for bit, and the errors too.
+    #[test]
+    fn hermite_fits_match_piecewise_cubic_bit_for_bit() {
+        for n in 2..=7 {
+            let (x, y) = data(n);
+            let ends: Vec<[f64; 4]> = (0..n - 1)
+                .map(|i| [y[i], y[i + 1] + 0.1, 0.3 - 0.1 * i as f64, -0.2 * i as f64])
+                .collect();
+            let mut reference = PiecewiseCubic::with_capacity(n);
+            reference
+                .fit_hermite(Extrapolation::Extend, &x, &ends)
+                .expect("fit");
+            let mut generic = GenericCubic::<f64>::with_capacity(n);
+            generic
+                .fit_hermite(Extrapolation::Extend, &x, &ends)
+                .expect("fit");
+            assert_eq!(generic.pieces(), reference.pieces(), "{n}");
+            assert_eq!(
+                generic.cumulative_integrals(),
+                reference.cumulative_integrals()
+            );
+            assert_eq!(generic.len(), n);
+        }
+        let mut g = GenericCubic::<f64>::with_capacity(3);
+        assert_eq!(
+            g.fit_hermite(Extrapolation::Extend, &[0.0], &[]),
+            Err(SplineError::Empty)
+        );
+        assert!(matches!(
+            g.fit_hermite(Extrapolation::Extend, &[0.0, 1.0], &[]),
+            Err(SplineError::LengthMismatch { .. })
+        ));
+        assert!(matches!(
+            g.fit_hermite(Extrapolation::Extend, &[1.0, 0.0], &[[0.0; 4]]),
+            Err(SplineError::NotIncreasing { index: 1 })
+        ));
+        assert!(matches!(
+            g.fit_hermite(
+                Extrapolation::Extend,
+                &[0.0, 1.0],
+                &[[f64::NAN, 0.0, 0.0, 0.0]]
+            ),
+            Err(SplineError::NonFiniteValue { index: 0 })
+        ));
+        assert!(g.is_empty());
     }
 
     #[test]
