@@ -1094,7 +1094,12 @@ impl Validator {
         // Only for a node list that is otherwise sound: out-of-order or misplaced nodes
         // are errors of their own, and their extents would mean nothing.
         if let (Some(m), Some(r), false) = (manipulator, reconstruction, self.has_errors()) {
-            self.extrapolation_warnings(&nodes, m, r.extrapolation);
+            self.extrapolation_warnings(
+                &nodes,
+                m,
+                r.extrapolation,
+                r.interpolation == Interpolation::Mechanics,
+            );
         }
         Some(nodes)
     }
@@ -1958,12 +1963,13 @@ impl Validator {
         nodes: &[Node],
         m: &Manipulator,
         extrapolation: Extrapolation,
+        mechanics: bool,
     ) {
         let (Some(first), Some(last)) = (nodes.first(), nodes.last()) else {
             return;
         };
         let length = m.flexible_length_mm;
-        let how = match extrapolation {
+        let interpolated = match extrapolation {
             Extrapolation::Extend => {
                 "`extrapolation: extend` continues the end piece of the curvature profile there"
             }
@@ -1971,7 +1977,24 @@ impl Validator {
                 "`extrapolation: constant` holds the end node's curvature there"
             }
         };
+        let how = if mechanics {
+            // With `interpolation: mechanics` the fitted rod's equilibrium spans the whole
+            // length; the extrapolation applies to the fallback profile only.
+            match extrapolation {
+                Extrapolation::Extend => {
+                    "`interpolation: mechanics` takes the fitted rod's equilibrium there (its loads and stiffness, not a measurement); a frame whose fit falls back uses `extrapolation: extend`, which continues the end piece of the curvature profile"
+                }
+                Extrapolation::Constant => {
+                    "`interpolation: mechanics` takes the fitted rod's equilibrium there (its loads and stiffness, not a measurement); a frame whose fit falls back uses `extrapolation: constant`, which holds the end node's curvature"
+                }
+            }
+        } else {
+            interpolated
+        };
         let hint = match extrapolation {
+            _ if mechanics => {
+                "add a node nearer that end: the rod's curvature there follows from its model and priors, not from a grating; each frame reports the extrapolated lengths and whether the profile exceeds the strain limit"
+            }
             Extrapolation::Extend => {
                 "add a node nearer that end, or choose `reconstruction.extrapolation: constant`, which cannot run away; each frame reports the extrapolated lengths and whether the profile exceeds the strain limit"
             }
