@@ -476,13 +476,15 @@ pub struct Linearised {
 }
 
 /// The end values and slopes of piece `g` (at points g and g + 1, with the stiffness and
-/// the load rows of its interval) and their derivatives with respect to v.
+/// the load rows of its interval): [κ(s_g⁺), κ(s_{g+1}⁻), κ'(s_g⁺), κ'(s_{g+1}⁻)], from
+/// κ = (m_c + F)/EI and κ' = (c·m_c − cos θ·N_x)/EI; with `dends`, their derivatives with
+/// respect to v too.
 fn piece_ends(
     plan: &MechanicsPlan,
     s: &MechanicsScratch,
     length: f64,
     g: usize,
-    dends: &mut [[f64; 4]],
+    mut dends: Option<&mut [[f64; 4]]>,
 ) -> [f64; 4] {
     let d = 1 + s.params;
     let loads = s.params - 1;
@@ -502,6 +504,9 @@ fn piece_ends(
         let c = plan.cable_decay_per_mm;
         out[side] = (cable + s.moment[point]) * inv_ei;
         out[2 + side] = (c * cable - cos * n) * inv_ei;
+        let Some(dends) = dends.as_deref_mut() else {
+            continue;
+        };
         for v in 0..d {
             let cable_v = if v == 1 { plan.sigma[0] * decay } else { 0.0 };
             let dn = if v >= 2 {
@@ -540,7 +545,7 @@ pub(crate) fn linearise(
             scratch,
             length,
             g,
-            &mut dends[g * d..(g + 1) * d],
+            Some(&mut dends[g * d..(g + 1) * d]),
         ));
     }
     // κ'(s'_j): the slope of the piece that starts at the node's point (ends there, at
@@ -616,26 +621,10 @@ fn write_profile(
     length: f64,
     profile: &mut PiecewiseCubic,
 ) -> bool {
-    let loads = s.params - 1;
     s.ends.clear();
     for g in 0..s.arcs.len() - 1 {
-        let k = s.interval[g];
-        let inv_ei = plan.inv_stiffness[k];
-        let row = &plan.resultant[k * loads..(k + 1) * loads];
-        let end = |point: usize| -> (f64, f64) {
-            let arc = s.arcs[point];
-            let decay = MechanicsScratch::decay(plan, length, arc);
-            let cable = s.p[0] * decay;
-            let mut n = 0.0;
-            for (i, &[a, b]) in row.iter().enumerate() {
-                n += s.p[1 + i] * (a + b * arc);
-            }
-            let slope = plan.cable_decay_per_mm * cable - s.theta[point].cos() * n;
-            ((cable + s.moment[point]) * inv_ei, slope * inv_ei)
-        };
-        let (y0, d0) = end(g);
-        let (y1, d1) = end(g + 1);
-        s.ends.push([y0, y1, d0, d1]);
+        let ends = piece_ends(plan, s, length, g, None);
+        s.ends.push(ends);
     }
     profile
         .fit_hermite(Extrapolation::Extend, &s.arcs, &s.ends)

@@ -57,19 +57,21 @@ fn worst_fd_error(s: &Sensor, w: &[f64]) -> f64 {
     let mut e = engine(s);
     let samples = e.plan().samples().get();
     let points = [1, samples / 7, samples / 2, 5 * samples / 6, samples - 2];
+    fd_disagreement(&mut e, w, &points, 1e-4, 1e-6)
+}
+
+/// The Jacobian of `w` against central differences of `reconstruct` with `step` (nm)
+/// for the outputs of [`outputs`] at `points`; every disagreement below `tolerance`
+/// (relative to the largest derivative of its column); returns the largest.
+fn fd_disagreement(e: &mut Engine, w: &[f64], points: &[usize], step: f64, tolerance: f64) -> f64 {
     let jacobian = e.jacobian(w).expect("frame within reach");
-    // The value pass: the Jacobian's frame is reconstruct's.
-    let step = 1e-4;
     let mut worst = 0.0_f64;
     for c in 0..w.len() {
         let (mut plus, mut minus) = (w.to_vec(), w.to_vec());
         plus[c] += step;
         minus[c] -= step;
-        let (p, m) = (
-            outputs(&mut e, &plus, &points),
-            outputs(&mut e, &minus, &points),
-        );
-        let ad = analytic(&jacobian, c, &points);
+        let (p, m) = (outputs(e, &plus, points), outputs(e, &minus, points));
+        let ad = analytic(&jacobian, c, points);
         let fd: Vec<f64> = p
             .iter()
             .zip(&m)
@@ -83,7 +85,7 @@ fn worst_fd_error(s: &Sensor, w: &[f64]) -> f64 {
             }
             let err = (a - f).abs() / scale;
             assert!(
-                err < 1e-6,
+                err < tolerance,
                 "column {c}, output {k}: forward mode {a:e} vs finite differences {f:e} (scale {scale:e})"
             );
             worst = worst.max(err);
@@ -426,32 +428,7 @@ fn the_mechanics_reconstruction_has_the_fitted_rods_spread() {
         // the fit's tolerance (a whitened step of 1e-4), which limits the agreement to
         // about 2e-3 of the largest derivative; with the tolerance at 1e-11 the same
         // comparison agrees to 4e-5 (30°, 75°) and 5e-4 (−60°).
-        let step = 1e-2;
-        let mut worst = 0.0_f64;
-        for c in 0..w.len() {
-            let (mut plus, mut minus) = (w.to_vec(), w.to_vec());
-            plus[c] += step;
-            minus[c] -= step;
-            let (p, m) = (
-                outputs(&mut e, &plus, &points),
-                outputs(&mut e, &minus, &points),
-            );
-            let ad = analytic(&jacobian, c, &points);
-            let fd: Vec<f64> = p
-                .iter()
-                .zip(&m)
-                .map(|(p, m)| (p - m) / (2.0 * step))
-                .collect();
-            let scale = fd.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-            for (k, (a, f)) in ad.iter().zip(&fd).enumerate() {
-                let err = (a - f).abs() / scale;
-                worst = worst.max(err);
-                assert!(
-                    err < 5e-3,
-                    "{tip_deg}°, column {c}, output {k}: {a:e} vs {f:e}"
-                );
-            }
-        }
+        let worst = fd_disagreement(&mut e, &w, &points, 1e-2, 5e-3);
         // And not the interpolated profile's: the plain sensor's Jacobian differs.
         let plain = engine(
             &sensor(REFERENCE)
