@@ -446,9 +446,9 @@ fn a_buffer_overrun_is_reported_as_lost_frames() {
     let (counters, lost) = paced("?mode=buffered", 20_000.0, 4, 2, Duration::from_millis(300));
     assert_eq!(counters.len(), 4);
     assert_eq!(lost, counters[3] - counters[0] - 3);
-    // After the pause the client resumes at most `depth` acquisitions behind.
-    assert!(counters[2] - counters[1] > 1, "{counters:?}");
-    assert!(counters[2] - counters[1] < 6000 + depth, "{counters:?}");
+    // After the pause the client resumes `depth` acquisitions behind the latest, so it
+    // skipped at least the 6000 acquired during the pause less the buffer (an upper bound
+    // would depend on how long the sleep really took).
     assert!(counters[2] >= counters[1] + 6000 - depth, "{counters:?}");
 }
 
