@@ -142,6 +142,13 @@ class Sensor:
         engine refuses.
         """
     @property
+    def acquisition(self) -> Optional[list[dict[str, Any]]]:
+        """The ``acquisition`` section: per interrogator channel (ascending) a dict with
+        ``channel`` (1-based) and ``windows``, each with ``column``, ``grating``,
+        ``reference_nm``, ``low_nm`` (inside), ``high_nm`` (outside), in nm, and
+        ``explicit`` (given in the description, not derived); what ``bragg check
+        --format json`` reports as ``acquisition``. None without the section."""
+    @property
     def has_acquisition(self) -> bool:
         """Does the description have an ``acquisition`` section (which interrogator
         channel each fiber is on, the gratings' peak windows)? ``stream`` from an

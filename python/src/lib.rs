@@ -633,6 +633,14 @@ impl PySensor {
         self.map.is_some()
     }
 
+    /// The `acquisition` section: per interrogator channel (ascending) its gratings' peak
+    /// windows — column, grating, reference_nm, low_nm, high_nm (nm), explicit — as
+    /// `bragg check --format json` reports them; None without the section.
+    #[getter]
+    fn acquisition<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_python(py, &bragg::eval::check::acquisition_report(&self.sensor))
+    }
+
     /// Compare this layout with others under the layout suite (`bragg compare`).
     #[pyo3(signature = (*others, cases = None, steps = 7, noise_pm = None, temperature_k = None, trials = 20, seed = 0))]
     #[allow(clippy::too_many_arguments)]

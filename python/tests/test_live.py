@@ -266,3 +266,24 @@ def test_the_command_lines_server_too(sensor, frames, protocol, mode, bragg_bin,
     w = np.stack([i.wavelengths_nm for i in got])
     np.testing.assert_allclose(w, fm(frames) if protocol == "sm130" else frames, rtol=0,
                                atol=1e-9)
+
+
+def test_the_acquisition_section_is_the_channel_map_check_reports(sensor):
+    """Each fiber's channel and its gratings' windows: the defaults are λ₀ ± λ₀·K_ε·ε_max
+    (1.5 % strain, K_ε = 0.78) at the outer edges and the midpoints between a fiber's
+    neighbouring reference wavelengths (README, "Peak windows and the strain limit")."""
+    acq = sensor.acquisition
+    assert acq == sensor.check()["acquisition"]
+    assert [c["channel"] for c in acq] == [1, 2]
+    f1 = acq[0]["windows"]
+    assert [w["column"] for w in f1] == ["f1.aa1", "f1.aa2", "f1.aa3"]
+    assert [w["reference_nm"] for w in f1] == [1535.0, 1545.0, 1555.0]
+    half = lambda l0: l0 * 0.78 * 0.015
+    assert f1[0]["low_nm"] == pytest.approx(1535.0 - half(1535.0), abs=1e-9)
+    assert f1[0]["high_nm"] == pytest.approx(1540.0, abs=1e-9)
+    assert f1[1]["low_nm"] == pytest.approx(1540.0, abs=1e-9)
+    assert f1[2]["high_nm"] == pytest.approx(1555.0 + half(1555.0), abs=1e-9)
+    assert not any(w["explicit"] for c in acq for w in c["windows"])
+    plain = bragg.loads((ROOT / "sensors" / "reference-cdm.yaml").read_text()
+                        .split("acquisition:")[0])
+    assert plain.acquisition is None and not plain.has_acquisition

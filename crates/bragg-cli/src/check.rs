@@ -140,6 +140,27 @@ impl Checked {
                         fmt_sci(g.max_point_mm_per_pm)
                     );
                 }
+                for c in bragg_eval::check::acquisition_report(s).unwrap_or_default() {
+                    let windows: Vec<String> = c
+                        .windows
+                        .iter()
+                        .map(|w| {
+                            format!(
+                                "{} {}–{} nm{}",
+                                w.column,
+                                fmt_num(w.low_nm, 3),
+                                fmt_num(w.high_nm, 3),
+                                if w.explicit { " (given)" } else { "" }
+                            )
+                        })
+                        .collect();
+                    let _ = writeln!(
+                        out,
+                        "  interrogator channel {}: {}",
+                        c.channel,
+                        windows.join(", ")
+                    );
+                }
                 for d in &v.warnings {
                     out.push_str(&render(&self.file, self.text.as_deref(), d, color));
                 }

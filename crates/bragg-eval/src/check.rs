@@ -31,10 +31,64 @@ pub struct CheckReport {
     /// straight frame.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_gain: Option<LayoutNoise>,
+    /// The `acquisition` section: per interrogator channel the gratings' peak windows, in
+    /// ascending wavelength (absent without the section).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub acquisition: Option<Vec<ChannelReport>>,
     /// Errors (empty when valid).
     pub errors: Vec<DiagnosticReport>,
     /// Warnings.
     pub warnings: Vec<DiagnosticReport>,
+}
+
+/// One interrogator channel of the `acquisition` section.
+#[derive(Debug, Serialize)]
+pub struct ChannelReport {
+    /// The channel, 1-based.
+    pub channel: u32,
+    /// Its gratings' windows, ascending.
+    pub windows: Vec<WindowReport>,
+}
+
+/// A grating's peak window.
+#[derive(Debug, Serialize)]
+pub struct WindowReport {
+    /// The frame column its peak feeds.
+    pub column: String,
+    /// The grating (node or reference grating id).
+    pub grating: String,
+    /// λ₀, nm.
+    pub reference_nm: f64,
+    /// Lower edge (inside), nm.
+    pub low_nm: f64,
+    /// Upper edge (outside), nm.
+    pub high_nm: f64,
+    /// Given in the description (not derived)?
+    pub explicit: bool,
+}
+
+/// The channel map of `sensor`'s acquisition section, if it has one.
+pub fn acquisition_report(sensor: &Sensor) -> Option<Vec<ChannelReport>> {
+    sensor.acquisition().map(|map| {
+        map.channels()
+            .iter()
+            .map(|c| ChannelReport {
+                channel: c.channel,
+                windows: c
+                    .windows
+                    .iter()
+                    .map(|w| WindowReport {
+                        column: w.column.clone(),
+                        grating: w.grating.clone(),
+                        reference_nm: w.reference_nm,
+                        low_nm: w.low_nm,
+                        high_nm: w.high_nm,
+                        explicit: w.explicit,
+                    })
+                    .collect(),
+            })
+            .collect()
+    })
 }
 
 /// Neutral axis position.
@@ -176,6 +230,7 @@ impl CheckReport {
                         tip_angle_deg_per_pm: g.tip_angle_deg_per_pm,
                         max_point_mm_per_pm: g.max_point_mm_per_pm,
                     }),
+                    acquisition: acquisition_report(s),
                     errors: Vec::new(),
                     warnings: v.warnings.iter().map(DiagnosticReport::from).collect(),
                 }
@@ -189,6 +244,7 @@ impl CheckReport {
                 bending_stiffness_tensor_n_mm2: None,
                 nodes: Vec::new(),
                 noise_gain: None,
+                acquisition: None,
                 errors: of_severity(diagnostics, Severity::Error),
                 warnings: of_severity(diagnostics, Severity::Warning),
             },
