@@ -7,7 +7,8 @@
 //! released.
 
 use std::net::{IpAddr, SocketAddr};
-use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::Duration;
 
 use bragg::model::acquisition::PeakMap;
@@ -188,6 +189,8 @@ pub struct Interrogator {
     columns: Vec<String>,
     /// None once closed.
     source: Mutex<Option<Source>>,
+    /// Set by `close()`: a read waiting in another thread gives up within 50 ms.
+    stop: Arc<AtomicBool>,
 }
 
 impl Interrogator {
@@ -212,7 +215,7 @@ impl Interrogator {
             duration: seconds("duration_s", duration_s)?,
             timeout: seconds("timeout_s", Some(timeout_s))?,
         };
-        let source = Source::open(&spec, columns, map, limits).map_err(|e| {
+        let mut source = Source::open(&spec, columns, map, limits).map_err(|e| {
             // A file that cannot be read is an OSError; a header that is not the
             // sensor's, or an unusable acquisition map, a ValueError.
             if !spec.is_live() && e.starts_with("cannot read") {
@@ -221,11 +224,14 @@ impl Interrogator {
                 PyValueError::new_err(e)
             }
         })?;
+        let stop = Arc::new(AtomicBool::new(false));
+        source.stop_on(Arc::clone(&stop));
         Ok(Interrogator {
             name: source.name().to_owned(),
             live: source.is_live(),
             columns: columns.to_vec(),
             source: Mutex::new(Some(source)),
+            stop,
         })
     }
 }
@@ -296,8 +302,11 @@ impl Interrogator {
         item.map(|i| to_python(py, i)).transpose()
     }
 
-    /// Close the source (the connection or the file); iteration stops. Idempotent.
+    /// Close the source (the connection or the file); iteration stops. Idempotent. A
+    /// `next()` waiting for a frame in another thread returns (StopIteration) within about
+    /// 50 ms rather than at the timeout.
     fn close(&self, py: Python<'_>) {
+        self.stop.store(true, Ordering::Relaxed);
         let source = py.detach(|| lock(&self.source).take());
         drop(source);
     }

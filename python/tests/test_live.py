@@ -133,6 +133,33 @@ def test_a_stalled_interrogator_times_out_with_the_gil_released(sensor, frames):
         src.close()  # idempotent
 
 
+def test_close_from_another_thread_ends_a_waiting_next(sensor, frames):
+    """A loop blocked in next() on a stalled interrogator (a 20 s timeout) ends as soon as
+    another thread closes the source: StopIteration within about 50 ms, not at the
+    timeout."""
+    with bragg.serve(sensor, frames, stall_after=2) as server:
+        src = bragg.Interrogator(server.url, sensor, timeout_s=20.0, duration_s=30.0)
+        got = []
+
+        def consume():
+            for item in src:
+                got.append(item.kind)
+
+        t = threading.Thread(target=consume)
+        t.start()
+        deadline = time.monotonic() + 5.0
+        while got.count("frame") < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert got.count("frame") == 2, got
+        time.sleep(0.2)  # the consumer now waits for the stalled server
+        start = time.monotonic()
+        src.close()
+        t.join(timeout=5.0)
+        assert not t.is_alive()
+        assert time.monotonic() - start < 2.0
+        assert src.closed and got == ["event", "frame", "frame"]
+
+
 def test_no_interrogator_there_is_an_event_and_a_bounded_end(sensor):
     with socket.socket() as s:  # a loopback port nobody listens on
         s.bind(("127.0.0.1", 0))
