@@ -5,11 +5,12 @@
 //! in ascending wavelength. Without a rate every poll (and every streamed frame, as fast
 //! as the client reads) is the next row, and every connection starts at the first row;
 //! with a rate, rows are released at that rate from the server's start (acquisitions, the
-//! counter is the row's release index): `#GET_UNBUFFERED_DATA` (and Hyperion's `#GetPeaks`)
-//! gets the latest, sm130 `#GET_DATA` the oldest of the last [`SM130_BUFFER_DEPTH`] not yet
-//! served on the connection (the latest again when none is left), and a stream sends every
-//! acquisition once, in order, from the latest when it began. Faults can be injected: a dropped or a ghost peak every K frames, a
-//! disconnect or a stall after N frames, an sm130 granularity other than 1e6.
+//! counter is the row's release index): `#GET_UNBUFFERED_DATA` (and Hyperion's
+//! `#GetPeaks`) gets the latest, sm130 `#GET_DATA` the oldest of the last
+//! [`SM130_BUFFER_DEPTH`] not yet served on the connection (the latest again when none is
+//! left), and a stream sends every acquisition once, in order, from the latest when it
+//! began. Faults can be injected: a dropped or a ghost peak every K frames, a disconnect
+//! or a stall after N frames, an sm130 granularity other than 1e6.
 //!
 //! One thread per listener and per connection, blocking `std::net` sockets; every loop
 //! checks the stop flag at least every 50 ms.
