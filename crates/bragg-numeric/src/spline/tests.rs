@@ -983,3 +983,72 @@ fn derived_columns_are_the_derivation_of_the_jet_columns() {
         }
     }
 }
+
+/// Evaluating each run that `jet_region` reports by the formula it names gives
+/// `jet_derived`'s values bit for bit, plain and fused, on grids that start inside,
+/// below and above the knots (from any starting index), and unfitted.
+#[test]
+fn jet_regions_reproduce_jet_derived() {
+    let x = [0.0, 1.0, 2.5, 3.0, 4.5];
+    let y = [0.3, -1.0, 0.7, 2.0, -0.4];
+    let eval = |fused: bool, region: JetRegion, x: f64| -> [f64; 3] {
+        let f = |a: f64, b: f64, c: f64| if fused { a.mul_add(b, c) } else { a * b + c };
+        match region {
+            JetRegion::HeldBelow { x_first, y } => [y * (x - x_first), y, 0.0],
+            JetRegion::HeldAbove {
+                x_last,
+                y,
+                integral,
+            } => [integral + y * (x - x_last), y, 0.0],
+            JetRegion::Piece {
+                base,
+                coeffs: c,
+                primitive: p,
+            } => {
+                let t = x - base;
+                [
+                    f(t, f(t, f(t, f(t, p[4], p[3]), p[2]), p[1]), p[0]),
+                    f(t, f(t, f(t, c[3], c[2]), c[1]), c[0]),
+                    f(t, 6.0 * c[3], 2.0 * c[2]),
+                ]
+            }
+            JetRegion::Unfitted => [f64::NAN; 3],
+        }
+    };
+    for (lo, step) in [(-2.0, 0.03), (-2.0, 0.5), (0.5, 0.01), (5.0, 0.1)] {
+        let xs: Vec<f64> = (0..300).map(|i| lo + step * i as f64).collect();
+        let grid = Ascending::new(xs.clone()).expect("ascending");
+        let n = xs.len();
+        for kind in KINDS {
+            for extrapolation in EXTRAPOLATIONS {
+                for fitted_too in [true, false] {
+                    let mut s = PiecewiseCubic::with_capacity(8);
+                    if fitted_too {
+                        s.fit(kind, extrapolation, &x, &y).expect("fit");
+                    }
+                    for fused in [false, true] {
+                        let [mut a, mut v, mut c] = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+                        s.jet_derived(fused, &grid, &mut a, [&mut v, &mut c], |v, _, c| [v, c]);
+                        for start in [0, 7, 150] {
+                            let mut i = start;
+                            while i < n {
+                                let (region, end) = s.jet_region(&grid, i);
+                                assert!(end > i && end <= n);
+                                for j in i..end {
+                                    let got = eval(fused, region, xs[j]).map(f64::to_bits);
+                                    let want = [a[j], v[j], c[j]].map(f64::to_bits);
+                                    assert_eq!(
+                                        got, want,
+                                        "{kind:?} {extrapolation:?} x = {}",
+                                        xs[j]
+                                    );
+                                }
+                                i = end;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
