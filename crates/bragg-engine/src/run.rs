@@ -520,9 +520,14 @@ impl Engine {
             } => {
                 let limit = plan.curvature_limit_per_mm();
                 let (p1, p2) = (&self.profile, &self.profile_z);
+                // √(k₁² + k₂²): hypot without its overflow guard (as the nodes' curvature),
+                // which curvatures never need and which costs more than the rest here.
                 let at = |s: f64| -> f64 {
                     let (k1, k2) = (p1.eval(s), p2.eval(s));
-                    sensor(k1.hypot(k2), k1 * channel_cos + k2 * channel_sin)
+                    sensor(
+                        (k1 * k1 + k2 * k2).sqrt(),
+                        k1 * channel_cos + k2 * channel_sin,
+                    )
                 };
                 let mut best = 0.0_f64;
                 // Both components are fitted on the same knots, so their parts coincide.
@@ -531,7 +536,7 @@ impl Engine {
                     let (l2, h2) = p2.range_on(u, v);
                     let m1 = l1.abs().max(h1.abs());
                     let m2 = l2.abs().max(h2.abs());
-                    let bound = m1.hypot(m2);
+                    let bound = (m1 * m1 + m2 * m2).sqrt();
                     best = best.max(at(u)).max(at(v));
                     if sensor(bound, bound) >= limit {
                         const POINTS: usize = 33;

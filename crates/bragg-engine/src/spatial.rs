@@ -29,9 +29,11 @@
 //! evaluates it on scaled coefficients A₀ = 2a₀, A₁ = h·a₁, E = 4a₂, F = 6h·a₃ (so
 //! A₀ = S − h²E/8, A₁ = D − h²F/24 with S, D the sum and difference of k at the ends, E,
 //! F those of k''), the powers of h and the rational factors folded into per-frame
-//! constants. exp is the unit quaternion exp(Ω/2): a short series (cos to x⁸, sin x / x
-//! to x⁶) when every lane's |Ω| ≤ 1/16 (the default grids turn ≈ 0.02 rad a step), a
-//! longer one up to |Ω| ≤ 1/4, sin/cos lane by lane beyond. The frame is a quaternion
+//! constants. exp is the unit quaternion exp(Ω/2): the shortest series (cos and
+//! sin x / x to x⁴) when every lane's |Ω| ≤ 1/128 (fine grids on gentle bends), a short
+//! one (cos to x⁸, sin x / x to x⁶) up to |Ω| ≤ 1/16 (the default grids turn ≈ 0.02 rad
+//! a step), a longer one up to |Ω| ≤ 1/4, sin/cos lane by lane beyond — each dropping
+//! only terms below a twentieth of a rounding. The frame is a quaternion
 //! product; its rotation matrix is taken from it with fused multiply-adds.
 //!
 //! **Position: Euler–Maclaurin, O(h⁶).** p = ∫ T by the corrected trapezoidal rule of the
@@ -70,6 +72,11 @@ use bragg_numeric::spline::{Ascending, JetRegion, PiecewiseCubic};
 
 use crate::planar::{Kernel, LANES, Lanes, Simd};
 
+/// |Ω|² up to which exp(Ω/2) is taken by the shortest series, cos x to x⁴ and sin x / x
+/// to x⁴ (|Ω| ≤ 1/128, so x = |Ω|/2 ≤ 1/256: the first omitted terms x⁶/6! ≈ 4.9e-18 and
+/// x⁶/7! ≈ 7e-19 are below a twentieth of a rounding). Steps of fine grids on gentle
+/// bends (three-fiber-120 at 351 samples: ≤ 0.005 rad) stay below it.
+const TINY_LIMIT: f64 = 1.0 / 16_384.0;
 /// |Ω|² up to which exp(Ω/2) is taken by the short series (|Ω| ≤ 1/16, so x = |Ω|/2 ≤
 /// 1/32: the first omitted terms x¹⁰/10! ≈ 2.4e-22 and x⁸/9! ≈ 2.5e-18 are below a
 /// fortieth of a rounding). Steps of the default grids turn by ≈ 0.02 rad.
@@ -510,7 +517,19 @@ fn turns<L: Lanes>(
         );
         let z = simd.fma(ox, ox, simd.fma(oy, oy, simd.mul(oz, oz)));
         // exp(Ω/2) = (cos x, (sin x / x)·Ω/2), x = |Ω|/2, x² = z/4.
-        let (cw, sx) = if simd.all_le(z, SHORT_LIMIT) {
+        let (cw, sx) = if simd.all_le(z, TINY_LIMIT) {
+            let cw = simd.fma(
+                z,
+                simd.fma(z, simd.splat(C4 / 16.0), simd.splat(C2 / 4.0)),
+                one,
+            );
+            let sx = simd.fma(
+                z,
+                simd.fma(z, simd.splat(S5 / 32.0), simd.splat(S3 / 8.0)),
+                simd.splat(0.5),
+            );
+            (cw, sx)
+        } else if simd.all_le(z, SHORT_LIMIT) {
             let cw = simd.fma(
                 z,
                 simd.fma(
