@@ -448,9 +448,8 @@ fn turns<L: Lanes>(
     let body_c = [cc2, cc4, c3c4, half_h];
 
     // Step 0 of every segment: its starting point.
-    let mut prev_a = [simd.load(&a1[0]), simd.load(&a2[0])];
-    let mut prev_k = [simd.load(&v1[0]), simd.load(&v2[0])];
-    let mut prev_e = [simd.load(&e1[0]), simd.load(&e2[0])];
+    let prev_k = [simd.load(&v1[0]), simd.load(&v2[0])];
+    let prev_e = [simd.load(&e1[0]), simd.load(&e2[0])];
     let (c_a0, c_a1) = (simd.splat(h2 / 8.0), simd.splat(h2 / 24.0));
     // h·k' at the step's ends from its cubic: A₁ ∓ h²/4·E + h²/8·F.
     let (c_de, c_df) = (simd.splat(h2 / 4.0), simd.splat(h2 / 8.0));
@@ -483,10 +482,15 @@ fn turns<L: Lanes>(
         simd.splat(h4 * h2 / 32256.0),
     );
     let (c_u0, c_u1) = (simd.splat(h4 * h / 5760.0), simd.splat(-h2 * h / 480.0));
+    // The step's start is read again rather than carried: the loop carries nothing, and
+    // more of its values stay in registers.
     for g in 1..=m {
         let a = [simd.load(&a1[g]), simd.load(&a2[g])];
         let k = [simd.load(&v1[g]), simd.load(&v2[g])];
         let e = [simd.load(&e1[g]), simd.load(&e2[g])];
+        let prev_a = [simd.load(&a1[g - 1]), simd.load(&a2[g - 1])];
+        let prev_k = [simd.load(&v1[g - 1]), simd.load(&v2[g - 1])];
+        let prev_e = [simd.load(&e1[g - 1]), simd.load(&e2[g - 1])];
         // ω on the step as a cubic in u = s − s_mid, ω = a₀ + a₁u + a₂u² + a₃u³, per
         // component from the jet at both ends, scaled: A₀ = 2a₀, A₁ = h·a₁, E = 4a₂,
         // F = 6h·a₃.
@@ -600,9 +604,6 @@ fn turns<L: Lanes>(
         for (out, v) in body.iter_mut().zip(v) {
             out[g] = simd.store(v);
         }
-        prev_a = a;
-        prev_k = k;
-        prev_e = e;
     }
 }
 
