@@ -54,13 +54,9 @@
 //! (padded at the end with zero-length steps at s' = L; the tip's tangent is taken at its
 //! own step, so they enter nothing). Lane l walks segment l from the identity: eight
 //! independent chains, in eight `f64` lanes. The spline's jets (A, k, k'' of both
-//! profiles) are evaluated in the lanes directly (lane l at segment l's points, each
-//! lane's piece fixed between the steps where one of them crosses a knot: the values of
-//! the grid-order evaluation, bit for bit, without moving them); a pass with no chain in
-//! it takes each step's rotation exp(Ω/2) and end correction from them, and the loop
-//! that chains the rotations carries only the frame and the running sum. A short scalar
-//! pass chains the segments' end frames, and a last pass in the lanes moves each
-//! segment's local points into place. The walk is written over the planar walk's
+//! profiles) are taken in grid order and moved into the lanes by 8 × 8 transposes; a
+//! short scalar pass chains the segments' end frames, and a last pass in the lanes moves
+//! each segment's local points into place. The walk is written over the planar walk's
 //! [`Lanes`] and run by [`Simd::run`] in the build chosen at run time (AVX-512, AVX2,
 //! the baseline): every build performs the same IEEE operations with the same fused
 //! multiply-adds, so the results are the same bits on every machine (tested) — but for
@@ -68,7 +64,7 @@
 //! RK4 reference like the others). Closures are kept out of the per-step code: they are
 //! compiled without the build's target features, and LLVM does not always inline them.
 
-use bragg_numeric::spline::{Ascending, JetRegion, PiecewiseCubic};
+use bragg_numeric::spline::{Ascending, PiecewiseCubic};
 
 use crate::planar::{Kernel, LANES, Lanes, Simd};
 
@@ -97,23 +93,19 @@ const S7: f64 = -1.0 / 5_040.0;
 const S9: f64 = 1.0 / 362_880.0;
 const S11: f64 = -1.0 / 39_916_800.0;
 
-/// The spatial walk's scratch: the padded grid, lane-interleaved, the two profiles' jets
-/// on it and each segment's local points.
+/// The spatial walk's scratch: the padded grid, the two profiles' jets on it (in grid
+/// order and lane-interleaved), and each segment's local points.
 #[derive(Debug, Clone)]
 pub(crate) struct SpatialScratch {
     /// Steps per segment, M.
     segment: usize,
     /// The output grid padded with copies of its last point to 1 + 8M points.
     grid: Ascending,
-    /// The padded grid lane-interleaved: row g, lane l is grid point l·M + g (g = 0…M),
-    /// step g of segment l.
-    lane_grid: Vec<[f64; LANES]>,
-    /// Per profile A = ∫k, k, k'' at the points of `lane_grid`, in its layout.
-    lanes: [Vec<[f64; LANES]>; 6],
-    /// Per step (row g, lane l: step g of segment l) exp(Ω/2) and the end correction v
-    /// in body coordinates (see [`turns`]).
-    turn: [Vec<[f64; LANES]>; 4],
-    body: [Vec<[f64; LANES]>; 3],
+    /// Per profile: A = ∫k, k, k'' on `grid`.
+    jet: [[Vec<f64>; 3]; 2],
+    /// The six columns of `jet` lane-interleaved: slot 8g + l is grid point l·M + g
+    /// (g = 0…M), step g of segment l.
+    lanes: [Vec<f64>; 6],
     /// Local points of the segments, lane-interleaved: slot 8(g − 1) + l is step g of
     /// segment l, in segment l's starting frame (padded with zeros to whole blocks of
     /// eight steps).
@@ -128,16 +120,15 @@ impl SpatialScratch {
         let last = grid[grid.len() - 1];
         let mut g = grid.to_vec();
         g.resize(padded, last);
-        let lane_grid = (0..=segment)
-            .map(|step| std::array::from_fn(|l| g[l * segment + step]))
-            .collect();
+        // Room for the 8 × 8 blocks of the transpose: steps 0…M in whole blocks of eight,
+        // read from grid point l·M + g up to 7M + 8·⌈(M + 1)/8⌉ − 1.
+        let blocks = (segment + 1).div_ceil(LANES);
+        let column = || vec![0.0; (LANES - 1) * segment + blocks * LANES];
         SpatialScratch {
             segment,
             grid: Ascending::new(g).expect("the output grid ascends"),
-            lane_grid,
-            lanes: std::array::from_fn(|_| vec![[0.0; LANES]; segment + 1]),
-            turn: std::array::from_fn(|_| vec![[0.0; LANES]; segment + 1]),
-            body: std::array::from_fn(|_| vec![[0.0; LANES]; segment + 1]),
+            jet: std::array::from_fn(|_| std::array::from_fn(|_| column())),
+            lanes: std::array::from_fn(|_| vec![0.0; blocks * LANES * LANES]),
             // Whole blocks of eight steps for the transpose of the last pass.
             local: std::array::from_fn(|_| vec![0.0; segment.div_ceil(LANES) * LANES * LANES]),
         }
@@ -297,145 +288,54 @@ fn block_rows(c: &[[f64; LANES]], b: usize) -> [&[f64; LANES]; LANES] {
     ]
 }
 
-/// `profile`'s jet A, k, k'' at the points of `lane_grid` (row g, lane l: grid point
-/// l·M + g), into `out` in that layout: the values of
-/// [`jet_derived`](PiecewiseCubic::jet_derived) with the build's fusing, bit for bit.
-/// The rows are cut where any lane enters another region of the spline
-/// ([`PiecewiseCubic::jet_region`]); within a run each lane's piece is fixed and the
-/// Horner steps run in the lanes. Lanes in a held end (or an unfitted spline) are written
-/// afterwards, one by one.
+/// The walk; see the module documentation.
 #[inline(always)]
-fn lane_jet<L: Lanes>(
+fn walk<L: Lanes>(
     simd: L,
-    profile: &PiecewiseCubic,
-    grid: &Ascending,
-    lane_grid: &[[f64; LANES]],
-    m: usize,
-    out: [&mut Vec<[f64; LANES]>; 3],
-) {
-    let [oa, ok, oe] = out;
-    // Per lane: the step at which its current region ends, the piece's coefficients
-    // (base, p0…p4, c0…c3, 2c2, 6c3) and the region when it is not a piece.
-    let mut end = [0_usize; LANES];
-    let mut coef = [[0.0; LANES]; 12];
-    let mut other: [Option<JetRegion>; LANES] = [None; LANES];
-    // The lanes' first regions by one pass along the grid (the lanes start in ascending
-    // order); later ones where a lane's region ends.
-    let mut cursor = profile.jet_region(grid, 0);
-    let mut g = 0;
-    while g <= m {
-        for l in 0..LANES {
-            if end[l] > g {
-                continue;
-            }
-            let i = l * m + g;
-            let (region, stop) = if g == 0 {
-                while cursor.1 <= i {
-                    cursor = profile.jet_region(grid, cursor.1);
-                }
-                cursor
-            } else {
-                profile.jet_region(grid, i)
-            };
-            end[l] = stop - l * m;
-            match region {
-                JetRegion::Piece {
-                    base,
-                    coeffs: c,
-                    primitive: p,
-                } => {
-                    let row = [
-                        base,
-                        p[0],
-                        p[1],
-                        p[2],
-                        p[3],
-                        p[4],
-                        c[0],
-                        c[1],
-                        c[2],
-                        c[3],
-                        2.0 * c[2],
-                        6.0 * c[3],
-                    ];
-                    for (k, v) in row.into_iter().enumerate() {
-                        coef[k][l] = v;
-                    }
-                    other[l] = None;
-                }
-                region => {
-                    for c in &mut coef {
-                        c[l] = 0.0;
-                    }
-                    other[l] = Some(region);
-                }
-            }
-        }
-        let stop = end.iter().fold(m + 1, |a, &e| a.min(e));
-        let base = simd.load(&coef[0]);
-        let p = [
-            simd.load(&coef[1]),
-            simd.load(&coef[2]),
-            simd.load(&coef[3]),
-            simd.load(&coef[4]),
-            simd.load(&coef[5]),
-        ];
-        let c = [
-            simd.load(&coef[6]),
-            simd.load(&coef[7]),
-            simd.load(&coef[8]),
-            simd.load(&coef[9]),
-        ];
-        let (d2, e3) = (simd.load(&coef[10]), simd.load(&coef[11]));
-        for r in g..stop {
-            let t = simd.sub(simd.load(&lane_grid[r]), base);
-            let a = simd.fma(
-                t,
-                simd.fma(t, simd.fma(t, simd.fma(t, p[4], p[3]), p[2]), p[1]),
-                p[0],
-            );
-            let v = simd.fma(t, simd.fma(t, simd.fma(t, c[3], c[2]), c[1]), c[0]);
-            let e = simd.fma(t, e3, d2);
-            oa[r] = simd.store(a);
-            ok[r] = simd.store(v);
-            oe[r] = simd.store(e);
-        }
-        for l in 0..LANES {
-            let Some(region) = other[l] else {
-                continue;
-            };
-            for r in g..stop {
-                let x = lane_grid[r][l];
-                let [a, v, e] = match region {
-                    JetRegion::HeldBelow { x_first, y } => [y * (x - x_first), y, 0.0],
-                    JetRegion::HeldAbove {
-                        x_last,
-                        y,
-                        integral,
-                    } => [integral + y * (x - x_last), y, 0.0],
-                    _ => [f64::NAN; 3],
-                };
-                (oa[r][l], ok[r][l], oe[r][l]) = (a, v, e);
-            }
-        }
-        g = stop;
-    }
-}
-
-/// Each step's rotation and end correction, from the jets alone (no step waits on
-/// another): row g of `turn` is step g's exp(Ω/2) (w, x, y, z), of `body` its end's v in
-/// body coordinates (row 0: the segment's start's). A pass of its own, so that the loop
-/// that chains the rotations carries few values.
-#[inline(always)]
-fn turns<L: Lanes>(
-    simd: L,
-    lanes: [&[[f64; LANES]]; 6],
+    k1: &PiecewiseCubic,
+    k2: &PiecewiseCubic,
+    scratch: &mut SpatialScratch,
     h: f64,
-    m: usize,
-    turn: &mut [Vec<[f64; LANES]>; 4],
-    body: &mut [Vec<[f64; LANES]>; 3],
-) {
-    let [a1, v1, e1, a2, v2, e2] = lanes;
+    points: &mut [[f64; 3]],
+) -> SpatialTip {
+    let n = points.len();
+    let m = scratch.segment;
+    let SpatialScratch {
+        grid,
+        jet,
+        lanes,
+        local,
+        ..
+    } = scratch;
+    for (profile, [a, k, e]) in [k1, k2].into_iter().zip(jet.iter_mut()) {
+        profile.jet_derived(L::FUSED, grid, a, [k, e], |v, _, c| [v, c]);
+    }
+    // Into lanes: lane l of step g is grid point l·M + g.
+    for (col, out) in jet.iter().flatten().zip(lanes.iter_mut()) {
+        let (out, _) = out.as_chunks_mut::<LANES>();
+        for (b, out) in out.chunks_exact_mut(LANES).enumerate() {
+            let row = |l: usize| -> &[f64; LANES] {
+                let start = l * m + b * LANES;
+                (&col[start..start + LANES])
+                    .try_into()
+                    .expect("columns hold whole blocks")
+            };
+            let t = simd.transpose([
+                row(0),
+                row(1),
+                row(2),
+                row(3),
+                row(4),
+                row(5),
+                row(6),
+                row(7),
+            ]);
+            for (o, t) in out.iter_mut().zip(t) {
+                *o = simd.store(t);
+            }
+        }
+    }
+    let [a1, v1, e1, a2, v2, e2] = lanes.each_ref().map(|c| c.as_chunks::<LANES>().0);
     let h2 = h * h;
     let h4 = h2 * h2;
     // v = −h²/12·β₁ + h⁴/720·β₃ − (h/2)·e_T at a grid point, body coordinates.
@@ -448,8 +348,9 @@ fn turns<L: Lanes>(
     let body_c = [cc2, cc4, c3c4, half_h];
 
     // Step 0 of every segment: its starting point.
-    let prev_k = [simd.load(&v1[0]), simd.load(&v2[0])];
-    let prev_e = [simd.load(&e1[0]), simd.load(&e2[0])];
+    let mut prev_a = [simd.load(&a1[0]), simd.load(&a2[0])];
+    let mut prev_k = [simd.load(&v1[0]), simd.load(&v2[0])];
+    let mut prev_e = [simd.load(&e1[0]), simd.load(&e2[0])];
     let (c_a0, c_a1) = (simd.splat(h2 / 8.0), simd.splat(h2 / 24.0));
     // h·k' at the step's ends from its cubic: A₁ ∓ h²/4·E + h²/8·F.
     let (c_de, c_df) = (simd.splat(h2 / 4.0), simd.splat(h2 / 8.0));
@@ -471,10 +372,16 @@ fn turns<L: Lanes>(
             [prev_k[1], prev_e[1], d2],
         )
     };
-    for (out, v) in body.iter_mut().zip(start_v) {
-        out[0] = simd.store(v);
-    }
-    let one = simd.splat(1.0);
+    let (zero, one) = (simd.splat(0.0), simd.splat(1.0));
+    // The segment's frame relative to its start, a quaternion per lane.
+    let mut q = [one, zero, zero, zero];
+    // Σ_{k=a+1}^{i} T_k − v_a/h, so that p_i = h·sum + R_i·v_i.
+    let inv = simd.splat(-1.0 / h);
+    let mut sum = [
+        simd.mul(start_v[0], inv),
+        simd.mul(start_v[1], inv),
+        simd.mul(start_v[2], inv),
+    ];
     let (c_y1, c_y2, c_g, c_h) = (
         simd.splat(h2 / 24.0),
         simd.splat(h4 / 5760.0),
@@ -482,15 +389,19 @@ fn turns<L: Lanes>(
         simd.splat(h4 * h2 / 32256.0),
     );
     let (c_u0, c_u1) = (simd.splat(h4 * h / 5760.0), simd.splat(-h2 * h / 480.0));
-    // The step's start is read again rather than carried: the loop carries nothing, and
-    // more of its values stay in registers.
+    let ch = simd.splat(h);
+    // The step to the tip: segment l_tip, step g_tip.
+    let l_tip = (n - 2) / m;
+    let g_tip = n - 1 - l_tip * m;
+    let mut q_tip = q;
+    let [lx, ly, lz] = local;
+    let (lx, _) = lx.as_chunks_mut::<LANES>();
+    let (ly, _) = ly.as_chunks_mut::<LANES>();
+    let (lz, _) = lz.as_chunks_mut::<LANES>();
     for g in 1..=m {
         let a = [simd.load(&a1[g]), simd.load(&a2[g])];
         let k = [simd.load(&v1[g]), simd.load(&v2[g])];
         let e = [simd.load(&e1[g]), simd.load(&e2[g])];
-        let prev_a = [simd.load(&a1[g - 1]), simd.load(&a2[g - 1])];
-        let prev_k = [simd.load(&v1[g - 1]), simd.load(&v2[g - 1])];
-        let prev_e = [simd.load(&e1[g - 1]), simd.load(&e2[g - 1])];
         // ω on the step as a cubic in u = s − s_mid, ω = a₀ + a₁u + a₂u² + a₃u³, per
         // component from the jet at both ends, scaled: A₀ = 2a₀, A₁ = h·a₁, E = 4a₂,
         // F = 6h·a₃.
@@ -592,54 +503,6 @@ fn turns<L: Lanes>(
             (simd.load(&cw), simd.load(&sx))
         };
         let r = [cw, simd.mul(sx, ox), simd.mul(sx, oy), simd.mul(sx, oz)];
-        for (out, r) in turn.iter_mut().zip(r) {
-            out[g] = simd.store(r);
-        }
-        let v = body_vector(
-            simd,
-            body_c,
-            [k[0], e[0], simd.fma(c_de, pe, simd.fma(c_df, pf, p1))],
-            [k[1], e[1], simd.fma(c_de, re, simd.fma(c_df, rf, r1))],
-        );
-        for (out, v) in body.iter_mut().zip(v) {
-            out[g] = simd.store(v);
-        }
-    }
-}
-
-/// The loop that chains the steps' rotations ([`turns`]) per lane and writes the
-/// segments' local points; returns the frames at the segments' ends and at step `g_tip`
-/// (the tip's), per lane.
-#[inline(always)]
-fn chain<L: Lanes>(
-    simd: L,
-    turn: &[Vec<[f64; LANES]>; 4],
-    body: &[Vec<[f64; LANES]>; 3],
-    h: f64,
-    m: usize,
-    g_tip: usize,
-    local: [&mut [[f64; LANES]]; 3],
-) -> ([[f64; LANES]; 4], [[f64; LANES]; 4]) {
-    let (zero, one) = (simd.splat(0.0), simd.splat(1.0));
-    // The segment's frame relative to its start, a quaternion per lane.
-    let mut q = [one, zero, zero, zero];
-    // Σ_{k=a+1}^{i} T_k − v_a/h, so that p_i = h·sum + R_i·v_i.
-    let inv = simd.splat(-1.0 / h);
-    let mut sum = [
-        simd.mul(simd.load(&body[0][0]), inv),
-        simd.mul(simd.load(&body[1][0]), inv),
-        simd.mul(simd.load(&body[2][0]), inv),
-    ];
-    let ch = simd.splat(h);
-    let mut q_tip = q;
-    let [lx, ly, lz] = local;
-    for g in 1..=m {
-        let r = [
-            simd.load(&turn[0][g]),
-            simd.load(&turn[1][g]),
-            simd.load(&turn[2][g]),
-            simd.load(&turn[3][g]),
-        ];
         // q ← q·r.
         q = [
             simd.fnma(
@@ -688,11 +551,12 @@ fn chain<L: Lanes>(
                 simd.fnma(x, x2, simd.fnma(y, y2, one)),
             ],
         ];
-        let v = [
-            simd.load(&body[0][g]),
-            simd.load(&body[1][g]),
-            simd.load(&body[2][g]),
-        ];
+        let v = body_vector(
+            simd,
+            body_c,
+            [k[0], e[0], simd.fma(c_de, pe, simd.fma(c_df, pf, p1))],
+            [k[1], e[1], simd.fma(c_de, re, simd.fma(c_df, rf, r1))],
+        );
         let slot = g - 1;
         for (row, out) in [&mut lx[slot], &mut ly[slot], &mut lz[slot]]
             .into_iter()
@@ -706,7 +570,12 @@ fn chain<L: Lanes>(
             );
             *out = simd.store(simd.fma(ch, sum[row], rv));
         }
+        prev_a = a;
+        prev_k = k;
+        prev_e = e;
     }
+
+    // Chain the segments: segment l starts where segment l − 1 ends.
     // No closures (`map`): they would not be compiled for the build.
     let q_end = [
         simd.store(q[0]),
@@ -720,48 +589,6 @@ fn chain<L: Lanes>(
         simd.store(q_tip[2]),
         simd.store(q_tip[3]),
     ];
-    (q_end, q_tip)
-}
-
-/// The walk; see the module documentation.
-#[inline(always)]
-fn walk<L: Lanes>(
-    simd: L,
-    k1: &PiecewiseCubic,
-    k2: &PiecewiseCubic,
-    scratch: &mut SpatialScratch,
-    h: f64,
-    points: &mut [[f64; 3]],
-) -> SpatialTip {
-    let n = points.len();
-    let m = scratch.segment;
-    let SpatialScratch {
-        grid,
-        lane_grid,
-        lanes,
-        turn,
-        body,
-        local,
-        ..
-    } = scratch;
-    // The jets straight into the lanes: lane l of step g is grid point l·M + g.
-    let [la1, lv1, le1, la2, lv2, le2] = lanes;
-    lane_jet(simd, k1, grid, lane_grid, m, [la1, lv1, le1]);
-    lane_jet(simd, k2, grid, lane_grid, m, [la2, lv2, le2]);
-    // The step to the tip: segment l_tip, step g_tip.
-    let l_tip = (n - 2) / m;
-    let g_tip = n - 1 - l_tip * m;
-    let [la1, lv1, le1, la2, lv2, le2] = lanes;
-    let cols = [&la1[..], &lv1[..], &le1[..], &la2[..], &lv2[..], &le2[..]];
-    let [lx, ly, lz] = local;
-    let (lx, _) = lx.as_chunks_mut::<LANES>();
-    let (ly, _) = ly.as_chunks_mut::<LANES>();
-    let (lz, _) = lz.as_chunks_mut::<LANES>();
-    let local = [&mut *lx, &mut *ly, &mut *lz];
-    turns(simd, cols, h, m, turn, body);
-    let (q_end, q_tip) = chain(simd, turn, body, h, m, g_tip, local);
-
-    // Chain the segments: segment l starts where segment l − 1 ends.
     let mut frame: Quat = [1.0, 0.0, 0.0, 0.0];
     let mut origin = [0.0; 3];
     let mut frames = [[[0.0; LANES]; 3]; 3];
@@ -1095,101 +922,6 @@ mod tests {
                 assert!(err < 1e-10, "{} {build:?}: {err:e} mm", s.name);
                 for (got, want) in tip.tangent().iter().zip(want_tip) {
                     assert!((got - want).abs() < 1e-11, "{} {build:?}", s.name);
-                }
-            }
-        }
-    }
-
-    /// [`lane_jet`] in a build's lanes.
-    struct LaneJet<'a> {
-        profile: &'a PiecewiseCubic,
-        scratch: &'a mut SpatialScratch,
-    }
-
-    /// Returns whether the build fuses (the jet it must equal).
-    impl Kernel for LaneJet<'_> {
-        type Output = bool;
-        #[inline(always)]
-        fn run<L: Lanes>(self, simd: L) -> bool {
-            let SpatialScratch {
-                segment,
-                grid,
-                lane_grid,
-                lanes,
-                ..
-            } = self.scratch;
-            let [a, v, e, ..] = lanes;
-            lane_jet(simd, self.profile, grid, lane_grid, *segment, [a, v, e]);
-            L::FUSED
-        }
-    }
-
-    /// The jets in the lanes are `jet_derived`'s in grid order, moved, bit for bit: in
-    /// every build, on the cases of the test below (knots inside and outside the grid,
-    /// held ends) and unfitted.
-    #[test]
-    fn lane_jets_are_the_grid_jets_moved() {
-        let mut cases: Vec<(PiecewiseCubic, Vec<f64>)> = Vec::new();
-        for samples in (2..=40).chain([351, 1001]) {
-            let length = 10.0 + 3.0 * samples as f64;
-            let knots = 2 + samples % 5;
-            let (k1, k2) = profiles(0.05, 0.2, 1e-3, knots, (-1.0, length + 3.0));
-            let x: Vec<f64> = (0..knots)
-                .map(|i| length * (0.1 + 0.8 * i as f64 / knots as f64))
-                .collect();
-            let y: Vec<f64> = x.iter().map(|&s| 0.05 * (0.3 * s).sin()).collect();
-            let g = grid(samples, length);
-            for kind in [SplineKind::Natural, SplineKind::NotAKnot] {
-                for ex in [Extrapolation::Constant, Extrapolation::Extend] {
-                    let mut k3 = PiecewiseCubic::with_capacity(knots);
-                    k3.fit(kind, ex, &x, &y).expect("fit");
-                    cases.push((k3, g.clone()));
-                }
-            }
-            cases.push((k1, g.clone()));
-            cases.push((k2, g.clone()));
-            cases.push((PiecewiseCubic::with_capacity(3), g));
-        }
-        for (profile, g) in &cases {
-            for build in builds() {
-                let mut scratch = SpatialScratch::new(g);
-                let fused = match build {
-                    Build::Engine => Simd::in_use().run(LaneJet {
-                        profile,
-                        scratch: &mut scratch,
-                    }),
-                    Build::Simd(simd) => simd.run(LaneJet {
-                        profile,
-                        scratch: &mut scratch,
-                    }),
-                    Build::Fused => LaneJet {
-                        profile,
-                        scratch: &mut scratch,
-                    }
-                    .run(Portable::<true>),
-                    Build::Unfused => LaneJet {
-                        profile,
-                        scratch: &mut scratch,
-                    }
-                    .run(Portable::<false>),
-                };
-                let n = scratch.grid.len();
-                let [mut a, mut v, mut e] = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
-                profile.jet_derived(fused, &scratch.grid, &mut a, [&mut v, &mut e], |v, _, c| {
-                    [v, c]
-                });
-                let m = scratch.segment;
-                for (col, lanes) in [a, v, e].iter().zip(&scratch.lanes) {
-                    for step in 0..=m {
-                        for l in 0..LANES {
-                            assert_eq!(
-                                lanes[step][l].to_bits(),
-                                col[l * m + step].to_bits(),
-                                "{build:?}, N {}, step {step}, lane {l}",
-                                g.len()
-                            );
-                        }
-                    }
                 }
             }
         }

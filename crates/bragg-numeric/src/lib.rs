@@ -22,4 +22,4 @@ pub mod spline;
 pub use dual::{Dual, Real};
 pub use generic_spline::{GenericCubic, GenericJet};
 pub use rotation::{cis, cmul, renormalize};
-pub use spline::{Extrapolation, Jet, JetRegion, PiecewiseCubic, SplineError, SplineKind};
+pub use spline::{Extrapolation, Jet, PiecewiseCubic, SplineError, SplineKind};

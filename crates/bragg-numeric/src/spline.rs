@@ -948,60 +948,6 @@ impl PiecewiseCubic {
         count
     }
 
-    /// The run of points of `xs` from index `i` on that [`jet_derived`](Self::jet_derived)
-    /// evaluates with one formula, and that formula: the region of x_i (a held end or a
-    /// cubic piece) and the index one past the last point of `xs` in it. For a caller that
-    /// evaluates the jet in another order (several runs side by side, in vector lanes)
-    /// and wants the same values bit for bit: in a [`JetRegion::Piece`], with
-    /// t = x − base and [c0, c1, c2, c3] = `coeffs`, [p0 … p4] = `primitive`,
-    /// A = p0 + t·(p1 + t·(p2 + t·(p3 + t·p4))), p = c0 + t·(c1 + t·(c2 + t·c3)) and
-    /// p'' = 2c2 + t·(6c3), each step a fused multiply-add when `jet_derived` is called
-    /// with `fused`; the held ends as their variants say. `i` must be below `xs.len()`.
-    #[inline]
-    pub fn jet_region(&self, xs: &Ascending, i: usize) -> (JetRegion, usize) {
-        let xs = xs.as_slice();
-        let count = xs.len();
-        if self.n == 0 {
-            return (JetRegion::Unfitted, count);
-        }
-        let x = xs[i];
-        let constant = self.extrapolation == Extrapolation::Constant;
-        if constant && x < self.x_first {
-            let end = i + xs[i..].partition_point(|&x| x < self.x_first);
-            let region = JetRegion::HeldBelow {
-                x_first: self.x_first,
-                y: self.y_first,
-            };
-            return (region, end);
-        }
-        let last = self.pieces - 1;
-        let held_above = JetRegion::HeldAbove {
-            x_last: self.x_last,
-            y: self.y_last,
-            integral: self.integral_last,
-        };
-        if constant && x > self.x_last {
-            return (held_above, count);
-        }
-        let piece = self.locate(x);
-        let end = if piece == last {
-            if constant {
-                i + xs[i..].partition_point(|&x| x <= self.x_last)
-            } else {
-                count
-            }
-        } else {
-            let right = self.knots[piece + 1];
-            i + xs[i..].partition_point(|&x| x < right)
-        };
-        let region = JetRegion::Piece {
-            base: self.knots[piece],
-            coeffs: self.coeffs[piece],
-            primitive: self.primitives[piece],
-        };
-        (region, end)
-    }
-
     /// The loop of the `*_many` methods: p (or A when `ANTIDERIVATIVE`) at each x.
     ///
     /// Locates x's piece (or the held region), then runs a tight inner loop over the
@@ -1096,41 +1042,6 @@ pub struct Jet {
     pub slope: f64,
     /// p''(x).
     pub curvature: f64,
-}
-
-/// How [`PiecewiseCubic::jet_derived`] evaluates a run of points: see
-/// [`PiecewiseCubic::jet_region`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum JetRegion {
-    /// Held below x_0 (constant extrapolation): A = y·(x − x_first), p = y, p' = p'' = 0,
-    /// without fused multiply-adds.
-    HeldBelow {
-        /// x_0.
-        x_first: f64,
-        /// y_0.
-        y: f64,
-    },
-    /// A cubic piece starting at `base`.
-    Piece {
-        /// The piece's left knot (t = x − base).
-        base: f64,
-        /// p = c0 + c1·t + c2·t² + c3·t³.
-        coeffs: [f64; 4],
-        /// A = p0 + p1·t + … + p4·t⁴.
-        primitive: [f64; 5],
-    },
-    /// Held above x_{n−1}: A = integral + y·(x − x_last), p = y, p' = p'' = 0, without
-    /// fused multiply-adds.
-    HeldAbove {
-        /// x_{n−1}.
-        x_last: f64,
-        /// y_{n−1}.
-        y: f64,
-        /// A(x_{n−1}).
-        integral: f64,
-    },
-    /// An unfitted spline: NaN everywhere.
-    Unfitted,
 }
 
 /// Points in ascending order (non-decreasing, no NaN), checked once when made: what
