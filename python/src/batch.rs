@@ -10,15 +10,18 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use std::sync::Mutex;
 
-/// Arrays at least this large (bytes) are kept for reuse: the centreline and the point
-/// spreads of a large batch.
-const CACHED_MIN_BYTES: usize = 1 << 20;
+/// f64 outputs at least this large (bytes) are kept for reuse: a large batch's (every one
+/// is written whole by the frames; smaller ones come from the allocator's free lists).
+const CACHED_MIN_BYTES: usize = 64 << 10;
+/// A run's centrelines at least this large (bytes) are written with non-temporal stores:
+/// larger than a core's cache, so better not left in it.
+const STREAM_MIN_BYTES: usize = 1 << 20;
 /// At most this many bytes of cached arrays nobody else holds (the memory the cache keeps
 /// alive), and at most this many arrays tracked (those still held elsewhere cost nothing
 /// but their place in the list): `r = sensor.reconstruct(w)` in a loop reuses the arrays
 /// of the result it replaces.
 const CACHED_MAX_BYTES: usize = 256 << 20;
-const CACHED_MAX_ARRAYS: usize = 16;
+const CACHED_MAX_ARRAYS: usize = 64;
 
 /// Large output arrays handed out before, kept so that their memory can serve a later
 /// batch once nothing else refers to them (the cache's reference the only one left).
@@ -42,28 +45,61 @@ fn unreferenced(a: &Bound<'_, PyArrayDyn<f64>>) -> bool {
 
 /// An f64 array of `shape` for outputs that the batch writes whole: a free cached array of
 /// that shape, or new zeros (kept in the cache when large).
+///
+/// The cache's lock is held only for list operations and reads of reference counts,
+/// shapes and flags: NumPy releases the GIL while it allocates a large array, and
+/// dropping an array may free memory, so both happen with the lock released (a thread
+/// holding the lock while waiting for the GIL, and another holding the GIL while waiting
+/// for the lock, would deadlock).
 fn whole_output<'py>(py: Python<'py>, shape: &[usize]) -> Bound<'py, PyArrayDyn<f64>> {
     let bytes = shape.iter().product::<usize>() * std::mem::size_of::<f64>();
     if !(CACHED_MIN_BYTES..=CACHED_MAX_BYTES).contains(&bytes) {
         return PyArrayDyn::zeros(py, IxDyn(shape), false);
     }
-    let mut cache = CACHE
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
-    if let Some(i) = cache.iter().position(|a| {
-        let a = a.bind(py);
-        // Only the cache refers to it, and it can still be written (not made read-only).
-        unreferenced(a) && a.shape() == shape && a.is_contiguous() && a.try_readwrite().is_ok()
-    }) {
-        // The most recently used last.
-        let free = cache.remove(i);
-        let array = free.bind(py).clone();
-        cache.push(free);
-        return array;
+    loop {
+        // Only the cache refers to it: take it out of the list.
+        let candidate = {
+            let mut cache = lock_cache();
+            cache
+                .iter()
+                .position(|a| {
+                    let a = a.bind(py);
+                    unreferenced(a) && a.shape() == shape && a.is_contiguous()
+                })
+                .map(|i| cache.remove(i))
+        };
+        let Some(candidate) = candidate else {
+            break;
+        };
+        let array = candidate.bind(py).clone();
+        // It can still be written (not made read-only): reused, the most recently used
+        // last. Otherwise it is let go.
+        if array.try_readwrite().is_ok() {
+            lock_cache().push(candidate);
+            return array;
+        }
     }
     let array = PyArrayDyn::zeros(py, IxDyn(shape), false);
-    cache.push(array.clone().unbind());
+    let evicted = {
+        let mut cache = lock_cache();
+        cache.push(array.clone().unbind());
+        evict(py, &mut cache)
+    };
+    drop(evicted);
+    array
+}
+
+fn lock_cache() -> std::sync::MutexGuard<'static, Vec<Py<PyArrayDyn<f64>>>> {
+    CACHE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Bound the cache (see [`CACHED_MAX_BYTES`], [`CACHED_MAX_ARRAYS`]); returns the arrays
+/// taken out, for the caller to drop once the lock is released.
+fn evict(py: Python<'_>, cache: &mut Vec<Py<PyArrayDyn<f64>>>) -> Vec<Py<PyArrayDyn<f64>>> {
     let size = |a: &Py<PyArrayDyn<f64>>| a.bind(py).len() * std::mem::size_of::<f64>();
+    let mut out = Vec::new();
     // The memory kept: the least recently used free arrays go first.
     loop {
         let free: usize = cache
@@ -75,7 +111,7 @@ fn whole_output<'py>(py: Python<'py>, shape: &[usize]) -> Bound<'py, PyArrayDyn<
             break;
         }
         match cache.iter().position(|a| unreferenced(a.bind(py))) {
-            Some(i) => drop(cache.remove(i)),
+            Some(i) => out.push(cache.remove(i)),
             None => break,
         }
     }
@@ -86,23 +122,21 @@ fn whole_output<'py>(py: Python<'py>, shape: &[usize]) -> Bound<'py, PyArrayDyn<
             .iter()
             .position(|a| !unreferenced(a.bind(py)))
             .unwrap_or(0);
-        drop(cache.remove(i));
+        out.push(cache.remove(i));
     }
-    array
+    out
 }
 
 /// Let go of every cached array (`bragg.release_cached_arrays()`); returns the bytes that
 /// were kept for reuse (those still in use elsewhere stay alive there).
 pub fn release_cached_arrays(py: Python<'_>) -> usize {
-    let mut cache = CACHE
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
-    let bytes = cache
+    let all = std::mem::take(&mut *lock_cache());
+    let bytes = all
         .iter()
         .filter(|a| unreferenced(a.bind(py)))
         .map(|a| a.bind(py).len() * std::mem::size_of::<f64>())
         .sum();
-    cache.clear();
+    drop(all);
     bytes
 }
 
@@ -283,19 +317,16 @@ pub struct Outputs<'py> {
 }
 
 impl<'py> Outputs<'py> {
-    /// Arrays for `frames` frames (written once by the frames): zeroed, or for the
-    /// centreline and the point spreads, which every frame writes whole, a cached array
-    /// nothing refers to any more ([`whole_output`]); a rejected frame's rows are set to
-    /// NaN (its strain column to −1) when it is rejected.
+    /// Arrays for `frames` frames, written once by the frames: the f64 outputs, which every
+    /// frame writes whole, from [`whole_output`] (a large one may be a cached array
+    /// nothing refers to any more), the others zeroed; a rejected frame's rows are set to
+    /// NaN (its strain column to −1, its flags false) when it is rejected.
     pub fn new(py: Python<'py>, layout: &Layout, frames: usize) -> Outputs<'py> {
         Outputs {
             f: ALL_F
                 .iter()
-                .map(|&f| match f {
-                    // Written whole by every frame (a rejected one: NaN).
-                    F::Centerline | F::PointStd => whole_output(py, &layout.shape(f, frames)),
-                    _ => PyArrayDyn::zeros(py, IxDyn(&layout.shape(f, frames)), false),
-                })
+                // Every f64 output is written whole by every frame (a rejected one: NaN).
+                .map(|&f| whole_output(py, &layout.shape(f, frames)))
                 .collect(),
             b: ALL_B
                 .iter()
@@ -598,7 +629,7 @@ fn degrees(rad: f64) -> f64 {
 ///
 /// A batch's centrelines are the bulk of its output (56 MB for 10 000 frames of 351
 /// points) and are not read again by the batch: on x86-64, when a run's centrelines are
-/// larger than a core's cache (`streaming`, [`CACHED_MIN_BYTES`] and up; smaller ones
+/// larger than a core's cache (`streaming`, [`STREAM_MIN_BYTES`] and up; smaller ones
 /// are better left in the cache for the caller), they are written with non-temporal
 /// stores, which go to memory without first reading each cache line in and
 /// without evicting the engine's working set. Point by point with the width known at
@@ -686,7 +717,7 @@ fn frames_into(
     let plan = batch.plan;
     let kt = plan.temperature_coefficient_per_k();
     let d = layout.dim;
-    let streaming = std::mem::size_of_val(out.f[F::Centerline as usize]) >= CACHED_MIN_BYTES;
+    let streaming = std::mem::size_of_val(out.f[F::Centerline as usize]) >= STREAM_MIN_BYTES;
     for (i, frame_nm) in w.chunks_exact(columns).enumerate() {
         let spread = match batch.uncertainty_pm {
             None => engine.reconstruct(frame_nm).map(|_| None),

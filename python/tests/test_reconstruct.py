@@ -364,9 +364,10 @@ def test_large_outputs_reuse_only_arrays_nobody_holds():
         third = sensor.reconstruct(w2, uncertainty=uncertainty)
         assert third.centerline_mm.__array_interface__["data"][0] == address
         np.testing.assert_array_equal(third.centerline_mm, want)
-        if uncertainty:
-            fresh = sensor.reconstruct(w2, uncertainty=True)
-            np.testing.assert_array_equal(third.point_std_mm, fresh.point_std_mm)
+        # Every other output reused too (all f64 outputs of a batch this large are cached)
+        # holds what a result in new memory holds, rejected row included.
+        bragg.release_cached_arrays()
+        same_result(third, sensor.reconstruct(w2, uncertainty=uncertainty))
         # A view keeps its array from reuse, and so does a read-only flag.
         view = third.centerline_mm[3:5]
         kept = view.copy()
@@ -403,3 +404,34 @@ def test_a_large_batch_streams_the_same_centrelines_as_small_ones(name):
     assert np.isnan(large.centerline_mm[11]).all() and not large.ok[11]
     two = sensor.reconstruct(w, threads=2)
     assert np.array_equal(two.centerline_mm, small, equal_nan=True)
+
+
+def test_batches_from_several_python_threads_at_once():
+    """Two Python threads reconstructing large batches at the same time (the GIL released
+    in each, NumPy releasing it again while it allocates): both finish, each with its own
+    frames' values. (The output cache once held its lock across such an allocation and
+    deadlocked.)"""
+    sensor = bragg.load(REFERENCE)
+    a = bragg.simulate(sensor, shape="constant", steps=600).wavelengths_nm
+    b = bragg.simulate(sensor, shape="s-curve", steps=600, noise_pm=1.0).wavelengths_nm
+    want = {0: sensor.reconstruct(a).centerline_mm.copy(),
+            1: sensor.reconstruct(b).centerline_mm.copy()}
+    results, errors = {}, []
+
+    def work(k, frames):
+        try:
+            for _ in range(6):
+                r = sensor.reconstruct(frames, threads=1)
+                results[k] = r.centerline_mm.copy()
+                assert np.array_equal(results[k], want[k])
+        except Exception as e:  # reported below, from the main thread
+            errors.append(e)
+
+    threads = [threading.Thread(target=work, args=(k, f)) for k, f in ((0, a), (1, b))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=60)
+    assert not any(t.is_alive() for t in threads), "a batch never finished (deadlock?)"
+    assert not errors, errors
+    assert set(results) == {0, 1}
