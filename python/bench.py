@@ -20,8 +20,12 @@ median ratio over the rounds. The load average is recorded with each round, and 
 cores the process got before and after it (two threads hashing against one: 2.0 means
 two free cores), without which no two-thread figure means anything.
 
-Prints one JSON object: per round the CLI's figure and per configuration the Python
-figure and its ratios to the CLI; then the summary.
+Each round also times more threads against one thread call by call (`speedup`: `--runs`
+pairs alternating the two, the median of the pairs' time ratios), so that the speed-up is
+not spoilt by the machine changing between two blocks of calls.
+
+Prints one JSON object: per round the CLI's figure, per configuration the Python figure
+and its ratios to the CLI, and the paired speed-ups; then the summaries.
 """
 
 import argparse
@@ -69,6 +73,23 @@ def python_bench(sensor, frames, runs, threads, centerline, reuse=False):
         "frames_per_s": len(frames) / median,
         "us_per_frame": median / len(frames) * 1e6,
     }
+
+
+def paired_speedup(sensor, frames, runs, threads, centerline, reuse=False):
+    """One thread against `threads`, call by call: `runs` pairs alternating the two, and
+    the median of each pair's time ratio (a slow second for the machine spoils one pair,
+    not a whole block of calls)."""
+    out = sensor.reconstruct(frames, threads=1, centerline=centerline) if reuse else None
+    ratios = []
+    for _ in range(runs):
+        times = []
+        for t in (1, threads):
+            start = time.perf_counter()
+            result = sensor.reconstruct(frames, threads=t, centerline=centerline, out=out)
+            times.append(time.perf_counter() - start)
+            assert result.ok.all()
+        ratios.append(times[0] / times[1])
+    return statistics.median(ratios)
 
 
 def parallelism(threads=2, size=32 << 20):
@@ -128,6 +149,17 @@ def main(argv=None):
                 r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
                 r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
                 round_["python"].append(r)
+        round_["speedup"] = [
+            {
+                "threads": t,
+                "centerline": centerline,
+                "out": reuse,
+                "vs_one_thread": paired_speedup(sensor, frames, args.runs, t, centerline, reuse),
+            }
+            for centerline, reuse in ((True, False), (True, True), (False, False))
+            for t in threads
+            if t > 1
+        ]
         round_["parallelism_after"] = parallelism()
         report["rounds"].append(round_)
     summary = []
@@ -142,6 +174,21 @@ def main(argv=None):
             "best_time_vs_cli": min(ratios),
         })
     report["summary"] = summary
+    report["speedup_summary"] = [
+        {
+            "threads": first["threads"],
+            "centerline": first["centerline"],
+            "out": first["out"],
+            "median_vs_one_thread": statistics.median(
+                r["speedup"][i]["vs_one_thread"] for r in report["rounds"]
+            ),
+            "range": [
+                min(r["speedup"][i]["vs_one_thread"] for r in report["rounds"]),
+                max(r["speedup"][i]["vs_one_thread"] for r in report["rounds"]),
+            ],
+        }
+        for i, first in enumerate(report["rounds"][0]["speedup"])
+    ]
     json.dump(report, sys.stdout, indent=2)
     print()
 
