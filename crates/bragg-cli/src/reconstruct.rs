@@ -295,48 +295,12 @@ pub fn stream(
     }
 }
 
-/// A rejected frame's reason in words, naming its column or node (shared by
-/// `reconstruct`, `evaluate` and `compare`).
-pub(crate) fn describe_frame_error(e: &FrameError, plan: &Plan) -> String {
-    frame_error(e, plan).0
-}
+/// A rejected frame's reason in words, naming its column or node (the library's words,
+/// shared by `reconstruct`, `evaluate`, `view` and the Python package).
+pub(crate) use bragg_eval::describe_frame_error;
 
 pub(crate) fn frame_error(e: &FrameError, plan: &Plan) -> RowError {
-    let name = |c: usize| plan.columns().get(c).map_or("?", String::as_str).to_owned();
-    let node = |j: usize| plan.nodes().get(j).map_or("?", |n| n.id()).to_owned();
-    let text = match *e {
-        FrameError::NonFinite { column, value } => {
-            format!(
-                "column `{}`: wavelength {} is not a finite number",
-                name(column),
-                number(value)
-            )
-        }
-        FrameError::Implausible {
-            column,
-            value_nm,
-            low_nm,
-            high_nm,
-        } => format!(
-            "column `{}`: wavelength {} nm is outside the grating's plausible window [{low_nm:.3}, {high_nm:.3}] nm (a lost peak?)",
-            name(column),
-            number(value_nm)
-        ),
-        FrameError::OffsetExceeded {
-            node: j,
-            curvature_per_mm,
-            offset_mm,
-        } => format!(
-            "node `{}`: curvature {curvature_per_mm:.6} 1/mm bends tighter than the channel offset {offset_mm} mm allows (1 + d·k ≤ 0)",
-            node(j)
-        ),
-        FrameError::ArcOrder { node: j } => format!(
-            "node `{}`: the curvature is too large for the offset mapping (node arc positions on the manipulator cross)",
-            node(j)
-        ),
-        ref other => other.to_string(),
-    };
-    RowError(text)
+    RowError(describe_frame_error(e, plan))
 }
 
 #[derive(Serialize)]

@@ -29,16 +29,17 @@ pub fn coarse_grid_warning(sensor: &Sensor, samples: usize) -> Option<String> {
 
 /// A rejected frame's reason in words, naming its column or node rather than an index.
 ///
-/// The same words as `bragg reconstruct`'s error records (bragg-cli keeps its own copy
-/// for its streams; see ARCHITECTURE.md, "bragg-eval").
+/// The words of `bragg reconstruct`'s error records, which call this (numbers as
+/// [`bragg_io::number`] writes them).
 pub fn describe_frame_error(e: &FrameError, plan: &Plan) -> String {
     let name = |c: usize| plan.columns().get(c).map_or("?", String::as_str).to_owned();
     let node = |j: usize| plan.nodes().get(j).map_or("?", |n| n.id()).to_owned();
     match *e {
         FrameError::NonFinite { column, value } => {
             format!(
-                "column `{}`: wavelength {value} is not a finite number",
-                name(column)
+                "column `{}`: wavelength {} is not a finite number",
+                name(column),
+                bragg_io::number(value)
             )
         }
         FrameError::Implausible {
@@ -47,8 +48,9 @@ pub fn describe_frame_error(e: &FrameError, plan: &Plan) -> String {
             low_nm,
             high_nm,
         } => format!(
-            "column `{}`: wavelength {value_nm} nm is outside the grating's plausible window [{low_nm:.3}, {high_nm:.3}] nm (a lost peak?)",
-            name(column)
+            "column `{}`: wavelength {} nm is outside the grating's plausible window [{low_nm:.3}, {high_nm:.3}] nm (a lost peak?)",
+            name(column),
+            bragg_io::number(value_nm)
         ),
         FrameError::OffsetExceeded {
             node: j,
