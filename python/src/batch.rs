@@ -493,14 +493,20 @@ pub struct Batch<'a> {
     pub threads: usize,
 }
 
-/// Frames per thread below which a batch is not split further.
-pub const MIN_FRAMES_PER_THREAD: usize = 256;
+/// Frames a thread takes at a time. A batch is cut into runs of this many frames, and
+/// each thread takes the next run as it finishes its last, so a thread that gets less of
+/// the processor (a core busy with something else, a virtual CPU the host holds back)
+/// does less of the batch instead of holding the others up at the end. Each run starts
+/// with [`Engine::forget_warm_start`], so the results are the same however the runs are
+/// shared out — on any number of threads. (A run of 256 reference frames is ≈ 0.35 ms of
+/// work; taking one is a lock.)
+pub const RUN_FRAMES: usize = 256;
 
 /// The threads a batch of `frames` frames uses when the caller does not say: the
-/// machine's parallelism, at most one thread per [`MIN_FRAMES_PER_THREAD`] frames.
+/// machine's parallelism, at most one thread per run of [`RUN_FRAMES`] frames.
 pub fn default_threads(frames: usize) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
-    cores.min(frames.div_ceil(MIN_FRAMES_PER_THREAD)).max(1)
+    cores.min(frames.div_ceil(RUN_FRAMES)).max(1)
 }
 
 /// A reference the engine refuses, in the words of `bragg reconstruct --reference`.
@@ -543,7 +549,7 @@ pub fn run<'py>(
     let columns = batch.plan.columns().len().max(1);
     let frames = wavelengths.len() / columns;
     let layout = Layout::of(batch.plan, batch.uncertainty_pm.is_some(), batch.centerline);
-    let threads = batch.threads.clamp(1, frames.max(1));
+    let threads = batch.threads.clamp(1, frames.div_ceil(RUN_FRAMES).max(1));
     let mut engines = (0..threads)
         .map(|_| engine(batch))
         .collect::<Result<Vec<_>, _>>()
@@ -590,29 +596,43 @@ pub fn run<'py>(
         max_strain_column: m_guard.as_slice_mut().map_err(slice_error)?,
         errors: &mut out.errors,
     };
-    let per = frames.div_ceil(threads);
-    let mut jobs = Vec::with_capacity(threads);
-    for t in 0..threads {
-        let start = (t * per).min(frames);
-        let count = per.min(frames - start);
+    // Runs of RUN_FRAMES frames, taken by the threads in turn as each finishes its last.
+    let streaming =
+        layout.width(F::Centerline) * frames * std::mem::size_of::<f64>() >= STREAM_MIN_BYTES;
+    let mut runs = Vec::with_capacity(frames.div_ceil(RUN_FRAMES));
+    let mut start = 0;
+    while start < frames {
+        let count = RUN_FRAMES.min(frames - start);
         let (chunk, tail) = rest.split(&layout, count);
         rest = tail;
-        jobs.push((
+        runs.push((
             chunk,
             &wavelengths[start * columns..(start + count) * columns],
         ));
+        start += count;
     }
+    let queue = Mutex::new(runs.into_iter());
+    let next = || {
+        queue
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .next()
+    };
+    let worker = |engine: &mut Engine| {
+        while let Some((chunk, w)) = next() {
+            engine.forget_warm_start();
+            frames_into(engine, batch, &layout, w, chunk, streaming);
+        }
+        #[cfg(target_arch = "x86_64")]
+        streamed::fence();
+    };
     py.detach(|| {
-        if threads == 1 {
-            if let (Some((chunk, w)), Some(engine)) = (jobs.pop(), engines.first_mut()) {
-                work(engine, batch, &layout, w, chunk);
-            }
-        } else {
+        if let Some((first, others)) = engines.split_first_mut() {
             std::thread::scope(|scope| {
-                for ((chunk, w), engine) in jobs.into_iter().zip(engines.iter_mut()) {
-                    let layout = &layout;
-                    scope.spawn(move || work(engine, batch, layout, w, chunk));
+                for engine in others {
+                    scope.spawn(|| worker(engine));
                 }
+                worker(first);
             });
         }
     });
@@ -700,24 +720,18 @@ mod streamed {
     }
 }
 
-fn work(engine: &mut Engine, batch: &Batch<'_>, layout: &Layout, w: &[f64], out: Chunk<'_>) {
-    frames_into(engine, batch, layout, w, out);
-    #[cfg(target_arch = "x86_64")]
-    streamed::fence();
-}
-
 fn frames_into(
     engine: &mut Engine,
     batch: &Batch<'_>,
     layout: &Layout,
     w: &[f64],
     mut out: Chunk<'_>,
+    streaming: bool,
 ) {
     let columns = batch.plan.columns().len().max(1);
     let plan = batch.plan;
     let kt = plan.temperature_coefficient_per_k();
     let d = layout.dim;
-    let streaming = std::mem::size_of_val(out.f[F::Centerline as usize]) >= STREAM_MIN_BYTES;
     for (i, frame_nm) in w.chunks_exact(columns).enumerate() {
         let spread = match batch.uncertainty_pm {
             None => engine.reconstruct(frame_nm).map(|_| None),

@@ -435,3 +435,23 @@ def test_batches_from_several_python_threads_at_once():
     assert not any(t.is_alive() for t in threads), "a batch never finished (deadlock?)"
     assert not errors, errors
     assert set(results) == {0, 1}
+
+
+def test_threads_share_out_runs_without_changing_a_bit():
+    """A batch is cut into runs of 256 frames that the threads take as they finish; each
+    run starts the mechanics fit cold (`Engine::forget_warm_start`), so the numbers are
+    the same on any number of threads — for the warm-started rod fit too — and each run's
+    are those of that run reconstructed on its own."""
+    sensor = bragg.load(ROOT / "sensors" / "reference-cdm-mechanics.yaml")
+    n = 600  # three runs: 256, 256, 88
+    w = bragg.simulate(sensor, shape="contact-middle", steps=n, noise_pm=1.0, seed=3).wavelengths_nm
+    one = sensor.reconstruct(w, threads=1)
+    assert one.ok.sum() > n // 2
+    for threads in (2, 3, 8):
+        other = sensor.reconstruct(w, threads=threads)
+        assert np.array_equal(other.centerline_mm, one.centerline_mm, equal_nan=True)
+        assert np.array_equal(other.tip_mm, one.tip_mm, equal_nan=True)
+        assert np.array_equal(other.tip_angle_deg, one.tip_angle_deg, equal_nan=True)
+    runs = [sensor.reconstruct(w[i:i + 256], threads=1) for i in range(0, n, 256)]
+    assert np.array_equal(np.concatenate([r.centerline_mm for r in runs]), one.centerline_mm,
+                          equal_nan=True)

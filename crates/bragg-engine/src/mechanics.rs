@@ -129,8 +129,8 @@ impl MechanicsScratch {
         plan.grid.len() + nodes
     }
 
-    /// Forget the warm start (after a failed fit).
-    fn reset(&mut self) {
+    /// Forget the warm start (after a failed fit, or when the caller asks).
+    pub(crate) fn reset(&mut self) {
         self.u.iter_mut().for_each(|u| *u = 0.0);
         self.mu = 0.0;
     }

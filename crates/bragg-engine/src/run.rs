@@ -148,6 +148,16 @@ impl Engine {
         Ok(())
     }
 
+    /// Forget what earlier frames left for the next one to start from — the mechanics
+    /// fit's warm start (`interpolation: mechanics`; nothing else carries over) — so that
+    /// the next frame's result is a fresh engine's. A batch cut into runs that start so
+    /// gives the same results however the runs are shared out between engines.
+    pub fn forget_warm_start(&mut self) {
+        if let Some(scratch) = self.mechanics.as_mut() {
+            scratch.reset();
+        }
+    }
+
     /// Reconstruct one frame of wavelengths (nm, in the plan's column order).
     ///
     /// Allocates nothing. On error the engine is unchanged but for scratch space, and the
