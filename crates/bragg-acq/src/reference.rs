@@ -27,6 +27,20 @@ use crate::{Event, Item, Limits, Source, SourceSpec};
 /// Frames a live capture takes unless told otherwise.
 pub const DEFAULT_FRAMES: u64 = 200;
 
+/// How many frames a reference capture from `spec` takes: `requested` when given (`bragg
+/// reference --frames N`), else [`DEFAULT_FRAMES`] from an interrogator (a live source
+/// never ends by itself), else `None`: every row of a frames file or of standard input.
+///
+/// The rule of `bragg reference` and of `--reference SOURCE` ([`obtain`], which asks
+/// for no count).
+pub fn frames_to_capture(spec: &SourceSpec, requested: Option<u64>) -> Option<u64> {
+    match requested {
+        Some(n) => Some(n),
+        None if spec.is_live() => Some(DEFAULT_FRAMES),
+        None => None,
+    }
+}
+
 /// The interrogator's wavelength noise σ assumed unless told otherwise, pm (the
 /// repeatability an sm130 or a Hyperion quotes, and `bragg simulate`'s default).
 pub const DEFAULT_NOISE_PM: f64 = 1.0;
@@ -336,8 +350,8 @@ impl std::error::Error for Unusable {}
 
 /// The rule of `--reference SOURCE`: a frames file (or `-`) gives the mean of its rows,
 /// any bad row refusing it (a reference must be exact, not the mean of what parsed); an
-/// interrogator gives a capture of [`DEFAULT_FRAMES`] frames with the default
-/// [`Settings`], refused as `bragg reference` refuses. Columns in the order of
+/// interrogator gives a capture of [`frames_to_capture`]`(spec, None)` frames
+/// ([`DEFAULT_FRAMES`]) at the default noise [`DEFAULT_NOISE_PM`], refused as `bragg reference` refuses. Columns in the order of
 /// `columns`; `map` is the sensor's acquisition section (needed for an interrogator),
 /// `stop` ends a capture early (then refused as too short), and events of the capture
 /// go to `on_event`.
@@ -365,7 +379,10 @@ pub fn obtain(
         }
         SourceSpec::Stdin => rows(Box::new(std::io::stdin().lock())),
         live => {
-            let settings = Settings::default();
+            let settings = Settings {
+                frames: frames_to_capture(live, None),
+                noise_pm: DEFAULT_NOISE_PM,
+            };
             let limits = Limits {
                 frames: settings.frames,
                 ..Limits::default()
@@ -378,5 +395,41 @@ pub fn obtain(
                 .map(Obtained::Captured)
                 .map_err(Unusable::Refused)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{DEFAULT_FRAMES, frames_to_capture};
+    use crate::SourceSpec;
+
+    fn spec(text: &str) -> SourceSpec {
+        SourceSpec::parse(text).expect("a source")
+    }
+
+    #[test]
+    fn an_interrogator_takes_the_default_count_unless_told() {
+        for url in [
+            "sm130://127.0.0.1",
+            "sm130://127.0.0.1:1852?mode=streaming",
+            "hyperion://127.0.0.1",
+        ] {
+            assert_eq!(frames_to_capture(&spec(url), None), Some(DEFAULT_FRAMES));
+            assert_eq!(DEFAULT_FRAMES, 200);
+            assert_eq!(frames_to_capture(&spec(url), Some(7)), Some(7));
+            assert_eq!(frames_to_capture(&spec(url), Some(0)), Some(0));
+        }
+    }
+
+    #[test]
+    fn a_file_or_stdin_gives_every_row_unless_told() {
+        for text in ["frames.csv", "-"] {
+            assert_eq!(frames_to_capture(&spec(text), None), None);
+            assert_eq!(frames_to_capture(&spec(text), Some(3)), Some(3));
+        }
+        assert_eq!(
+            frames_to_capture(&SourceSpec::File("sm130.csv".into()), None),
+            None
+        );
     }
 }

@@ -177,11 +177,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     bragg_io::distinct_outputs(&outputs)?;
     let sensor = crate::load_sensor(&request.sensor, None)?;
     let columns = bragg_compile::compile(&sensor).columns().to_vec();
-    let frames = match (&spec, request.frames) {
-        (_, Some(n)) => Some(n),
-        (s, None) if s.is_live() => Some(reference::DEFAULT_FRAMES),
-        (_, None) => None,
-    };
+    let frames = reference::frames_to_capture(&spec, request.frames);
     let settings = Settings {
         frames,
         noise_pm: request.noise_pm,
