@@ -15,12 +15,15 @@
 //! - [`server`]: the simulator servers behind `bragg serve`, with fault injection.
 //! - [`reference`](mod@reference): a straight reference captured from any source (the mean of N frames),
 //!   refused when their spread says the sensor moved.
+//! - [`pacing`]: when a replayed recording's rows are due (their `time_s`, else a
+//!   default rate).
 //!
 //! Not for: decoding bytes (that is `bragg-wire`, sans I/O), reconstruction (the engine)
 //! or rendering (the CLI).
 
 pub mod assign;
 pub mod client;
+pub mod pacing;
 pub mod reference;
 pub mod server;
 mod source;

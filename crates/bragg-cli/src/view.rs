@@ -15,6 +15,7 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
+use bragg_acq::pacing::Pacer;
 use bragg_acq::{Item, Limits, Source, SourceSpec};
 use bragg_engine::Engine;
 use bragg_view::Viewer;
@@ -22,8 +23,8 @@ use bragg_view::Viewer;
 use crate::reconstruct::{Fatal, describe_frame_error};
 use crate::{Failure, diag};
 
-/// Frames per second of a replayed file without `time_s`.
-pub const DEFAULT_REPLAY_HZ: f64 = 100.0;
+/// Frames per second of a replayed file without `time_s` ([`bragg_acq::pacing`]).
+pub const DEFAULT_REPLAY_HZ: f64 = bragg_acq::pacing::DEFAULT_RATE_HZ;
 
 /// What `bragg view` was asked to do.
 pub struct Request {
@@ -89,7 +90,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         s.curvature_limit_per_mm = limit;
     });
     let start = Instant::now();
-    let mut first_time: Option<f64> = None;
+    let mut pacer = Pacer::new(DEFAULT_REPLAY_HZ);
     let (mut good, mut rejected) = (0u64, 0u64);
     while let Some(item) = source.next_item() {
         let (id, line, time, outcome) = match item {
@@ -107,12 +108,8 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             Item::Rejected(r) => (r.id, r.line, r.time, Err(r.message)),
         };
         if replay {
-            // Replay at the recorded rate: this row is due at its time since the first.
-            let due = match time.as_ref().map(|t| t.value()).filter(|t| t.is_finite()) {
-                Some(t) => t - *first_time.get_or_insert(t),
-                None => (good + rejected) as f64 / DEFAULT_REPLAY_HZ,
-            };
-            let due = Duration::from_secs_f64(due.clamp(0.0, 1e7));
+            // Replay at the recorded rate: the pacer says when this row is due.
+            let due = pacer.due(time.as_ref().map(|t| t.value()));
             if let Some(wait) = due.checked_sub(start.elapsed()) {
                 std::thread::sleep(wait);
             }
