@@ -1,5 +1,7 @@
 //! `bragg evaluate`: reconstruct frames and compare them with the truth `bragg simulate`
-//! wrote, as in the paper's Tables IV–V.
+//! wrote, as in the paper's Tables IV–V. The protocol (the truth checked against the
+//! sensor, rows matched to it by frame id, scored, counted) is
+//! [`bragg_eval::evaluation`]'s; this reads the files and the source and renders it.
 //!
 //! Shape error: for every ground-truth centreline point, its distance to the reconstructed
 //! centreline (the nearest point of the polyline); per frame its mean, population standard
@@ -27,7 +29,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use bragg_engine::Engine;
+use bragg_eval::evaluation::{Evaluation, FrameResult};
 use bragg_eval::truth_file::Truth;
 use bragg_sim::FrameMetrics;
 use serde::Serialize;
@@ -126,38 +128,21 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
     let truth = read_truth(&request.truth)?;
     let truth_where = request.truth.display();
     // A truth file names its sensor's gratings: another sensor's truth is refused.
-    if let Some(columns) = truth.columns() {
-        let mut theirs = columns.to_vec();
-        let mut ours = plan.columns().to_vec();
-        theirs.sort();
-        ours.sort();
-        if theirs != ours {
-            return Err(Fatal(format!(
-                "{truth_where}: the truth is of a sensor{} with the gratings [{}], but `{}` has [{}]; evaluate frames against the truth simulated with them",
-                truth.sensor().map(|s| format!(" `{s}`")).unwrap_or_default(),
-                columns.join(", "),
-                plan.name(),
-                plan.columns().join(", ")
-            ))
-            .into());
-        }
-    }
-    let mut engine = Engine::new(plan);
+    let mut evaluation =
+        Evaluation::new(plan, truth).map_err(|e| Fatal(format!("{truth_where}: {e}")))?;
     if let Some(path) = &request.reference {
-        let reference = crate::reference::wavelengths(path, &sensor, engine.plan().columns())?;
-        engine.set_reference(&reference).map_err(|e| {
+        let reference = crate::reference::wavelengths(path, &sensor, evaluation.plan().columns())?;
+        evaluation.set_reference(&reference).map_err(|e| {
             Fatal(format!(
                 "{}: {}",
                 path.display(),
-                crate::reconstruct::describe_frame_error(&e, engine.plan())
+                crate::reconstruct::describe_frame_error(&e, evaluation.plan())
             ))
         })?;
     }
-    let plan = engine.plan().clone();
-    // An interrogator (the simulator serving the simulated frames) gives as many frames
-    // as the truth has, numbered from 0 as `bragg simulate` numbers them.
+    let plan = evaluation.plan().clone();
     let limits = Limits {
-        frames: spec.is_live().then_some(truth.len() as u64),
+        frames: evaluation.frames_to_read(spec.is_live()),
         ..Limits::default()
     };
     let mut source =
@@ -166,8 +151,6 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         source.stop_on(crate::live::interrupt_flag());
     }
     let where_ = source.name().to_owned();
-    let mut out = Vec::new();
-    let mut good: Vec<FrameMetrics> = Vec::new();
     while let Some(item) = source.next_item() {
         let (line, id, values) = match item {
             Item::Event(e) => {
@@ -177,73 +160,64 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
             Item::Frame(f) => (f.line, f.id, Ok(f.wavelengths_nm)),
             Item::Rejected(r) => (r.line, r.id, Err(r.message)),
         };
-        let expected = match &id {
-            FrameId::None => None,
-            id => match truth.frame(&id.to_string()) {
-                Some(expected) => Some(expected),
-                None => {
-                    return Err(Fatal(format!(
-                        "{where_}: line {line}: frame {} is not in the truth file {truth_where}",
-                        bragg_io::excerpt(id.to_string().as_bytes())
-                    ))
-                    .into());
-                }
-            },
-        };
-        let outcome = values.and_then(|wavelengths| {
-            let expected =
-                expected.ok_or_else(|| "the row has no frame id to match the truth".to_owned())?;
-            engine
-                .reconstruct(&wavelengths)
-                .map(|frame| (expected, frame))
-                .map_err(|e| crate::reconstruct::describe_frame_error(&e, &plan))
-        });
-        match outcome {
-            Ok((expected, frame)) => {
-                let m = bragg_sim::frame_metrics(
-                    &expected.centerline,
-                    expected.tip,
-                    &frame.centerline,
-                    frame.tip,
-                );
-                good.push(m);
-                out.push(FrameOut::Good {
-                    frame: id,
-                    tip_angle_deg: expected.tip_angle_deg,
-                    shape_mean_mm: m.shape_mean_mm,
-                    shape_std_mm: m.shape_std_mm,
-                    shape_max_mm: m.shape_max_mm,
-                    tip_error_mm: m.tip_mm,
-                });
-            }
-            Err(message) => {
-                match &id {
-                    FrameId::None => diag!("{where_}: line {line}: {message}"),
-                    id => diag!(
-                        "{where_}: line {line} (frame {}): {message}",
-                        bragg_io::excerpt(id.to_string().as_bytes())
-                    ),
-                }
-                out.push(FrameOut::Rejected {
-                    frame: id,
-                    error: message,
-                });
+        let result = evaluation
+            .frame(line, id, values.as_deref().map_err(String::clone))
+            .map_err(|e| {
+                Fatal(format!(
+                    "{where_}: line {}: frame {} is not in the truth file {truth_where}",
+                    e.line,
+                    bragg_io::excerpt(e.id.to_string().as_bytes())
+                ))
+            })?;
+        if let FrameResult::Rejected {
+            frame,
+            line,
+            reason: message,
+        } = result
+        {
+            match frame {
+                FrameId::None => diag!("{where_}: line {line}: {message}"),
+                id => diag!(
+                    "{where_}: line {line} (frame {}): {message}",
+                    bragg_io::excerpt(id.to_string().as_bytes())
+                ),
             }
         }
     }
     // Every truth frame must have its row: fewer rows are frames of another run.
-    if out.len() != truth.len() {
-        return Err(Fatal(format!(
+    let evaluated = evaluation.finish().map_err(|e| {
+        Fatal(format!(
             "{where_} has {} frames but the truth file {truth_where} has {}: they are not from the same run",
-            out.len(),
-            truth.len()
+            e.rows, e.truth
         ))
-        .into());
-    }
-    let rejected = out.len() - good.len();
-    let overall = (!good.is_empty()).then(|| bragg_sim::overall(&good));
+    })?;
+    let good: Vec<FrameMetrics> = evaluated.evaluated().copied().collect();
+    let rejected = evaluated.rejected();
+    let overall = evaluated.overall;
     let report = Report {
-        frames: out,
+        frames: evaluated
+            .frames
+            .into_iter()
+            .map(|f| match f {
+                FrameResult::Evaluated {
+                    frame,
+                    tip_angle_deg,
+                    metrics: m,
+                    ..
+                } => FrameOut::Good {
+                    frame,
+                    tip_angle_deg,
+                    shape_mean_mm: m.shape_mean_mm,
+                    shape_std_mm: m.shape_std_mm,
+                    shape_max_mm: m.shape_max_mm,
+                    tip_error_mm: m.tip_mm,
+                },
+                FrameResult::Rejected { frame, reason, .. } => FrameOut::Rejected {
+                    frame,
+                    error: reason,
+                },
+            })
+            .collect(),
         overall: OverallOut {
             shape_mean_mm: overall.map(|o| o.shape_mean_mm),
             shape_std_mm: overall.map(|o| o.shape_std_mm),

@@ -3,7 +3,9 @@
 //! What Bragg runs to evaluate a sensor design or to reproduce the paper, as library calls
 //! that return typed reports (structs for rows, enums for statuses, all
 //! serde-serialisable). `bragg compare`, `bragg demo`, `bragg bench` and
-//! `bragg calibrate` parse their arguments, call this crate and render what it returns.
+//! `bragg calibrate` parse their arguments, call this crate and render what it returns;
+//! `bragg evaluate` feeds [`evaluation`] its rows and renders its typed report (whose
+//! JSON shape is the CLI's).
 //!
 //! - [`check`]: what `bragg check --format json` reports on a description (derived
 //!   mechanics, node matrices, noise gains, or every diagnostic);
@@ -15,6 +17,8 @@
 //!   contacts (Table V);
 //! - [`simulate`]: a named shape family through a truth sensor's forward model, with
 //!   seeded noise (`bragg simulate`);
+//! - [`evaluation`]: `bragg evaluate`'s protocol (frames matched to a truth by id,
+//!   reconstructed and scored; the overall figures);
 //! - [`frames`]: synthetic frames from the forward model for timing;
 //! - [`jig`]: calibration-jig recordings from the forward model (`bragg simulate --jig`);
 //! - [`jig_file`]: the jig CSV of `bragg calibrate`, bytes to a `Jig`;
@@ -32,6 +36,7 @@ pub mod check;
 pub mod compare;
 pub mod demo;
 mod describe;
+pub mod evaluation;
 pub mod frames;
 pub mod jig;
 pub mod jig_file;
