@@ -21,8 +21,12 @@ cores the process got before and after it (two threads hashing against one: 2.0 
 two free cores), without which no two-thread figure means anything.
 
 Each round also times more threads against one thread call by call (`speedup`: `--runs`
-pairs alternating the two, the median of the pairs' time ratios), so that the speed-up is
-not spoilt by the machine changing between two blocks of calls.
+pairs alternating the two, each timed call after an untimed one of its own configuration,
+the median of the pairs' time ratios), so that the speed-up is not spoilt by the machine
+changing between two blocks of calls; and the summary gives
+the fastest one-thread call over the fastest two-thread call of all rounds
+(`fastest_vs_one_thread`: what the split achieves when the host lets both cores run, as
+timeit reads repeated timings).
 
 Prints one JSON object: per round the CLI's figure, per configuration the Python figure
 and its ratios to the CLI, and the paired speed-ups; then the summaries.
@@ -78,18 +82,26 @@ def python_bench(sensor, frames, runs, threads, centerline, reuse=False):
 def paired_speedup(sensor, frames, runs, threads, centerline, reuse=False):
     """One thread against `threads`, call by call: `runs` pairs alternating the two, and
     the median of each pair's time ratio (a slow second for the machine spoils one pair,
-    not a whole block of calls)."""
+    not a whole block of calls), and each side's fastest call (what the code does when
+    the machine lets it: timeit's reading of repeated timings)."""
     out = sensor.reconstruct(frames, threads=1, centerline=centerline) if reuse else None
     ratios = []
+    fastest = [float("inf"), float("inf")]
     for _ in range(runs):
         times = []
         for t in (1, threads):
+            # Each timed call follows an untimed one of the same configuration: the steady
+            # state of a loop over batches. On a virtual machine a core that has idled for
+            # the other configuration's call comes back slowly (measured here: a two-thread
+            # batch 13.9 ms after the second core idled, 10.7 ms after it worked).
+            sensor.reconstruct(frames, threads=t, centerline=centerline, out=out)
             start = time.perf_counter()
             result = sensor.reconstruct(frames, threads=t, centerline=centerline, out=out)
             times.append(time.perf_counter() - start)
             assert result.ok.all()
         ratios.append(times[0] / times[1])
-    return statistics.median(ratios)
+        fastest = [min(f, t) for f, t in zip(fastest, times)]
+    return statistics.median(ratios), fastest
 
 
 def parallelism(threads=2, size=32 << 20):
@@ -149,17 +161,18 @@ def main(argv=None):
                 r["time_vs_cli"] = r["us_per_frame"] / cli["us_per_frame"]
                 r["speedup_vs_cli"] = r["frames_per_s"] / cli["frames_per_s"]
                 round_["python"].append(r)
-        round_["speedup"] = [
-            {
-                "threads": t,
-                "centerline": centerline,
-                "out": reuse,
-                "vs_one_thread": paired_speedup(sensor, frames, args.runs, t, centerline, reuse),
-            }
-            for centerline, reuse in ((True, False), (True, True), (False, False))
-            for t in threads
-            if t > 1
-        ]
+        round_["speedup"] = []
+        for centerline, reuse in ((True, False), (True, True), (False, False)):
+            for t in threads:
+                if t > 1:
+                    ratio, fastest = paired_speedup(sensor, frames, args.runs, t, centerline, reuse)
+                    round_["speedup"].append({
+                        "threads": t,
+                        "centerline": centerline,
+                        "out": reuse,
+                        "vs_one_thread": ratio,
+                        "fastest_s": {"1": fastest[0], str(t): fastest[1]},
+                    })
         round_["parallelism_after"] = parallelism()
         report["rounds"].append(round_)
     summary = []
@@ -186,6 +199,12 @@ def main(argv=None):
                 min(r["speedup"][i]["vs_one_thread"] for r in report["rounds"]),
                 max(r["speedup"][i]["vs_one_thread"] for r in report["rounds"]),
             ],
+            # The fastest one-thread call over the fastest many-thread call, every round.
+            "fastest_vs_one_thread": min(
+                r["speedup"][i]["fastest_s"]["1"] for r in report["rounds"]
+            ) / min(
+                r["speedup"][i]["fastest_s"][str(first["threads"])] for r in report["rounds"]
+            ),
         }
         for i, first in enumerate(report["rounds"][0]["speedup"])
     ]
