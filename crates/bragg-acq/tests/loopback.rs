@@ -1,30 +1,14 @@
 //! Clients against the simulator servers over loopback, every fault included. Each test
 //! is bounded: a few dozen frames, a duration limit as a guard.
 
-use std::net::SocketAddr;
+mod common;
+
 use std::time::Duration;
 
 use bragg_acq::client::HyperionClient;
-use bragg_acq::server::{self, Faults, Peaks, ServeOptions};
+use bragg_acq::server::{self, Faults, Peaks};
 use bragg_acq::{Event, Item, Limits, Source, SourceSpec};
-use bragg_model::acquisition::PeakMap;
-
-const REFERENCE: &str = include_str!("../../../sensors/reference-cdm.yaml");
-const REF_NM: [f64; 6] = [1535.0, 1540.0, 1545.0, 1550.0, 1555.0, 1560.0];
-
-fn map() -> PeakMap {
-    let d = bragg_desc::parse(REFERENCE.as_bytes()).expect("parses");
-    bragg_model::acquisition::peak_map(&d)
-        .expect("valid")
-        .expect("present")
-}
-
-/// The plan's column order for the reference sensor: by node, fibers within.
-fn columns() -> Vec<String> {
-    ["f1.aa1", "f2.aa1", "f1.aa2", "f2.aa2", "f1.aa3", "f2.aa3"]
-        .map(str::to_owned)
-        .to_vec()
-}
+use common::{REF_NM, columns, limits, map, options};
 
 /// Row i: each grating shifted by a distinct, non-representable amount.
 fn rows(n: usize) -> Vec<Vec<f64>> {
@@ -37,23 +21,6 @@ fn rows(n: usize) -> Vec<Vec<f64>> {
                 .collect()
         })
         .collect()
-}
-
-fn options(faults: Faults) -> ServeOptions {
-    ServeOptions {
-        bind: SocketAddr::from(([127, 0, 0, 1], 0)),
-        rate_hz: None,
-        looping: false,
-        faults,
-    }
-}
-
-fn limits(frames: u64) -> Limits {
-    Limits {
-        frames: Some(frames),
-        duration: Some(Duration::from_secs(10)),
-        timeout: Some(Duration::from_millis(500)),
-    }
 }
 
 fn run(spec: &str, frames: u64, lim: Option<Limits>) -> Vec<Item> {

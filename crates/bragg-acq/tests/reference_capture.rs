@@ -1,49 +1,12 @@
 //! Reference capture (`bragg reference`) from the simulator servers over loopback and
 //! from a file: the mean and spread against closed forms, and every refusal.
 
-use std::net::SocketAddr;
-use std::time::Duration;
+mod common;
 
 use bragg_acq::reference::{self, Refusal, Settings};
-use bragg_acq::server::{self, Faults, Peaks, ServeOptions};
+use bragg_acq::server::{self, Faults, Peaks};
 use bragg_acq::{Limits, Source, SourceSpec};
-use bragg_model::acquisition::PeakMap;
-
-const REFERENCE: &str = include_str!("../../../sensors/reference-cdm.yaml");
-const REF_NM: [f64; 6] = [1535.0, 1540.0, 1545.0, 1550.0, 1555.0, 1560.0];
-
-fn map() -> PeakMap {
-    let d = bragg_desc::parse(REFERENCE.as_bytes()).expect("parses");
-    bragg_model::validate(&d)
-        .expect("valid")
-        .sensor
-        .acquisition()
-        .expect("present")
-        .clone()
-}
-
-fn columns() -> Vec<String> {
-    ["f1.aa1", "f2.aa1", "f1.aa2", "f2.aa2", "f1.aa3", "f2.aa3"]
-        .map(str::to_owned)
-        .to_vec()
-}
-
-fn options(faults: Faults) -> ServeOptions {
-    ServeOptions {
-        bind: SocketAddr::from(([127, 0, 0, 1], 0)),
-        rate_hz: None,
-        looping: false,
-        faults,
-    }
-}
-
-fn limits(frames: u64) -> Limits {
-    Limits {
-        frames: Some(frames),
-        duration: Some(Duration::from_secs(10)),
-        timeout: Some(Duration::from_millis(500)),
-    }
-}
+use common::{REF_NM, columns, limits, map, options};
 
 /// Capture `n` frames of `rows` served by an sm130 (or a Hyperion) with `faults`.
 fn capture(
