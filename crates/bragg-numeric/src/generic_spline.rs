@@ -130,39 +130,7 @@ impl<T: Real> GenericCubic<T> {
     ) -> Result<(), SplineError> {
         self.n = 0;
         let n = x.len();
-        if n < 2 {
-            return Err(SplineError::Empty);
-        }
-        if ends.len() + 1 != n {
-            return Err(SplineError::LengthMismatch {
-                knots: n,
-                values: ends.len() + 1,
-            });
-        }
-        if n > self.capacity {
-            return Err(SplineError::TooManyKnots {
-                knots: n,
-                capacity: self.capacity,
-            });
-        }
-        for i in 0..n {
-            if !x[i].is_finite() {
-                return Err(SplineError::NonFiniteKnot { index: i });
-            }
-            if i > 0 {
-                if x[i].value() <= x[i - 1].value() {
-                    return Err(SplineError::NotIncreasing { index: i });
-                }
-                let h = x[i] - x[i - 1];
-                if !h.is_finite() {
-                    return Err(SplineError::Overflow);
-                }
-                self.spacing[i - 1] = h;
-            }
-        }
-        if let Some(i) = ends.iter().position(|e| !e.iter().all(|v| v.is_finite())) {
-            return Err(SplineError::NonFiniteValue { index: i });
-        }
+        crate::spline::check_hermite(x, ends, self.capacity, &mut self.spacing)?;
         self.pieces = n - 1;
         self.kind = SplineKind::NotAKnot;
         self.extrapolation = extrapolation;

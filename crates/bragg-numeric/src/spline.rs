@@ -1102,6 +1102,7 @@ fn primitive(p: &[f64; 5], t: f64) -> f64 {
 }
 
 mod hermite;
+pub(crate) use hermite::check_hermite;
 mod range;
 
 #[cfg(test)]

@@ -3,6 +3,52 @@
 //! the knots.
 
 use super::{Extrapolation, PiecewiseCubic, SplineError, SplineKind};
+use crate::dual::Real;
+
+/// The input checks of a Hermite fit, for [`PiecewiseCubic::fit_hermite`] and
+/// [`GenericCubic::fit_hermite`](crate::generic_spline::GenericCubic::fit_hermite) alike:
+/// at least two knots, one `ends` row per piece, at most `capacity` knots, finite strictly
+/// increasing knots whose spacings (written into `spacing`) are finite, finite ends. The
+/// first failure in that order is the error.
+pub(crate) fn check_hermite<T: Real>(
+    x: &[T],
+    ends: &[[T; 4]],
+    capacity: usize,
+    spacing: &mut [T],
+) -> Result<(), SplineError> {
+    let n = x.len();
+    if n < 2 {
+        return Err(SplineError::Empty);
+    }
+    if ends.len() + 1 != n {
+        return Err(SplineError::LengthMismatch {
+            knots: n,
+            values: ends.len() + 1,
+        });
+    }
+    if n > capacity {
+        return Err(SplineError::TooManyKnots { knots: n, capacity });
+    }
+    for i in 0..n {
+        if !x[i].is_finite() {
+            return Err(SplineError::NonFiniteKnot { index: i });
+        }
+        if i > 0 {
+            if x[i].value() <= x[i - 1].value() {
+                return Err(SplineError::NotIncreasing { index: i });
+            }
+            let h = x[i] - x[i - 1];
+            if !h.is_finite() {
+                return Err(SplineError::Overflow);
+            }
+            spacing[i - 1] = h;
+        }
+    }
+    if let Some(i) = ends.iter().position(|e| !e.iter().all(|v| v.is_finite())) {
+        return Err(SplineError::NonFiniteValue { index: i });
+    }
+    Ok(())
+}
 
 impl PiecewiseCubic {
     /// Fit the cubic Hermite pieces on the knots `x` (strictly increasing, n ≥ 2):
@@ -22,39 +68,7 @@ impl PiecewiseCubic {
         ends: &[[f64; 4]],
     ) -> Result<(), SplineError> {
         let n = x.len();
-        if n < 2 {
-            return Err(SplineError::Empty);
-        }
-        if ends.len() + 1 != n {
-            return Err(SplineError::LengthMismatch {
-                knots: n,
-                values: ends.len() + 1,
-            });
-        }
-        if n > self.capacity {
-            return Err(SplineError::TooManyKnots {
-                knots: n,
-                capacity: self.capacity,
-            });
-        }
-        for i in 0..n {
-            if !x[i].is_finite() {
-                return Err(SplineError::NonFiniteKnot { index: i });
-            }
-            if i > 0 {
-                if x[i] <= x[i - 1] {
-                    return Err(SplineError::NotIncreasing { index: i });
-                }
-                let h = x[i] - x[i - 1];
-                if !h.is_finite() {
-                    return Err(SplineError::Overflow);
-                }
-                self.spacing[i - 1] = h;
-            }
-        }
-        if let Some(i) = ends.iter().position(|e| !e.iter().all(|v| v.is_finite())) {
-            return Err(SplineError::NonFiniteValue { index: i });
-        }
+        check_hermite(x, ends, self.capacity, &mut self.spacing)?;
         self.n = n;
         self.pieces = n - 1;
         self.extrapolation = extrapolation;
