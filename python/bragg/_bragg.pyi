@@ -250,6 +250,16 @@ class Reconstruction:
     @property
     def point_std_mm(self) -> Optional[FloatArray]:
         """(n, p) with ``uncertainty``: √trace of each point's covariance, mm."""
+    @property
+    def mechanics(self) -> Optional[dict[str, Any]]:
+        """With ``reconstruction.interpolation: mechanics``, each frame's rod fit (None
+        without the section), as ``bragg reconstruct``'s ``mechanics``: ``status``
+        (list: ``"fitted"`` or ``"fell back: <why>"``, None for a rejected frame),
+        ``iterations`` (n,) int64 (−1 rejected), ``chi_squared`` (n,),
+        ``cable_moment_nmm`` (n,) N·mm, ``cable_tension_n`` (n,) N, ``loads`` (n, L) in
+        the order of ``load_kinds`` (L dicts: ``kind`` ``"force_n"`` (N) or
+        ``"load_n_per_mm"`` (N/mm), ``from_mm``, ``to_mm``); NaN where the fit fell back
+        or the frame was rejected."""
     def __len__(self) -> int: ...
 
 class Simulation:

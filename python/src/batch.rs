@@ -3,7 +3,7 @@
 //! engine's `Frame` (or `Spread`), converted exactly as `bragg reconstruct` converts it
 //! for its JSON output, so the two agree bit for bit.
 
-use bragg::engine::{Engine, FrameError, Geometry, Plan};
+use bragg::engine::{Engine, FrameError, Geometry, MechanicsStatus, Plan};
 use numpy::ndarray::IxDyn;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -163,10 +163,14 @@ pub enum F {
     MaxOutOfPlane,
     TipStd,
     PointStd,
+    ChiSquared,
+    CableMoment,
+    CableTension,
+    MechanicsLoads,
 }
 
 /// How many f64 outputs there are.
-pub const F_COUNT: usize = F::PointStd as usize + 1;
+pub const F_COUNT: usize = F::MechanicsLoads as usize + 1;
 
 /// The boolean outputs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -193,6 +197,8 @@ pub struct Layout {
     pub uncertainty: bool,
     /// Centreline points written (else only the tip and the node values)?
     pub centerline: bool,
+    /// The mechanics fit's loads (`interpolation: mechanics`), else `None`.
+    pub loads: Option<usize>,
 }
 
 impl Layout {
@@ -207,6 +213,7 @@ impl Layout {
             nodes: plan.nodes().len(),
             uncertainty,
             centerline,
+            loads: plan.mechanics().map(|m| m.loads.len()),
         }
     }
 
@@ -226,6 +233,8 @@ impl Layout {
             | F::TwistRate => n,
             F::CurvatureVector | F::CdmCurvatureVector => 2 * n,
             F::TipStd => usize::from(self.uncertainty),
+            F::ChiSquared | F::CableMoment | F::CableTension => usize::from(self.loads.is_some()),
+            F::MechanicsLoads => self.loads.unwrap_or(0),
             F::PointStd => p * usize::from(self.uncertainty),
             F::TipAngleDeg
             | F::MaxStrain
@@ -246,6 +255,7 @@ impl Layout {
             (F::Centerline, _) => vec![frames, p, d],
             (F::CurvatureVector | F::CdmCurvatureVector, _) => vec![frames, n, 2],
             (F::PointStd, _) => vec![frames, p],
+            (F::MechanicsLoads, w) => vec![frames, w],
             (_, 1) => vec![frames],
             (_, w) => vec![frames, w],
         }
@@ -289,6 +299,10 @@ const ALL_F: [F; F_COUNT] = [
     F::MaxOutOfPlane,
     F::TipStd,
     F::PointStd,
+    F::ChiSquared,
+    F::CableMoment,
+    F::CableTension,
+    F::MechanicsLoads,
 ];
 
 const ALL_B: [B; B_COUNT] = [
@@ -314,6 +328,10 @@ pub struct Outputs<'py> {
     max_strain_column: Bound<'py, PyArrayDyn<i64>>,
     /// The error of each rejected frame.
     pub errors: Vec<Option<String>>,
+    /// The mechanics fit's outcome per frame (`None`: rejected, or no mechanics).
+    pub status: Vec<Option<MechanicsStatus>>,
+    /// The mechanics fit's Gauss–Newton iterations per frame (−1: rejected, or none).
+    pub iterations: Vec<i64>,
 }
 
 impl<'py> Outputs<'py> {
@@ -334,6 +352,8 @@ impl<'py> Outputs<'py> {
                 .collect(),
             max_strain_column: PyArrayDyn::zeros(py, IxDyn(&[frames]), false),
             errors: vec![None; frames],
+            status: vec![None; frames],
+            iterations: vec![-1; frames],
         }
     }
 
@@ -406,6 +426,8 @@ impl<'py> Outputs<'py> {
                 PyArrayDyn::zeros(py, IxDyn(&[frames]), false)
             })?,
             errors: vec![None; frames],
+            status: vec![None; frames],
+            iterations: vec![-1; frames],
         })
     }
 
@@ -431,6 +453,8 @@ struct Chunk<'a> {
     b: Vec<&'a mut [bool]>,
     max_strain_column: &'a mut [i64],
     errors: &'a mut [Option<String>],
+    status: &'a mut [Option<MechanicsStatus>],
+    iterations: &'a mut [i64],
 }
 
 impl<'a> Chunk<'a> {
@@ -452,18 +476,24 @@ impl<'a> Chunk<'a> {
         }
         let (ma, mb) = self.max_strain_column.split_at_mut(frames);
         let (ea, eb) = self.errors.split_at_mut(frames);
+        let (sa, sb) = self.status.split_at_mut(frames);
+        let (ia, ib) = self.iterations.split_at_mut(frames);
         (
             Chunk {
                 f: fa,
                 b: ba,
                 max_strain_column: ma,
                 errors: ea,
+                status: sa,
+                iterations: ia,
             },
             Chunk {
                 f: fb,
                 b: bb,
                 max_strain_column: mb,
                 errors: eb,
+                status: sb,
+                iterations: ib,
             },
         )
     }
@@ -595,6 +625,8 @@ pub fn run<'py>(
             .map_err(slice_error)?,
         max_strain_column: m_guard.as_slice_mut().map_err(slice_error)?,
         errors: &mut out.errors,
+        status: &mut out.status,
+        iterations: &mut out.iterations,
     };
     // Runs of RUN_FRAMES frames, taken by the threads in turn as each finishes its last.
     let streaming =
@@ -787,6 +819,16 @@ fn frames_into(
         out.row(layout, F::ExtrapolatedProximal, i)[0] = g.extrapolated_proximal_mm;
         out.row(layout, F::ExtrapolatedDistal, i)[0] = g.extrapolated_distal_mm;
         out.row(layout, F::MaxOutOfPlane, i)[0] = g.max_out_of_plane_per_mm;
+        if layout.loads.is_some() {
+            let m = &frame.mechanics;
+            out.status[i] = Some(m.status);
+            out.iterations[i] = i64::try_from(m.iterations).unwrap_or(i64::MAX);
+            out.row(layout, F::ChiSquared, i)[0] = m.chi_squared;
+            out.row(layout, F::CableMoment, i)[0] = m.cable_moment_nmm;
+            out.row(layout, F::CableTension, i)[0] = m.cable_tension_n;
+            out.row(layout, F::MechanicsLoads, i)
+                .copy_from_slice(&m.loads);
+        }
         out.brow(layout, B::StrainExceeded, i)[0] = g.strain_exceeded();
         out.brow(layout, B::ProfileStrainExceeded, i)[0] = g.profile_strain_exceeded();
         if let Some(s) = spread {

@@ -303,6 +303,8 @@ struct Reconstruction {
     #[pyo3(get)]
     point_std_mm: Option<Py<PyAny>>,
     #[pyo3(get)]
+    mechanics: Option<Py<PyAny>>,
+    #[pyo3(get)]
     columns: Vec<String>,
     frames: usize,
     rejected: usize,
@@ -363,6 +365,15 @@ fn reused_outputs<'py>(
         ("tip_std_mm", r.tip_std_mm.as_ref().and_then(bind)),
         ("point_std_mm", r.point_std_mm.as_ref().and_then(bind)),
     ];
+    let mechanics = r.mechanics.as_ref().map(|m| m.bind(py).clone());
+    let mech = |key: &'static str| (key, mechanics.as_ref().and_then(|m| m.get_item(key).ok()));
+    let mut f = f;
+    f.extend([
+        mech("chi_squared"),
+        mech("cable_moment_nmm"),
+        mech("cable_tension_n"),
+        mech("loads"),
+    ]);
     let b = vec![
         ("ok", bind(&r.ok)),
         ("in_segment", bind(&r.in_segment)),
@@ -412,6 +423,37 @@ fn reconstruction(
             }
         })
         .collect();
+    let mechanics = match (sensor.plan.mechanics(), layout.loads) {
+        (Some(plan), Some(_)) => {
+            let m = PyDict::new(py);
+            let status: Vec<Option<String>> = out
+                .status
+                .iter()
+                .map(|s| s.map(|s| s.to_string()))
+                .collect();
+            m.set_item("status", status)?;
+            m.set_item(
+                "iterations",
+                array(py, &[n], std::mem::take(&mut out.iterations))?,
+            )?;
+            m.set_item("chi_squared", out.array(F::ChiSquared))?;
+            m.set_item("cable_moment_nmm", out.array(F::CableMoment))?;
+            m.set_item("cable_tension_n", out.array(F::CableTension))?;
+            m.set_item("loads", out.array(F::MechanicsLoads))?;
+            let kinds = PyList::empty(py);
+            for load in &plan.loads {
+                let (kind, from_mm, to_mm) = bragg::engine::mechanics::describe_load(load);
+                let d = PyDict::new(py);
+                d.set_item("kind", kind)?;
+                d.set_item("from_mm", from_mm)?;
+                d.set_item("to_mm", to_mm)?;
+                kinds.append(d)?;
+            }
+            m.set_item("load_kinds", kinds)?;
+            Some(m.into_any().unbind())
+        }
+        _ => None,
+    };
     let rejected = out.errors.iter().filter(|e| e.is_some()).count();
     let errors = PyList::new(py, std::mem::take(&mut out.errors))?
         .into_any()
@@ -443,6 +485,7 @@ fn reconstruction(
         diagnostics: diagnostics.into_any().unbind(),
         tip_std_mm: uncertainty.then(|| out.array(F::TipStd)),
         point_std_mm: uncertainty.then(|| out.array(F::PointStd)),
+        mechanics,
         columns: sensor.plan.columns().to_vec(),
         frames: n,
         rejected,

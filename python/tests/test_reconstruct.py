@@ -83,6 +83,19 @@ def check_frame(record, r, i, spatial, uncertainty=False):
     if uncertainty:
         bits(record["tip_std_mm"], r.tip_std_mm[i])
         bits(record["point_std_mm"], r.point_std_mm[i])
+    m = record.get("mechanics")
+    if m is None:
+        assert r.mechanics is None
+    else:
+        got = r.mechanics
+        assert got["status"][i] == m["status"]
+        assert got["iterations"][i] == m["iterations"]
+        for key in ("chi_squared", "cable_moment_nmm", "cable_tension_n"):
+            bits(m[key], got[key][i])
+        bits([load["value"] for load in m["loads"]], got["loads"][i])
+        assert [(k["kind"], k["from_mm"], k["to_mm"]) for k in got["load_kinds"]] == [
+            (load["kind"], load["from_mm"], load["to_mm"]) for load in m["loads"]
+        ]
 
 
 def shape_for(sensor):
@@ -455,3 +468,33 @@ def test_threads_share_out_runs_without_changing_a_bit():
     runs = [sensor.reconstruct(w[i:i + 256], threads=1) for i in range(0, n, 256)]
     assert np.array_equal(np.concatenate([r.centerline_mm for r in runs]), one.centerline_mm,
                           equal_nan=True)
+
+
+def test_the_rod_fit_of_every_frame_is_reported():
+    """`interpolation: mechanics`: each frame's fit (status, iterations, χ², cable moment
+    and tension, every load, NaN where the fit fell back), a rejected frame's None, −1 and
+    NaN; the same arrays written again through `out=`; no `mechanics` without the
+    section."""
+    sensor = bragg.load(ROOT / "sensors" / "reference-cdm-mechanics.yaml")
+    w = bragg.simulate(sensor, shape="linear", steps=19).wavelengths_nm
+    w[4, 2] = np.nan
+    r = sensor.reconstruct(w)
+    m = r.mechanics
+    n, p = len(w), len(m["load_kinds"])
+    assert m["loads"].shape == (n, p) and m["chi_squared"].shape == (n,)
+    assert m["iterations"].dtype == np.int64
+    assert m["status"][4] is None and m["iterations"][4] == -1
+    assert np.isnan(m["loads"][4]).all() and np.isnan(m["cable_moment_nmm"][4])
+    fitted = [i for i, s in enumerate(m["status"]) if s == "fitted"]
+    fell = [i for i, s in enumerate(m["status"]) if s and s.startswith("fell back: ")]
+    assert len(fitted) > n // 2 and fell  # the ±90° ends of `linear` fall back
+    assert np.isfinite(m["loads"][fitted]).all() and np.isnan(m["loads"][fell]).all()
+    # The tension is the moment over the cable offset, frame by frame.
+    ratio = m["cable_moment_nmm"][fitted] / m["cable_tension_n"][fitted]
+    assert np.allclose(ratio, ratio[0]) and ratio[0] > 0
+    assert [k["kind"] for k in m["load_kinds"]][:1] == ["force_n"]
+    again = sensor.reconstruct(w, out=r)
+    assert again.mechanics["loads"] is m["loads"]
+    assert np.array_equal(again.mechanics["loads"], sensor.reconstruct(w).mechanics["loads"],
+                          equal_nan=True)
+    assert bragg.load(REFERENCE).reconstruct(w).mechanics is None

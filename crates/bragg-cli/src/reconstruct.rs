@@ -456,11 +456,7 @@ fn mechanics_out<'a>(plan: &'a Plan, frame: &'a Frame) -> Option<MechanicsOut<'a
     let fit = &frame.mechanics;
     let finite = |v: f64| v.is_finite().then_some(v);
     Some(MechanicsOut {
-        status: match fit.status {
-            bragg_engine::MechanicsStatus::Fitted => "fitted".to_owned(),
-            bragg_engine::MechanicsStatus::FellBack(why) => format!("fell back: {why}"),
-            bragg_engine::MechanicsStatus::NotUsed => "not used".to_owned(),
-        },
+        status: fit.status.to_string(),
         iterations: fit.iterations,
         chi_squared: fit.chi_squared,
         cable_moment_nmm: finite(fit.cable_moment_nmm),

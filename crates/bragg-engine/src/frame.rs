@@ -170,3 +170,15 @@ impl std::fmt::Display for MechanicsFailure {
         })
     }
 }
+
+/// `fitted`, `fell back: <why>` or `not used`: the words of `bragg reconstruct`'s JSON and
+/// of the Python package.
+impl std::fmt::Display for MechanicsStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MechanicsStatus::Fitted => f.write_str("fitted"),
+            MechanicsStatus::FellBack(why) => write!(f, "fell back: {why}"),
+            MechanicsStatus::NotUsed => f.write_str("not used"),
+        }
+    }
+}
