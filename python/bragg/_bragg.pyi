@@ -127,7 +127,11 @@ class Sensor:
         reference (``bragg reconstruct --reference``); default: the description's.
         ``uncertainty``: False/None none, True the spread per 1 pm of noise, a number the
         noise σ in pm. ``threads``: engines run in parallel, the GIL released (default:
-        the machine's cores, at most one per 256 frames); results do not depend on it.
+        the machine's cores, at most one per 256 frames); results do not depend on it
+        (the batch is cut into runs of 256 frames that the threads take in turn, each
+        run starting the rod fit of ``interpolation: mechanics`` cold, so a batch of
+        more than 256 frames of such a sensor differs from ``bragg reconstruct``'s one
+        warm-started sequence by the fit's tolerance).
         ``centerline``: False leaves ``centerline_mm`` None (the tip, node values and
         diagnostics only: 8·p·d bytes per frame less to write).
         ``out``: an earlier result of as many frames, made with the same ``uncertainty``
