@@ -340,6 +340,8 @@ fn reused_outputs<'py>(
     let bind = |a: &Py<PyAny>| Some(a.bind(py).clone());
     let diagnostics = r.diagnostics.bind(py);
     let diag = |key: &'static str| (key, diagnostics.get_item(key).ok());
+    let mechanics = r.mechanics.as_ref().map(|m| m.bind(py).clone());
+    let mech = |key: &'static str| (key, mechanics.as_ref().and_then(|m| m.get_item(key).ok()));
     let f = vec![
         ("tip_mm", bind(&r.tip_mm)),
         ("tip_angle_deg", bind(&r.tip_angle_deg)),
@@ -364,16 +366,11 @@ fn reused_outputs<'py>(
         diag("max_out_of_plane_per_mm"),
         ("tip_std_mm", r.tip_std_mm.as_ref().and_then(bind)),
         ("point_std_mm", r.point_std_mm.as_ref().and_then(bind)),
-    ];
-    let mechanics = r.mechanics.as_ref().map(|m| m.bind(py).clone());
-    let mech = |key: &'static str| (key, mechanics.as_ref().and_then(|m| m.get_item(key).ok()));
-    let mut f = f;
-    f.extend([
         mech("chi_squared"),
         mech("cable_moment_nmm"),
         mech("cable_tension_n"),
         mech("loads"),
-    ]);
+    ];
     let b = vec![
         ("ok", bind(&r.ok)),
         ("in_segment", bind(&r.in_segment)),
@@ -423,8 +420,8 @@ fn reconstruction(
             }
         })
         .collect();
-    let mechanics = match (sensor.plan.mechanics(), layout.loads) {
-        (Some(plan), Some(_)) => {
+    let mechanics = match sensor.plan.mechanics() {
+        Some(plan) => {
             let m = PyDict::new(py);
             let status: Vec<Option<String>> = out
                 .status
@@ -452,7 +449,7 @@ fn reconstruction(
             m.set_item("load_kinds", kinds)?;
             Some(m.into_any().unbind())
         }
-        _ => None,
+        None => None,
     };
     let rejected = out.errors.iter().filter(|e| e.is_some()).count();
     let errors = PyList::new(py, std::mem::take(&mut out.errors))?

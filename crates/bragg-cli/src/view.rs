@@ -23,9 +23,6 @@ use bragg_view::Viewer;
 use crate::reconstruct::{Fatal, describe_frame_error};
 use crate::{Failure, diag};
 
-/// Frames per second of a replayed file without `time_s` ([`bragg_acq::pacing`]).
-pub const DEFAULT_REPLAY_HZ: f64 = bragg_acq::pacing::DEFAULT_RATE_HZ;
-
 /// What `bragg view` was asked to do.
 pub struct Request {
     /// The sensor description.
@@ -90,7 +87,7 @@ pub fn run(request: &Request) -> Result<u8, Failure> {
         s.curvature_limit_per_mm = limit;
     });
     let start = Instant::now();
-    let mut pacer = Pacer::new(DEFAULT_REPLAY_HZ);
+    let mut pacer = Pacer::default();
     let (mut good, mut rejected) = (0u64, 0u64);
     while let Some(item) = source.next_item() {
         let (id, line, time, outcome) = match item {
