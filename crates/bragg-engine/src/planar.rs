@@ -250,14 +250,10 @@ pub(crate) trait Lanes: Copy {
     fn fma(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
     /// a·b − c with one rounding.
     fn fms(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
-    /// c − a·b with one rounding.
-    fn fnma(self, a: Self::V, b: Self::V, c: Self::V) -> Self::V;
     /// carry + (v_0, v_0 + v_1, …) by the three shift-and-add steps of [`prefix`].
     fn prefix(self, v: Self::V, carry: Self::V) -> Self::V;
     /// Lane 7 in every lane.
     fn last(self, v: Self::V) -> Self::V;
-    /// The 8 × 8 transpose: lane l of vector j is `rows[l][j]` (a move, no arithmetic).
-    fn transpose(self, rows: [&[f64; LANES]; LANES]) -> [Self::V; LANES];
     /// Whether every lane is ≤ `limit` (false for NaN).
     fn all_le(self, v: Self::V, limit: f64) -> bool;
     /// The points [x_l, y_l, 0].
@@ -322,14 +318,6 @@ impl<const FUSED: bool> Lanes for Portable<FUSED> {
         }
     }
     #[inline(always)]
-    fn fnma(self, a: V, b: V, c: V) -> V {
-        if FUSED {
-            lanes(|l| (-a[l]).mul_add(b[l], c[l]))
-        } else {
-            lanes(|l| c[l] - a[l] * b[l])
-        }
-    }
-    #[inline(always)]
     fn prefix(self, v: V, carry: V) -> V {
         let s4 = prefix(v);
         lanes(|l| carry[l] + s4[l])
@@ -337,10 +325,6 @@ impl<const FUSED: bool> Lanes for Portable<FUSED> {
     #[inline(always)]
     fn last(self, v: V) -> V {
         [v[LANES - 1]; LANES]
-    }
-    #[inline(always)]
-    fn transpose(self, rows: [&[f64; LANES]; LANES]) -> [V; LANES] {
-        std::array::from_fn(|j| lanes(|l| rows[l][j]))
     }
     #[inline(always)]
     fn all_le(self, v: V, limit: f64) -> bool {
@@ -614,10 +598,6 @@ mod avx512 {
             unsafe { _mm512_fmsub_pd(a, b, c) }
         }
         #[inline(always)]
-        fn fnma(self, a: __m512d, b: __m512d, c: __m512d) -> __m512d {
-            unsafe { _mm512_fnmadd_pd(a, b, c) }
-        }
-        #[inline(always)]
         fn prefix(self, v: __m512d, carry: __m512d) -> __m512d {
             // Lane l ≥ k adds lane l − k; the lanes below k keep their value (as `prefix`).
             unsafe {
@@ -633,36 +613,6 @@ mod avx512 {
         #[inline(always)]
         fn last(self, v: __m512d) -> __m512d {
             unsafe { _mm512_permutexvar_pd(_mm512_set1_epi64(7), v) }
-        }
-        #[inline(always)]
-        fn transpose(self, rows: [&[f64; LANES]; LANES]) -> [__m512d; LANES] {
-            // No closures here: they would not be compiled for AVX-512.
-            unsafe {
-                let mut r = [_mm512_setzero_pd(); LANES];
-                for i in 0..LANES {
-                    r[i] = _mm512_loadu_pd(rows[i].as_ptr());
-                }
-                // t_{2k} = [r_{2k,0} r_{2k+1,0} | r_{2k,2} r_{2k+1,2} | …] and t_{2k+1} the odd
-                // columns: 128-bit block b of t_{2k+p} holds column 2b + p of rows 2k, 2k + 1.
-                let mut t = [_mm512_setzero_pd(); LANES];
-                for k in 0..4 {
-                    t[2 * k] = _mm512_unpacklo_pd(r[2 * k], r[2 * k + 1]);
-                    t[2 * k + 1] = _mm512_unpackhi_pd(r[2 * k], r[2 * k + 1]);
-                }
-                let mut out = [_mm512_setzero_pd(); LANES];
-                for p in 0..2 {
-                    // Blocks (0, 2 | 0, 2) and (1, 3 | 1, 3) of two vectors.
-                    let u0 = _mm512_shuffle_f64x2::<0x88>(t[p], t[2 + p]);
-                    let u1 = _mm512_shuffle_f64x2::<0xdd>(t[p], t[2 + p]);
-                    let v0 = _mm512_shuffle_f64x2::<0x88>(t[4 + p], t[6 + p]);
-                    let v1 = _mm512_shuffle_f64x2::<0xdd>(t[4 + p], t[6 + p]);
-                    out[p] = _mm512_shuffle_f64x2::<0x88>(u0, v0);
-                    out[4 + p] = _mm512_shuffle_f64x2::<0xdd>(u0, v0);
-                    out[2 + p] = _mm512_shuffle_f64x2::<0x88>(u1, v1);
-                    out[6 + p] = _mm512_shuffle_f64x2::<0xdd>(u1, v1);
-                }
-                out
-            }
         }
         #[inline(always)]
         fn all_le(self, v: __m512d, limit: f64) -> bool {
@@ -870,15 +820,6 @@ mod avx2 {
             }
         }
         #[inline(always)]
-        fn fnma(self, a: Pair, b: Pair, c: Pair) -> Pair {
-            unsafe {
-                Pair(
-                    _mm256_fnmadd_pd(a.0, b.0, c.0),
-                    _mm256_fnmadd_pd(a.1, b.1, c.1),
-                )
-            }
-        }
-        #[inline(always)]
         fn prefix(self, v: Pair, carry: Pair) -> Pair {
             // Lane l ≥ k adds lane l − k. The lanes below k add −0, which leaves every
             // value as it is (−0 + −0 = −0, +0 + −0 = +0), as `prefix` leaves them.
@@ -902,39 +843,6 @@ mod avx2 {
         fn last(self, v: Pair) -> Pair {
             let l = unsafe { _mm256_permute4x64_pd::<0xff>(v.1) };
             Pair(l, l)
-        }
-        #[inline(always)]
-        fn transpose(self, rows: [&[f64; LANES]; LANES]) -> [Pair; LANES] {
-            let mut out = [self.splat(0.0); LANES];
-            // Four 4 × 4 transposes: rows 0–3 or 4–7 (the output's half) of columns 0–3 or
-            // 4–7 (the output vectors).
-            for (half, col) in [(0, 0), (1, 0), (0, 4), (1, 4)] {
-                unsafe {
-                    // No closures here: they would not be compiled for AVX2.
-                    let mut r = [_mm256_setzero_pd(); 4];
-                    for i in 0..4 {
-                        r[i] = _mm256_loadu_pd(rows[4 * half + i][col..].as_ptr());
-                    }
-                    let t0 = _mm256_unpacklo_pd(r[0], r[1]); // r00 r10 r02 r12
-                    let t1 = _mm256_unpackhi_pd(r[0], r[1]); // r01 r11 r03 r13
-                    let t2 = _mm256_unpacklo_pd(r[2], r[3]); // r20 r30 r22 r32
-                    let t3 = _mm256_unpackhi_pd(r[2], r[3]); // r21 r31 r23 r33
-                    let c = [
-                        _mm256_permute2f128_pd::<0x20>(t0, t2),
-                        _mm256_permute2f128_pd::<0x20>(t1, t3),
-                        _mm256_permute2f128_pd::<0x31>(t0, t2),
-                        _mm256_permute2f128_pd::<0x31>(t1, t3),
-                    ];
-                    for (j, c) in c.into_iter().enumerate() {
-                        if half == 0 {
-                            out[col + j].0 = c;
-                        } else {
-                            out[col + j].1 = c;
-                        }
-                    }
-                }
-            }
-            out
         }
         #[inline(always)]
         fn all_le(self, v: Pair, limit: f64) -> bool {

@@ -89,7 +89,7 @@ impl Engine {
             profile_z: PiecewiseCubic::with_capacity(n),
             profile_twist: PiecewiseCubic::with_capacity(n),
             planar: PlanarScratch::new(&grid),
-            spatial: SpatialScratch::new(&grid),
+            spatial: SpatialScratch::new(&grid, profile_capacity.max(n)),
             mechanics,
             frame: Frame {
                 nodes: vec![NodeState::default(); n],
@@ -623,12 +623,10 @@ impl Engine {
     /// cubic pieces, O(h⁶) globally), and the position by the Euler–Maclaurin corrected
     /// trapezoidal rule on T, O(h⁶); see [`spatial`].
     fn integrate_spatial(&mut self) {
-        let h = self.plan.step_mm();
         let tip = spatial::integrate(
             &self.profile,
             &self.profile_z,
             &mut self.spatial,
-            h,
             &mut self.frame.centerline,
         );
         let frame = &mut self.frame;

@@ -1,141 +1,140 @@
 //! Steps 12–13 for a spatial manipulator: the Bishop frame and the centreline.
 //!
 //! The frame R(s') = [N₁ T N₂] (columns in {cm_p}, right-handed, R(0) = I: N₁ = +x,
-//! T = +y, N₂ = +z) turns with the body-frame rate ω = (k₂, τ, −k₁) in the basis
-//! (N₁, T, N₂): R' = R·[ω]ₓ, which is T' = k₁N₁ + k₂N₂, N₁' = −k₁T − τN₂,
-//! N₂' = −k₂T + τN₁ — the rotation-minimising (Bishop) frame for τ = 0, a frame twisting
-//! about T at the rate τ otherwise. The engine has τ = 0 (the spline profiles k₁ along
-//! N₁ = output x and k₂ along N₂ = output z); the walk takes τ as a third optional
-//! profile so that a twist rate can be added without changing it.
+//! T = +y, N₂ = +z) turns with the body-frame rate ω = (k₂, 0, −k₁) in the basis
+//! (N₁, T, N₂): R' = R·[ω]ₓ, which is T' = k₁N₁ + k₂N₂, N₁' = −k₁T, N₂' = −k₂T — the
+//! rotation-minimising (Bishop) frame. The engine has no twist in the transport (the
+//! spline profiles k₁ along N₁ = output x and k₂ along N₂ = output z; an estimated twist
+//! rate turns the node curvatures into this frame before the profiles are fitted).
 //!
-//! **Rotation: Magnus, local error O(h⁷).** Over each output step [s_i, s_i + h] the
-//! frame advances by R_{i+1} = R_i·exp([Ω]ₓ). On the step ω is (up to the spline's knots)
-//! a cubic in u = s − s_mid, ω = a₀ + a₁u + a₂u² + a₃u³, whose coefficients follow from
-//! the jet (k, k'') at the step's ends; then
-//!
-//! ```text
-//! Ω = ∫ω + h³/12·a₀×a₁ + h⁵/80·a₀×a₃ − h⁵/240·a₁×a₂ + h⁷/1344·a₂×a₃
-//!        − h⁵/360·(a₀×a₂)×a₀ + h⁵/240·(a₀×a₁)×a₁ − h⁵/720·((a₀×a₁)×a₀)×a₀
-//! ```
-//!
-//! — the exact curvature integral (the spline's antiderivative), the second Magnus term
-//! of the cubic exactly, and the h⁵ parts of the third and fourth (coefficients by exact
-//! rational integration over the ordered simplices; R' = R·[ω]ₓ flips the sign of the
-//! even terms). The first omitted terms are O(h⁷) per step, so the global error is
-//! O(h⁶); a step that straddles a knot of the profile loses the cubic's exactness in the
-//! commutator terms only. Measured against an RK4 reference at 351 samples: 1.7e-11 mm
-//! (165 mm needle-like), 2e-13 (35 mm), 6e-12 (200 mm), 2.4e-11 mm (400 mm), for bends
-//! whose direction turns once or twice along the length, in every build. The walk
-//! evaluates it on scaled coefficients A₀ = 2a₀, A₁ = h·a₁, E = 4a₂, F = 6h·a₃ (so
-//! A₀ = S − h²E/8, A₁ = D − h²F/24 with S, D the sum and difference of k at the ends, E,
-//! F those of k''), the powers of h and the rational factors folded into per-frame
-//! constants. exp is the unit quaternion exp(Ω/2): the shortest series (cos and
-//! sin x / x to x⁴) when every lane's |Ω| ≤ 1/128 (fine grids on gentle bends), a short
-//! one (cos to x⁸, sin x / x to x⁶) up to |Ω| ≤ 1/16 (the default grids turn ≈ 0.02 rad
-//! a step), a longer one up to |Ω| ≤ 1/4, sin/cos lane by lane beyond — each dropping
-//! only terms below a twentieth of a rounding. The frame is a quaternion
-//! product; its rotation matrix is taken from it with fused multiply-adds.
-//!
-//! **Position: Euler–Maclaurin, O(h⁶).** p = ∫ T by the corrected trapezoidal rule of the
-//! planar walk on the vector T:
+//! **The walk: the frame's Taylor series, interval by interval.** The profiles are
+//! piecewise cubics, so R' = R·[ω]ₓ is a linear equation whose coefficient is a cubic
+//! polynomial on every stretch between the profiles' breaks (interior knots, and the
+//! outer knots where values are held). There its solution is an entire function, and
+//! about the centre c of an interval of half-width ρ the frame is R(c + u) = R(c)·Σ R_k u^k
+//! with R₀ = I and, for ω = Σ_{j≤3} w_j u^j (the piece's exact Taylor coefficients),
 //!
 //! ```text
-//! ∫_{s_a}^{s_i} T = h·[Σ_{k=a}^{i} T_k − (T_a + T_i)/2] − h²/12·(T'_i − T'_a) + h⁴/720·(T'''_i − T'''_a)
+//! (k+1)·T_{k+1} = Σ_j (w₁ⱼ·N₁,ₖ₋ⱼ + w₂ⱼ·N₂,ₖ₋ⱼ),   (k+1)·N₁,ₖ₊₁ = −Σ_j w₁ⱼ·Tₖ₋ⱼ,
+//! (k+1)·N₂,ₖ₊₁ = −Σ_j w₂ⱼ·Tₖ₋ⱼ,                      p(c + u) = p(c) + R(c)·Σ_k Tₖ·u^{k+1}/(k+1).
 //! ```
 //!
-//! with T^{(n)} = R·β_n in body coordinates: β₁ = ω × e_T = (k₁, 0, k₂), and for τ = 0
-//! β₃ = (k₁'' − k₁K, −3(k₁k₁' + k₂k₂'), k₂'' − k₂K), K = k₁² + k₂². The walk carries
-//! Σ T_k − v_a/h (v the end correction less h/2·e_T) so that each point is one h·Σ + R·v.
-//! k' at a grid point is the derivative of the step's cubic (the step ending there; at a
-//! segment's start, the step beginning there) — the spline's own k' but where the step
-//! straddles a knot, a difference of order h²·Δk''' weighted by h⁴/240·k.
+//! The series is cut where a majorant proves the rest negligible: with
+//! W_j = |w_j|·ρ^{j+1}, m₀ = 1 and (k+1)·m_{k+1} = Σ_j W_j·m_{k−j}, ‖R_k‖·ρ^k ≤ m_k (the
+//! recurrence with norms), the frame's series — which chains the intervals — is cut at
+//! the least D with Σ_{k>D} m_k ≤ 10⁻¹⁵, and the points' positions at the least D with
+//! ρ·Σ_{k>D} m_k/(k+1) ≤ 10⁻¹³ mm. So the walk has no step-size error: on any grid it
+//! is within the RK4 reference's own accuracy (4e-14–3.3e-12 mm, grids of 12 to 1001
+//! points; the sixth-order Magnus walk it replaced was 1.7e-11–2.4e-11 mm at 351 points
+//! and second-order-in-h worse on coarse grids). Intervals are cut between the breaks so
+//! that each turns by a majorant of at most [`TURN`] rad, and their number is rounded up
+//! to whole groups of eight (the lanes), the most-turning ones split further; the
+//! shipped sensors' frames then take degrees of about 10–15 for the frame and 8–12 for
+//! the points.
 //!
-//! **Lanes.** The grid steps 1…N−1 are cut into eight consecutive segments of M steps
-//! (padded at the end with zero-length steps at s' = L; the tip's tangent is taken at its
-//! own step, so they enter nothing). Lane l walks segment l from the identity: eight
-//! independent chains, in eight `f64` lanes. The spline's jets (A, k, k'' of both
-//! profiles) are taken in grid order and moved into the lanes by 8 × 8 transposes; a
-//! short scalar pass chains the segments' end frames, and a last pass in the lanes moves
-//! each segment's local points into place. The walk is written over the planar walk's
-//! [`Lanes`] and run by [`Simd::run`] in the build chosen at run time (AVX-512, AVX2,
-//! the baseline): every build performs the same IEEE operations with the same fused
-//! multiply-adds, so the results are the same bits on every machine (tested) — but for
-//! the x86-64 baseline, which has no FMA and rounds a·b + c twice (tested against the
-//! RK4 reference like the others). Closures are kept out of the per-step code: they are
-//! compiled without the build's target features, and LLVM does not always inline them.
+//! **Lanes.** Eight intervals at a time, one per `f64` lane: their series R_k (nine
+//! components, in each interval's own frame R(c) = I), the frame and position at both ends
+//! from the series' even and odd parts, then a short scalar pass that chains the intervals
+//! (R(c) from the previous interval's end), then the position coefficients turned into the
+//! output frame. Each grid point is then three Horner chains of degree D + 1 in
+//! u = s − c, eight consecutive points of one interval per vector.
+//! The walk is written over the planar walk's [`Lanes`] and run by [`Simd::run`] in the
+//! build chosen at run time (AVX-512, AVX2, the baseline): every build performs the same
+//! IEEE operations with the same fused multiply-adds (the scalar planning and chaining are
+//! plain `f64` arithmetic, the same in every build), so the results are the same bits on
+//! every machine (tested) — but for the x86-64 baseline, which has no FMA and rounds
+//! a·b + c twice (tested against the RK4 reference like the others). Closures are kept out
+//! of the lane code: they are compiled without the build's target features, and LLVM does
+//! not always inline them.
 
-use bragg_numeric::spline::{Ascending, PiecewiseCubic};
+use bragg_numeric::spline::PiecewiseCubic;
 
 use crate::planar::{Kernel, LANES, Lanes, Simd};
 
-/// |Ω|² up to which exp(Ω/2) is taken by the shortest series, cos x to x⁴ and sin x / x
-/// to x⁴ (|Ω| ≤ 1/128, so x = |Ω|/2 ≤ 1/256: the first omitted terms x⁶/6! ≈ 4.9e-18 and
-/// x⁶/7! ≈ 7e-19 are below a twentieth of a rounding). Steps of fine grids on gentle
-/// bends (three-fiber-120 at 351 samples: ≤ 0.005 rad) stay below it.
-const TINY_LIMIT: f64 = 1.0 / 16_384.0;
-/// |Ω|² up to which exp(Ω/2) is taken by the short series (|Ω| ≤ 1/16, so x = |Ω|/2 ≤
-/// 1/32: the first omitted terms x¹⁰/10! ≈ 2.4e-22 and x⁸/9! ≈ 2.5e-18 are below a
-/// fortieth of a rounding). Steps of the default grids turn by ≈ 0.02 rad.
-const SHORT_LIMIT: f64 = 1.0 / 256.0;
-/// |Ω|² up to which the long series is used (|Ω| ≤ 1/4, x ≤ 1/8: x¹²/12! ≈ 3e-20);
-/// coarser grids take sin/cos.
-const SERIES_LIMIT: f64 = 1.0 / 16.0;
+/// The turning (majorant Σ_j |w_j|·ρ^{j+1}) an interval is cut to at most, rad.
+pub(crate) const TURN: f64 = 0.25;
+/// The highest degree of the frame's series; frames that would need more (curvatures far
+/// beyond any sensor's, turning more than [`MIN_INTERVALS`] × [`TURN`] rad over few knots)
+/// are cut there, and lose accuracy rather than time.
+const MAX_DEGREE: usize = 48;
+/// Majorant terms summed for the tail.
+const MAJORANT_TERMS: usize = MAX_DEGREE + 12;
+/// The bound on the omitted terms of the frame's series (a few roundings of 1).
+const TAIL: f64 = 1e-15;
+/// The fewest intervals a frame may be cut into at most (more where the profiles have
+/// many breaks).
+const MIN_INTERVALS: usize = 512;
 
-// cos x = Σ (−1)^k x^{2k}/(2k)!, sin x / x = Σ (−1)^k x^{2k}/(2k+1)!.
-const C2: f64 = -1.0 / 2.0;
-const C4: f64 = 1.0 / 24.0;
-const C6: f64 = -1.0 / 720.0;
-const C8: f64 = 1.0 / 40_320.0;
-const C10: f64 = -1.0 / 3_628_800.0;
-const S3: f64 = -1.0 / 6.0;
-const S5: f64 = 1.0 / 120.0;
-const S7: f64 = -1.0 / 5_040.0;
-const S9: f64 = 1.0 / 362_880.0;
-const S11: f64 = -1.0 / 39_916_800.0;
+/// A stretch between two consecutive breaks of the profiles.
+#[derive(Debug, Clone, Copy, Default)]
+struct Span {
+    a: f64,
+    b: f64,
+    /// The pieces of the two profiles that evaluate it.
+    pieces: [usize; 2],
+    /// Bound on |ω| over the disc of radius (b − a)/2 about the middle, times that
+    /// radius: the turning of the span as one interval.
+    turn: f64,
+    /// Intervals it is cut into.
+    count: usize,
+}
 
-/// The spatial walk's scratch: the padded grid, the two profiles' jets on it (in grid
-/// order and lane-interleaved), and each segment's local points.
+/// One interval of the walk: its centre, half-width, the curvature's Taylor coefficients
+/// at the centre, the series degree and the grid points it places.
+#[derive(Debug, Clone, Copy, Default)]
+struct Interval {
+    centre: f64,
+    radius: f64,
+    w: [[f64; 4]; 2],
+    first: usize,
+    end: usize,
+}
+
+/// The spatial walk's scratch: the padded grid, the intervals of a frame and the series
+/// of a group of eight of them.
 #[derive(Debug, Clone)]
 pub(crate) struct SpatialScratch {
-    /// Steps per segment, M.
-    segment: usize,
-    /// The output grid padded with copies of its last point to 1 + 8M points.
-    grid: Ascending,
-    /// Per profile: A = ∫k, k, k'' on `grid`.
-    jet: [[Vec<f64>; 3]; 2],
-    /// The six columns of `jet` lane-interleaved: slot 8g + l is grid point l·M + g
-    /// (g = 0…M), step g of segment l.
-    lanes: [Vec<f64>; 6],
-    /// Local points of the segments, lane-interleaved: slot 8(g − 1) + l is step g of
-    /// segment l, in segment l's starting frame (padded with zeros to whole blocks of
-    /// eight steps).
-    local: [Vec<f64>; 3],
+    /// Grid points.
+    n: usize,
+    /// The output grid padded with 2·8 copies of its last point (whole vectors of u).
+    grid: Vec<f64>,
+    spans: Vec<Span>,
+    intervals: Vec<Interval>,
+    /// Most intervals a frame is cut into (a multiple of eight).
+    max_intervals: usize,
+    /// The group's frame series: R_k as T (0–2), N₁ (3–5), N₂ (6–8), k = 0…MAX_DEGREE.
+    series: Vec<[[f64; LANES]; 9]>,
+    /// The group's position coefficients, k = 0…MAX_DEGREE + 1: local, then in the
+    /// output frame.
+    position: Vec<[[f64; LANES]; 3]>,
+    /// The group's majorant terms m_k, k = 0…MAJORANT_TERMS.
+    majorant: Vec<[f64; LANES]>,
 }
 
 impl SpatialScratch {
-    /// Scratch for the output grid `grid` (N ≥ 2 points).
-    pub(crate) fn new(grid: &[f64]) -> SpatialScratch {
-        let segment = (grid.len() - 1).div_ceil(LANES).max(1);
-        let padded = 1 + segment * LANES;
+    /// Scratch for the output grid `grid` (N ≥ 2 points) and profiles of at most
+    /// `max_knots` knots each.
+    pub(crate) fn new(grid: &[f64], max_knots: usize) -> SpatialScratch {
         let last = grid[grid.len() - 1];
         let mut g = grid.to_vec();
-        g.resize(padded, last);
-        // Room for the 8 × 8 blocks of the transpose: steps 0…M in whole blocks of eight,
-        // read from grid point l·M + g up to 7M + 8·⌈(M + 1)/8⌉ − 1.
-        let blocks = (segment + 1).div_ceil(LANES);
-        let column = || vec![0.0; (LANES - 1) * segment + blocks * LANES];
+        g.resize(grid.len() + 2 * LANES, last);
+        // Breaks: at most n knots per profile, so spans ≤ 2n + 1.
+        let spans = 2 * max_knots + 2;
+        let max_intervals = MIN_INTERVALS.max((2 * spans).div_ceil(LANES) * LANES);
         SpatialScratch {
-            segment,
-            grid: Ascending::new(g).expect("the output grid ascends"),
-            jet: std::array::from_fn(|_| std::array::from_fn(|_| column())),
-            lanes: std::array::from_fn(|_| vec![0.0; blocks * LANES * LANES]),
-            // Whole blocks of eight steps for the transpose of the last pass.
-            local: std::array::from_fn(|_| vec![0.0; segment.div_ceil(LANES) * LANES * LANES]),
+            n: grid.len(),
+            grid: g,
+            spans: Vec::with_capacity(spans),
+            intervals: Vec::with_capacity(max_intervals),
+            max_intervals,
+            series: vec![[[0.0; LANES]; 9]; MAX_DEGREE + 1],
+            position: vec![[[0.0; LANES]; 3]; MAX_DEGREE + 2],
+            majorant: vec![[0.0; LANES]; MAJORANT_TERMS + 1],
         }
     }
 }
 
-/// The end of the spatial walk: the tip's tangent.
+/// The end of the spatial walk: the tip's frame.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SpatialTip {
     /// The tip's Bishop frame: columns are the images of x (N₁), y (T) and z (N₂).
@@ -150,16 +149,15 @@ impl SpatialTip {
     }
 }
 
-/// Fill `points` (the N grid points, step `h`) from the curvature profiles `k1` (along
-/// N₁) and `k2` (along N₂), with no twist.
+/// Fill `points` (the N grid points of the scratch's grid, the last at the length) from
+/// the curvature profiles `k1` (along N₁) and `k2` (along N₂), with no twist.
 pub(crate) fn integrate(
     k1: &PiecewiseCubic,
     k2: &PiecewiseCubic,
     scratch: &mut SpatialScratch,
-    h: f64,
     points: &mut [[f64; 3]],
 ) -> SpatialTip {
-    integrate_with(Simd::in_use(), k1, k2, scratch, h, points)
+    integrate_with(Simd::in_use(), k1, k2, scratch, points)
 }
 
 /// [`integrate`] with the given build (the baseline if this processor lacks it).
@@ -168,24 +166,15 @@ pub(crate) fn integrate_with(
     k1: &PiecewiseCubic,
     k2: &PiecewiseCubic,
     scratch: &mut SpatialScratch,
-    h: f64,
     points: &mut [[f64; 3]],
 ) -> SpatialTip {
-    simd.run(Walk {
-        k1,
-        k2,
-        scratch,
-        h,
-        points,
-    })
+    plan(k1, k2, scratch);
+    simd.run(Walk { scratch, points })
 }
 
 /// The walk's arguments, as a [`Kernel`].
 struct Walk<'a> {
-    k1: &'a PiecewiseCubic,
-    k2: &'a PiecewiseCubic,
     scratch: &'a mut SpatialScratch,
-    h: f64,
     points: &'a mut [[f64; 3]],
 }
 
@@ -193,463 +182,523 @@ impl Kernel for Walk<'_> {
     type Output = SpatialTip;
     #[inline(always)]
     fn run<L: Lanes>(self, simd: L) -> SpatialTip {
-        walk(simd, self.k1, self.k2, self.scratch, self.h, self.points)
+        walk(simd, self.scratch, self.points)
     }
 }
 
-/// A unit quaternion [w, x, y, z] (rotation v ↦ q·v·q̄).
-type Quat = [f64; 4];
-
-/// a·b (Hamilton): the rotation of b, then of a.
-fn quat_mul(a: Quat, b: Quat) -> Quat {
-    [
-        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
-    ]
+/// Σ |c_j|·r^j: a bound on the cubic Σ c_j·u^j over |u| ≤ r.
+fn cubic_bound(c: [f64; 4], r: f64) -> f64 {
+    c[0].abs() + r * (c[1].abs() + r * (c[2].abs() + r * c[3].abs()))
 }
 
-/// The rotation matrix of q, rows.
-fn quat_matrix(q: Quat) -> [[f64; 3]; 3] {
-    let [w, x, y, z] = q;
-    let (xx, yy, zz) = (x * x, y * y, z * z);
-    let (xy, xz, yz) = (x * y, x * z, y * z);
-    let (wx, wy, wz) = (w * x, w * y, w * z);
-    [
-        [1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy)],
-        [2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx)],
-        [2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy)],
-    ]
+/// 1/k for the series and the majorant (INV[0] unused).
+const INV: [f64; MAJORANT_TERMS + 2] = {
+    let mut a = [0.0; MAJORANT_TERMS + 2];
+    let mut k = 1;
+    while k < a.len() {
+        a[k] = 1.0 / k as f64;
+        k += 1;
+    }
+    a
+};
+
+/// The bound on the omitted terms of a point's position series, mm.
+const POINT_TAIL: f64 = 1e-13;
+
+/// The least degrees whose omitted terms the majorant bounds in every lane (at most
+/// [`MAX_DEGREE`], at least 1), for the curvature coefficients `w1`, `w2` on half-widths
+/// `r` (`norms`: |w_j|): of the frame's series by [`TAIL`] (the intervals' ends, which chain the frame on)
+/// and of the position's by [`POINT_TAIL`] (the points, which chain nothing). `m` holds
+/// the majorant's terms. The flag: the frame's series would need more than
+/// [`MAX_DEGREE`].
+#[inline(always)]
+fn degrees<L: Lanes>(
+    simd: L,
+    norms: &[[f64; LANES]; 4],
+    r: L::V,
+    m: &mut [[f64; LANES]],
+) -> (usize, usize, bool) {
+    let mut big_w = [simd.splat(0.0); 4];
+    let mut rj = r;
+    for j in 0..4 {
+        big_w[j] = simd.mul(simd.load(&norms[j]), rj);
+        rj = simd.mul(rj, r);
+    }
+    let total = simd.add(simd.add(big_w[0], big_w[1]), simd.add(big_w[2], big_w[3]));
+    m[0] = simd.store(simd.splat(1.0));
+    // Past k + 1 ≥ 2·ΣW every term is at most half the largest of the four before it, so
+    // once four in a row are negligible the rest is too.
+    let negligible = 1e-6 * POINT_TAIL.min(TAIL);
+    let mut top = MAJORANT_TERMS;
+    let mut recent = [simd.splat(1.0); 4];
+    for k in 0..MAJORANT_TERMS {
+        let mut sum = simd.mul(big_w[0], recent[0]);
+        for j in 1..=k.min(3) {
+            sum = simd.fma(big_w[j], recent[j], sum);
+        }
+        let next = simd.mul(sum, simd.splat(INV[k + 1]));
+        recent = [next, recent[0], recent[1], recent[2]];
+        m[k + 1] = simd.store(next);
+        if k >= 3 {
+            let four = simd.add(
+                simd.add(recent[0], recent[1]),
+                simd.add(recent[2], recent[3]),
+            );
+            let room = simd.fms(simd.splat(2.0), total, simd.splat((k + 1) as f64));
+            if simd.all_le(room, 0.0) && simd.all_le(four, negligible) {
+                top = k + 1;
+                break;
+            }
+        }
+    }
+    // The least D with the tail Σ_{k>D} within the bound in every lane (NaN: the
+    // largest). Position coefficients are P_{k+1} = T_k/(k + 1), so theirs is
+    // ρ·Σ_{k>D} m_k/(k + 1).
+    let (mut frame, mut point) = (top, top);
+    let zero = simd.splat(0.0);
+    let (mut tail, mut tail_point) = (zero, zero);
+    let (mut frame_open, mut point_open) = (true, true);
+    let mut d = top;
+    while d > 1 && (frame_open || point_open) {
+        let md = simd.load(&m[d]);
+        if frame_open {
+            let with = simd.add(tail, md);
+            frame_open = simd.all_le(with, TAIL);
+            if frame_open {
+                (tail, frame) = (with, d - 1);
+            }
+        }
+        if point_open {
+            let with = simd.fma(simd.mul(r, md), simd.splat(INV[d + 1]), tail_point);
+            point_open = simd.all_le(with, POINT_TAIL);
+            if point_open {
+                (tail_point, point) = (with, d - 1);
+            }
+        }
+        d -= 1;
+    }
+    let capped = frame > MAX_DEGREE;
+    (
+        frame.min(MAX_DEGREE),
+        point.min(frame).min(MAX_DEGREE),
+        capped,
+    )
+}
+
+/// Cut [0, L] into intervals: the spans between the profiles' breaks, each cut into equal
+/// intervals turning by at most [`TURN`] (within the scratch's bound), the count rounded
+/// up to whole groups of eight by cutting the most-turning intervals further; then each
+/// interval's curvature coefficients, degree and grid points.
+fn plan(k1: &PiecewiseCubic, k2: &PiecewiseCubic, scratch: &mut SpatialScratch) {
+    let SpatialScratch {
+        n,
+        grid,
+        spans,
+        intervals,
+        max_intervals,
+        ..
+    } = scratch;
+    let (n, max_intervals) = (*n, *max_intervals);
+    let length = grid[n - 1];
+    spans.clear();
+    intervals.clear();
+    // The spans: merge the two profiles' ascending breaks inside (0, L).
+    let mut b1 = k1.breaks().peekable();
+    let mut b2 = k2.breaks().peekable();
+    let mut a = 0.0;
+    loop {
+        let next = loop {
+            let c = match (b1.peek().copied(), b2.peek().copied()) {
+                (Some(x), Some(y)) if x <= y => b1.next(),
+                (Some(_), Some(_)) => b2.next(),
+                (Some(_), None) => b1.next(),
+                (None, Some(_)) => b2.next(),
+                (None, None) => None,
+            };
+            match c {
+                None => break length,
+                Some(c) if c > a && c < length => break c,
+                Some(_) => {}
+            }
+        };
+        let (m, r) = (0.5 * (a + next), 0.5 * (next - a));
+        let pieces = [k1.locate(m), k2.locate(m)];
+        let bound1 = cubic_bound(k1.taylor_in(pieces[0], m), r);
+        let bound2 = cubic_bound(k2.taylor_in(pieces[1], m), r);
+        let turn = (bound1 * bound1 + bound2 * bound2).sqrt() * r;
+        spans.push(Span {
+            a,
+            b: next,
+            pieces,
+            turn,
+            count: 1,
+        });
+        if next >= length {
+            break;
+        }
+        a = next;
+    }
+    // Counts: each span cut so that an interval turns by ≤ TURN, within the bound.
+    let mut total = 0usize;
+    let mut demand = 0.0;
+    for s in spans.iter_mut() {
+        let c = (s.turn / TURN).ceil();
+        s.count = if c >= 1.0 {
+            c.min(max_intervals as f64) as usize
+        } else {
+            1
+        };
+        total = total.saturating_add(s.count);
+        demand += s.turn;
+    }
+    if total > max_intervals {
+        // Beyond the bound (curvatures no sensor bends to): share what is left by turning.
+        let budget = (max_intervals - spans.len()) as f64;
+        total = 0;
+        for s in spans.iter_mut() {
+            let share = (budget * (s.turn / demand)).floor();
+            s.count = 1 + if share >= 1.0 { share as usize } else { 0 };
+            total += s.count;
+        }
+    }
+    // Whole groups of eight: cut the most-turning intervals (by length where nothing
+    // turns) further.
+    let groups = total.max(LANES).div_ceil(LANES) * LANES;
+    while total < groups.min(max_intervals) {
+        let mut best = 0;
+        let mut score = f64::NEG_INFINITY;
+        for (i, s) in spans.iter().enumerate() {
+            let v = (s.turn + 1e-3 * (s.b - s.a)) / s.count as f64;
+            if v > score {
+                (best, score) = (i, v);
+            }
+        }
+        spans[best].count += 1;
+        total += 1;
+    }
+    // The intervals, their coefficients, degrees and grid points.
+    let mut j = 0;
+    for s in spans.iter() {
+        let width = s.b - s.a;
+        for q in 0..s.count {
+            let lo = s.a + width * q as f64 / s.count as f64;
+            let hi = if q + 1 == s.count {
+                s.b
+            } else {
+                s.a + width * (q + 1) as f64 / s.count as f64
+            };
+            let (centre, radius) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+            let w = [
+                k1.taylor_in(s.pieces[0], centre),
+                k2.taylor_in(s.pieces[1], centre),
+            ];
+            let first = j;
+            if hi >= length {
+                j = n;
+            } else {
+                while j < n && grid[j] < hi {
+                    j += 1;
+                }
+            }
+            intervals.push(Interval {
+                centre,
+                radius,
+                w,
+                first,
+                end: j,
+            });
+        }
+    }
+    // Pad the last group (only where the bound left it short).
+    while intervals.len() % LANES != 0 {
+        let last = intervals[intervals.len() - 1];
+        intervals.push(Interval {
+            centre: length,
+            radius: 0.0,
+            first: n,
+            end: n,
+            ..last
+        });
+    }
+}
+
+/// Row r, column c of a lane's frame from the nine components (T, N₁, N₂): the columns
+/// of the rotation are N₁, T, N₂.
+#[inline(always)]
+fn matrix(v: &[[f64; LANES]; 9], l: usize) -> [[f64; 3]; 3] {
+    let mut m = [[0.0; 3]; 3];
+    for (r, row) in m.iter_mut().enumerate() {
+        *row = [v[3 + r][l], v[r][l], v[6 + r][l]];
+    }
+    m
+}
+
+/// The rotation nearest-by-Gram–Schmidt to `m` (columns N₁, T, N₂): T normalised, N₁
+/// made orthogonal to it and normalised, N₂ = N₁ × T. For frames whose series was cut
+/// short ([`MAX_DEGREE`]), which are wrong but must stay rotations.
+fn orthonormal(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let col = |c: usize| [m[0][c], m[1][c], m[2][c]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let unit = |a: [f64; 3]| {
+        let n = dot(a, a).sqrt();
+        if n > 0.0 && n.is_finite() {
+            [a[0] / n, a[1] / n, a[2] / n]
+        } else {
+            [f64::NAN; 3]
+        }
+    };
+    let t = unit(col(1));
+    let n1 = col(0);
+    let along = dot(n1, t);
+    let n1 = unit([
+        n1[0] - along * t[0],
+        n1[1] - along * t[1],
+        n1[2] - along * t[2],
+    ]);
+    let n2 = [
+        n1[1] * t[2] - n1[2] * t[1],
+        n1[2] * t[0] - n1[0] * t[2],
+        n1[0] * t[1] - n1[1] * t[0],
+    ];
+    let mut out = [[0.0; 3]; 3];
+    for (r, row) in out.iter_mut().enumerate() {
+        *row = [n1[r], t[r], n2[r]];
+    }
+    out
+}
+
+fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut m = [[0.0; 3]; 3];
+    for (r, row) in m.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c];
+        }
+    }
+    m
+}
+
+/// a·bᵀ.
+fn mat_mul_t(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut m = [[0.0; 3]; 3];
+    for (r, row) in m.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = a[r][0] * b[c][0] + a[r][1] * b[c][1] + a[r][2] * b[c][2];
+        }
+    }
+    m
 }
 
 fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    std::array::from_fn(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2])
-}
-
-/// (cos x, ½·sin x / x) for x = |Ω|/2 with z = |Ω|² > [`SERIES_LIMIT`]: coarse grids.
-#[cold]
-#[inline(never)]
-fn half_angle_each(z: &[f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
-    let mut c = [0.0; LANES];
-    let mut s = [0.0; LANES];
-    for l in 0..LANES {
-        let x = 0.5 * z[l].sqrt();
-        if x > 0.0 {
-            let (sin, cos) = x.sin_cos();
-            (c[l], s[l]) = (cos, 0.5 * (sin / x));
-        } else {
-            (c[l], s[l]) = (1.0, 0.5);
-        }
+    let mut out = [0.0; 3];
+    for (r, o) in out.iter_mut().enumerate() {
+        *o = m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2];
     }
-    (c, s)
+    out
 }
 
-/// v = −h²/12·β₁ + h⁴/720·β₃ − (h/2)·e_T at a grid point in body coordinates, from each
-/// profile's (k, k'', h·k'); `c` = [−h²/12, h⁴/720, −3h³/720, −h/2].
+/// Three Horner chains of degree `d` + 1 in u for lane `l`'s position coefficients.
 #[inline(always)]
-fn body_vector<L: Lanes>(simd: L, c: [L::V; 4], p1: [L::V; 3], p2: [L::V; 3]) -> [L::V; 3] {
-    let [cc2, cc4, c3c4, half_h] = c;
-    let [k1, e1, d1] = p1;
-    let [k2, e2, d2] = p2;
-    let kk = simd.fma(k1, k1, simd.mul(k2, k2));
-    let vx = simd.fma(cc4, simd.fnma(k1, kk, e1), simd.mul(cc2, k1));
-    let vy = simd.fma(c3c4, simd.fma(k1, d1, simd.mul(k2, d2)), half_h);
-    let vz = simd.fma(cc4, simd.fnma(k2, kk, e2), simd.mul(cc2, k2));
-    [vx, vy, vz]
-}
-
-/// The step's cubic ω = a₀ + a₁u + a₂u² + a₃u³ (u = s − s_mid) of one component, from the
-/// value k and k'' at the step's ends a and b (exact for a cubic piece), scaled:
-/// [2a₀, h·a₁, 4a₂, 6h·a₃] = [S − h²/8·E, D − h²/24·F, E, F] with S = k_b + k_a,
-/// D = k_b − k_a, E = k''_b + k''_a, F = k''_b − k''_a; `c_a0` = h²/8, `c_a1` = h²/24.
-#[inline(always)]
-fn scaled_coefficients<L: Lanes>(
-    simd: L,
-    c_a0: L::V,
-    c_a1: L::V,
-    kb: L::V,
-    ka: L::V,
-    eb: L::V,
-    ea: L::V,
-) -> [L::V; 4] {
-    let (e, f) = (simd.add(eb, ea), simd.sub(eb, ea));
-    let a0 = simd.fnma(c_a0, e, simd.add(kb, ka));
-    let a1 = simd.fnma(c_a1, f, simd.sub(kb, ka));
-    [a0, a1, e, f]
-}
-
-/// Block `b` of a lane-interleaved column: its eight rows, for [`Lanes::transpose`].
-#[inline(always)]
-fn block_rows(c: &[[f64; LANES]], b: usize) -> [&[f64; LANES]; LANES] {
-    let rows = &c[b * LANES..(b + 1) * LANES];
-    [
-        &rows[0], &rows[1], &rows[2], &rows[3], &rows[4], &rows[5], &rows[6], &rows[7],
-    ]
+fn horner<L: Lanes>(simd: L, q: &[[[f64; LANES]; 3]], l: usize, d: usize, u: L::V) -> [L::V; 3] {
+    let top = &q[d + 1];
+    let mut p = [
+        simd.splat(top[0][l]),
+        simd.splat(top[1][l]),
+        simd.splat(top[2][l]),
+    ];
+    let mut k = d + 1;
+    while k > 0 {
+        k -= 1;
+        let c = &q[k];
+        p[0] = simd.fma(p[0], u, simd.splat(c[0][l]));
+        p[1] = simd.fma(p[1], u, simd.splat(c[1][l]));
+        p[2] = simd.fma(p[2], u, simd.splat(c[2][l]));
+    }
+    p
 }
 
 /// The walk; see the module documentation.
 #[inline(always)]
-fn walk<L: Lanes>(
-    simd: L,
-    k1: &PiecewiseCubic,
-    k2: &PiecewiseCubic,
-    scratch: &mut SpatialScratch,
-    h: f64,
-    points: &mut [[f64; 3]],
-) -> SpatialTip {
-    let n = points.len();
-    let m = scratch.segment;
+fn walk<L: Lanes>(simd: L, scratch: &mut SpatialScratch, points: &mut [[f64; 3]]) -> SpatialTip {
     let SpatialScratch {
         grid,
-        jet,
-        lanes,
-        local,
+        intervals,
+        series,
+        position,
+        majorant,
         ..
     } = scratch;
-    for (profile, [a, k, e]) in [k1, k2].into_iter().zip(jet.iter_mut()) {
-        profile.jet_derived(L::FUSED, grid, a, [k, e], |v, _, c| [v, c]);
-    }
-    // Into lanes: lane l of step g is grid point l·M + g.
-    for (col, out) in jet.iter().flatten().zip(lanes.iter_mut()) {
-        let (out, _) = out.as_chunks_mut::<LANES>();
-        for (b, out) in out.chunks_exact_mut(LANES).enumerate() {
-            let row = |l: usize| -> &[f64; LANES] {
-                let start = l * m + b * LANES;
-                (&col[start..start + LANES])
-                    .try_into()
-                    .expect("columns hold whole blocks")
-            };
-            let t = simd.transpose([
-                row(0),
-                row(1),
-                row(2),
-                row(3),
-                row(4),
-                row(5),
-                row(6),
-                row(7),
-            ]);
-            for (o, t) in out.iter_mut().zip(t) {
-                *o = simd.store(t);
-            }
-        }
-    }
-    let [a1, v1, e1, a2, v2, e2] = lanes.each_ref().map(|c| c.as_chunks::<LANES>().0);
-    let h2 = h * h;
-    let h4 = h2 * h2;
-    // v = −h²/12·β₁ + h⁴/720·β₃ − (h/2)·e_T at a grid point, body coordinates.
-    let (cc2, cc4, c3c4, half_h) = (
-        simd.splat(-h2 / 12.0),
-        simd.splat(h4 / 720.0),
-        simd.splat(-h4 / (240.0 * h)),
-        simd.splat(-0.5 * h),
-    );
-    let body_c = [cc2, cc4, c3c4, half_h];
-
-    // Step 0 of every segment: its starting point.
-    let mut prev_a = [simd.load(&a1[0]), simd.load(&a2[0])];
-    let mut prev_k = [simd.load(&v1[0]), simd.load(&v2[0])];
-    let mut prev_e = [simd.load(&e1[0]), simd.load(&e2[0])];
-    let (c_a0, c_a1) = (simd.splat(h2 / 8.0), simd.splat(h2 / 24.0));
-    // h·k' at the step's ends from its cubic: A₁ ∓ h²/4·E + h²/8·F.
-    let (c_de, c_df) = (simd.splat(h2 / 4.0), simd.splat(h2 / 8.0));
-    let start_v = {
-        let (k, e) = (
-            [simd.load(&v1[1]), simd.load(&v2[1])],
-            [simd.load(&e1[1]), simd.load(&e2[1])],
-        );
-        let [_, p1, pe, pf] =
-            scaled_coefficients(simd, c_a0, c_a1, k[0], prev_k[0], e[0], prev_e[0]);
-        let [_, r1, re, rf] =
-            scaled_coefficients(simd, c_a0, c_a1, k[1], prev_k[1], e[1], prev_e[1]);
-        let d1 = simd.fnma(c_de, pe, simd.fma(c_df, pf, p1));
-        let d2 = simd.fnma(c_de, re, simd.fma(c_df, rf, r1));
-        body_vector(
-            simd,
-            body_c,
-            [prev_k[0], prev_e[0], d1],
-            [prev_k[1], prev_e[1], d2],
-        )
-    };
     let (zero, one) = (simd.splat(0.0), simd.splat(1.0));
-    // The segment's frame relative to its start, a quaternion per lane.
-    let mut q = [one, zero, zero, zero];
-    // Σ_{k=a+1}^{i} T_k − v_a/h, so that p_i = h·sum + R_i·v_i.
-    let inv = simd.splat(-1.0 / h);
-    let mut sum = [
-        simd.mul(start_v[0], inv),
-        simd.mul(start_v[1], inv),
-        simd.mul(start_v[2], inv),
-    ];
-    let (c_y1, c_y2, c_g, c_h) = (
-        simd.splat(h2 / 24.0),
-        simd.splat(h4 / 5760.0),
-        simd.splat(h4 / 960.0),
-        simd.splat(h4 * h2 / 32256.0),
-    );
-    let (c_u0, c_u1) = (simd.splat(h4 * h / 5760.0), simd.splat(-h2 * h / 480.0));
-    let ch = simd.splat(h);
-    // The step to the tip: segment l_tip, step g_tip.
-    let l_tip = (n - 2) / m;
-    let g_tip = n - 1 - l_tip * m;
-    let mut q_tip = q;
-    let [lx, ly, lz] = local;
-    let (lx, _) = lx.as_chunks_mut::<LANES>();
-    let (ly, _) = ly.as_chunks_mut::<LANES>();
-    let (lz, _) = lz.as_chunks_mut::<LANES>();
-    for g in 1..=m {
-        let a = [simd.load(&a1[g]), simd.load(&a2[g])];
-        let k = [simd.load(&v1[g]), simd.load(&v2[g])];
-        let e = [simd.load(&e1[g]), simd.load(&e2[g])];
-        // ω on the step as a cubic in u = s − s_mid, ω = a₀ + a₁u + a₂u² + a₃u³, per
-        // component from the jet at both ends, scaled: A₀ = 2a₀, A₁ = h·a₁, E = 4a₂,
-        // F = 6h·a₃.
-        let [p0, p1, pe, pf] =
-            scaled_coefficients(simd, c_a0, c_a1, k[0], prev_k[0], e[0], prev_e[0]);
-        let [r0, r1, re, rf] =
-            scaled_coefficients(simd, c_a0, c_a1, k[1], prev_k[1], e[1], prev_e[1]);
-        // ω = (k₂, 0, −k₁): X × Y = (Y_p·X_r − X_p·Y_r)·e_T.
-        let t01 = simd.fms(p1, r0, simd.mul(p0, r1));
-        // (A₀ × F − A₁ × E)·e_T and (E × F)·e_T.
-        let tg = simd.fma(
-            p1,
-            re,
-            simd.fnma(pe, r1, simd.fms(pf, r0, simd.mul(p0, rf))),
-        );
-        let tef = simd.fms(pf, re, simd.mul(pe, rf));
-        let t0e = simd.fms(pe, r0, simd.mul(p0, re));
-        let kk0 = simd.fma(p0, p0, simd.mul(r0, r0));
-        let i1 = simd.sub(a[0], prev_a[0]);
-        let i2 = simd.sub(a[1], prev_a[1]);
-        let (u0, u1) = (simd.mul(c_u0, t0e), simd.mul(c_u1, t01));
-        let ox = simd.fma(u0, p0, simd.fma(u1, p1, i2));
-        let oz = simd.fma(u0, r0, simd.fms(u1, r1, i1));
-        let oy = simd.fma(
-            t01,
-            simd.fma(c_y2, kk0, c_y1),
-            simd.fma(c_g, tg, simd.mul(c_h, tef)),
-        );
-        let z = simd.fma(ox, ox, simd.fma(oy, oy, simd.mul(oz, oz)));
-        // exp(Ω/2) = (cos x, (sin x / x)·Ω/2), x = |Ω|/2, x² = z/4.
-        let (cw, sx) = if simd.all_le(z, TINY_LIMIT) {
-            let cw = simd.fma(
-                z,
-                simd.fma(z, simd.splat(C4 / 16.0), simd.splat(C2 / 4.0)),
-                one,
-            );
-            let sx = simd.fma(
-                z,
-                simd.fma(z, simd.splat(S5 / 32.0), simd.splat(S3 / 8.0)),
-                simd.splat(0.5),
-            );
-            (cw, sx)
-        } else if simd.all_le(z, SHORT_LIMIT) {
-            let cw = simd.fma(
-                z,
-                simd.fma(
-                    z,
-                    simd.fma(
-                        z,
-                        simd.fma(z, simd.splat(C8 / 256.0), simd.splat(C6 / 64.0)),
-                        simd.splat(C4 / 16.0),
-                    ),
-                    simd.splat(C2 / 4.0),
-                ),
-                one,
-            );
-            let sx = simd.fma(
-                z,
-                simd.fma(
-                    z,
-                    simd.fma(z, simd.splat(S7 / 128.0), simd.splat(S5 / 32.0)),
-                    simd.splat(S3 / 8.0),
-                ),
-                simd.splat(0.5),
-            );
-            (cw, sx)
-        } else if simd.all_le(z, SERIES_LIMIT) {
-            let pc = simd.fma(
-                z,
-                simd.fma(z, simd.splat(C10 / 1024.0), simd.splat(C8 / 256.0)),
-                simd.splat(C6 / 64.0),
-            );
-            let cw = simd.fma(
-                z,
-                simd.fma(
-                    z,
-                    simd.fma(z, pc, simd.splat(C4 / 16.0)),
-                    simd.splat(C2 / 4.0),
-                ),
-                one,
-            );
-            let ps = simd.fma(
-                z,
-                simd.fma(z, simd.splat(S11 / 2048.0), simd.splat(S9 / 512.0)),
-                simd.splat(S7 / 128.0),
-            );
-            let sx = simd.fma(
-                z,
-                simd.fma(
-                    z,
-                    simd.fma(z, ps, simd.splat(S5 / 32.0)),
-                    simd.splat(S3 / 8.0),
-                ),
-                simd.splat(0.5),
-            );
-            (cw, sx)
-        } else {
-            let (cw, sx) = half_angle_each(&simd.store(z));
-            (simd.load(&cw), simd.load(&sx))
-        };
-        let r = [cw, simd.mul(sx, ox), simd.mul(sx, oy), simd.mul(sx, oz)];
-        // q ← q·r.
-        q = [
-            simd.fnma(
-                q[3],
-                r[3],
-                simd.fnma(q[2], r[2], simd.fnma(q[1], r[1], simd.mul(q[0], r[0]))),
-            ),
-            simd.fnma(
-                q[3],
-                r[2],
-                simd.fma(q[2], r[3], simd.fma(q[1], r[0], simd.mul(q[0], r[1]))),
-            ),
-            simd.fma(
-                q[3],
-                r[1],
-                simd.fma(q[2], r[0], simd.fnma(q[1], r[3], simd.mul(q[0], r[2]))),
-            ),
-            simd.fma(
-                q[3],
-                r[0],
-                simd.fnma(q[2], r[1], simd.fma(q[1], r[2], simd.mul(q[0], r[3]))),
-            ),
-        ];
-        if g == g_tip {
-            q_tip = q;
-        }
-        // The rotation matrix of q (a unit quaternion).
-        let [w, x, y, zq] = q;
-        let (x2, y2, z2) = (simd.add(x, x), simd.add(y, y), simd.add(zq, zq));
-        let (wx, wy, wz) = (simd.mul(w, x2), simd.mul(w, y2), simd.mul(w, z2));
-        let tz = simd.fnma(zq, z2, one);
-        let rm = [
-            [
-                simd.fnma(y, y2, tz),
-                simd.fms(x, y2, wz),
-                simd.fma(x, z2, wy),
-            ],
-            [
-                simd.fma(x, y2, wz),
-                simd.fnma(x, x2, tz),
-                simd.fms(y, z2, wx),
-            ],
-            [
-                simd.fms(x, z2, wy),
-                simd.fma(y, z2, wx),
-                simd.fnma(x, x2, simd.fnma(y, y2, one)),
-            ],
-        ];
-        let v = body_vector(
-            simd,
-            body_c,
-            [k[0], e[0], simd.fma(c_de, pe, simd.fma(c_df, pf, p1))],
-            [k[1], e[1], simd.fma(c_de, re, simd.fma(c_df, rf, r1))],
-        );
-        let slot = g - 1;
-        for (row, out) in [&mut lx[slot], &mut ly[slot], &mut lz[slot]]
-            .into_iter()
-            .enumerate()
-        {
-            sum[row] = simd.add(sum[row], rm[row][1]);
-            let rv = simd.fma(
-                rm[row][0],
-                v[0],
-                simd.fma(rm[row][1], v[1], simd.mul(rm[row][2], v[2])),
-            );
-            *out = simd.store(simd.fma(ch, sum[row], rv));
-        }
-        prev_a = a;
-        prev_k = k;
-        prev_e = e;
-    }
-
-    // Chain the segments: segment l starts where segment l − 1 ends.
-    // No closures (`map`): they would not be compiled for the build.
-    let q_end = [
-        simd.store(q[0]),
-        simd.store(q[1]),
-        simd.store(q[2]),
-        simd.store(q[3]),
-    ];
-    let q_tip = [
-        simd.store(q_tip[0]),
-        simd.store(q_tip[1]),
-        simd.store(q_tip[2]),
-        simd.store(q_tip[3]),
-    ];
-    let mut frame: Quat = [1.0, 0.0, 0.0, 0.0];
+    // The frame and position at the start of the next interval, in the output frame.
+    let mut frame = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let mut origin = [0.0; 3];
-    let mut frames = [[[0.0; LANES]; 3]; 3];
-    let mut origins = [[0.0; LANES]; 3];
-    let mut tip_frame = frame;
-    for l in 0..LANES {
-        let rm = quat_matrix(frame);
-        for r in 0..3 {
-            origins[r][l] = origin[r];
-            for col in 0..3 {
-                frames[r][col][l] = rm[r][col];
+    for group in intervals.chunks_exact(LANES) {
+        let mut w = [[[0.0; LANES]; 4]; 2];
+        let mut norms = [[0.0; LANES]; 4];
+        let mut rho = [0.0; LANES];
+        for (l, iv) in group.iter().enumerate() {
+            rho[l] = iv.radius;
+            for j in 0..4 {
+                w[0][j][l] = iv.w[0][j];
+                w[1][j][l] = iv.w[1][j];
+                norms[j][l] = (iv.w[0][j] * iv.w[0][j] + iv.w[1][j] * iv.w[1][j]).sqrt();
             }
         }
-        if l == l_tip {
-            tip_frame = quat_mul(frame, [q_tip[0][l], q_tip[1][l], q_tip[2][l], q_tip[3][l]]);
+        let w1 = [
+            simd.load(&w[0][0]),
+            simd.load(&w[0][1]),
+            simd.load(&w[0][2]),
+            simd.load(&w[0][3]),
+        ];
+        let w2 = [
+            simd.load(&w[1][0]),
+            simd.load(&w[1][1]),
+            simd.load(&w[1][2]),
+            simd.load(&w[1][3]),
+        ];
+        let r = simd.load(&rho);
+        let (d, dp, capped) = degrees(simd, &norms, r, majorant);
+        // R₀ = I: T = e_y, N₁ = e_x, N₂ = e_z.
+        let (z, o) = (simd.store(zero), simd.store(one));
+        series[0] = [z, o, z, o, z, z, z, z, o];
+        for k in 0..d {
+            let mut st = [zero; 3];
+            let mut s1 = [zero; 3];
+            let mut s2 = [zero; 3];
+            for j in 0..=k.min(3) {
+                let r = &series[k - j];
+                for c in 0..3 {
+                    let (t, n1, n2) =
+                        (simd.load(&r[c]), simd.load(&r[3 + c]), simd.load(&r[6 + c]));
+                    st[c] = simd.fma(w2[j], n2, simd.fma(w1[j], n1, st[c]));
+                    s1[c] = simd.fma(w1[j], t, s1[c]);
+                    s2[c] = simd.fma(w2[j], t, s2[c]);
+                }
+            }
+            let inv = simd.splat(1.0 / (k + 1) as f64);
+            let next = &mut series[k + 1];
+            for c in 0..3 {
+                next[c] = simd.store(simd.mul(inv, st[c]));
+                next[3 + c] = simd.store(simd.mul(simd.sub(zero, inv), s1[c]));
+                next[6 + c] = simd.store(simd.mul(simd.sub(zero, inv), s2[c]));
+            }
         }
-        let end = [lx[m - 1][l], ly[m - 1][l], lz[m - 1][l]];
-        let p = mat_vec(&rm, end);
-        origin = [origin[0] + p[0], origin[1] + p[1], origin[2] + p[2]];
-        frame = quat_mul(frame, [q_end[0][l], q_end[1][l], q_end[2][l], q_end[3][l]]);
-    }
-    // Each segment's points into place, eight steps at a time: the 8 × 8 transpose of a
-    // block of local points gives eight consecutive points of one segment per vector,
-    // moved by that segment's frame and stored interleaved. Points l·M + 8b + 1 + j of
-    // block b: blocks are taken last first and segments in order, so that the block that
-    // runs past its segment's end (M not a multiple of eight) writes its surplus before
-    // the segments after it write theirs.
-    points[0] = [0.0; 3];
-    let blocks = m.div_ceil(LANES);
-    for b in (0..blocks).rev() {
-        let tx = simd.transpose(block_rows(lx, b));
-        let ty = simd.transpose(block_rows(ly, b));
-        let tz = simd.transpose(block_rows(lz, b));
+        // Local position coefficients P_{k+1} = T_k/(k + 1), P₀ = 0.
+        position[0] = [z, z, z];
+        for k in 0..=d {
+            let inv = simd.splat(1.0 / (k + 1) as f64);
+            let t = &series[k];
+            position[k + 1] = [
+                simd.store(simd.mul(inv, simd.load(&t[0]))),
+                simd.store(simd.mul(inv, simd.load(&t[1]))),
+                simd.store(simd.mul(inv, simd.load(&t[2]))),
+            ];
+        }
+        // Both ends from the even and odd parts: R(±ρ) = E ± O.
+        let r2 = simd.mul(r, r);
+        let mut ends = [[[0.0; LANES]; 9]; 2];
+        for c in 0..9 {
+            let (mut e, mut od) = (zero, zero);
+            let mut k = d + 1;
+            while k > 0 {
+                k -= 1;
+                let v = simd.load(&series[k][c]);
+                if k % 2 == 0 {
+                    e = simd.fma(e, r2, v);
+                } else {
+                    od = simd.fma(od, r2, v);
+                }
+            }
+            let od = simd.mul(od, r);
+            ends[0][c] = simd.store(simd.sub(e, od));
+            ends[1][c] = simd.store(simd.add(e, od));
+        }
+        let mut reach = [[[0.0; LANES]; 3]; 2];
+        for c in 0..3 {
+            let (mut e, mut od) = (zero, zero);
+            let mut k = d + 2;
+            while k > 0 {
+                k -= 1;
+                let v = simd.load(&position[k][c]);
+                if k % 2 == 0 {
+                    e = simd.fma(e, r2, v);
+                } else {
+                    od = simd.fma(od, r2, v);
+                }
+            }
+            let od = simd.mul(od, r);
+            reach[0][c] = simd.store(simd.sub(e, od));
+            reach[1][c] = simd.store(simd.add(e, od));
+        }
+        // Chain: each interval's centre frame from the previous interval's end.
+        let mut rc = [[0.0; LANES]; 9];
+        let mut pc = [[0.0; LANES]; 3];
         for l in 0..LANES {
-            let start = l * m + b * LANES + 1;
-            if start >= n {
-                break;
+            let (mut back, mut ahead) = (matrix(&ends[0], l), matrix(&ends[1], l));
+            if capped {
+                // A series cut short of its terms: keep the chain a rotation.
+                (back, ahead) = (orthonormal(&back), orthonormal(&ahead));
             }
-            let (x, y, z) = (tx[l], ty[l], tz[l]);
-            let mut p = [simd.splat(0.0); 3];
-            for r in 0..3 {
-                let f = &frames[r];
-                let v = simd.fma(simd.splat(f[2][l]), z, simd.splat(origins[r][l]));
-                p[r] = simd.fma(simd.splat(f[0][l]), x, simd.fma(simd.splat(f[1][l]), y, v));
+            let centre = mat_mul_t(&frame, &back);
+            let pb = mat_vec(&centre, [reach[0][0][l], reach[0][1][l], reach[0][2][l]]);
+            let p = [origin[0] - pb[0], origin[1] - pb[1], origin[2] - pb[2]];
+            frame = mat_mul(&centre, &ahead);
+            let pf = mat_vec(&centre, [reach[1][0][l], reach[1][1][l], reach[1][2][l]]);
+            origin = [p[0] + pf[0], p[1] + pf[1], p[2] + pf[2]];
+            for row in 0..3 {
+                for col in 0..3 {
+                    rc[3 * row + col][l] = centre[row][col];
+                }
+                pc[row][l] = p[row];
             }
-            match points.get_mut(start..start + LANES) {
-                Some(out) => {
-                    let out: &mut [[f64; 3]; LANES] = out.try_into().expect("eight points");
-                    simd.points_xyz(p[0], p[1], p[2], out);
+        }
+        // The position coefficients in the output frame: Q_k = R(c)·P_k, Q₀ = p(c).
+        let m: [L::V; 9] = [
+            simd.load(&rc[0]),
+            simd.load(&rc[1]),
+            simd.load(&rc[2]),
+            simd.load(&rc[3]),
+            simd.load(&rc[4]),
+            simd.load(&rc[5]),
+            simd.load(&rc[6]),
+            simd.load(&rc[7]),
+            simd.load(&rc[8]),
+        ];
+        for pk in &mut position[1..=dp + 1] {
+            let (x, y, zz) = (simd.load(&pk[0]), simd.load(&pk[1]), simd.load(&pk[2]));
+            for (row, o) in pk.iter_mut().enumerate() {
+                let v = simd.fma(
+                    m[3 * row],
+                    x,
+                    simd.fma(m[3 * row + 1], y, simd.mul(m[3 * row + 2], zz)),
+                );
+                *o = simd.store(v);
+            }
+        }
+        position[0] = pc;
+        // The points, eight at a time.
+        for (l, iv) in group.iter().enumerate() {
+            let c = simd.splat(iv.centre);
+            let mut j = iv.first;
+            while j < iv.end {
+                let g: &[f64; LANES] = grid[j..j + LANES].try_into().expect("padded grid");
+                let p = horner(simd, position, l, dp, simd.sub(simd.load(g), c));
+                match points.get_mut(j..j + LANES) {
+                    Some(out) if j + LANES <= iv.end => {
+                        let out: &mut [[f64; 3]; LANES] = out.try_into().expect("eight points");
+                        simd.points_xyz(p[0], p[1], p[2], out);
+                    }
+                    _ => {
+                        let mut block = [[0.0; 3]; LANES];
+                        simd.points_xyz(p[0], p[1], p[2], &mut block);
+                        points[j..iv.end].copy_from_slice(&block[..iv.end - j]);
+                    }
                 }
-                None => {
-                    let mut block = [[0.0; 3]; LANES];
-                    simd.points_xyz(p[0], p[1], p[2], &mut block);
-                    points[start..].copy_from_slice(&block[..n - start]);
-                }
+                j += LANES;
             }
         }
     }
-    SpatialTip {
-        rotation: quat_matrix(tip_frame),
-    }
+    points[0] = [0.0; 3];
+    SpatialTip { rotation: frame }
 }
 
 #[cfg(test)]
@@ -725,22 +774,54 @@ mod tests {
         k2: &PiecewiseCubic,
         g: &[f64],
     ) -> (Vec<[f64; 3]>, SpatialTip) {
-        let mut scratch = SpatialScratch::new(g);
+        let mut scratch = SpatialScratch::new(g, k1.capacity().max(k2.capacity()));
         let mut points = vec![[f64::NAN; 3]; g.len()];
-        let h = g[g.len() - 1] / (g.len() - 1) as f64;
         let s = &mut scratch;
         let tip = match build {
-            Build::Engine => integrate(k1, k2, s, h, &mut points),
-            Build::Simd(simd) => integrate_with(simd, k1, k2, s, h, &mut points),
-            Build::Fused => walk(Portable::<true>, k1, k2, s, h, &mut points),
-            Build::Unfused => walk(Portable::<false>, k1, k2, s, h, &mut points),
+            Build::Engine => integrate(k1, k2, s, &mut points),
+            Build::Simd(simd) => integrate_with(simd, k1, k2, s, &mut points),
+            Build::Fused => {
+                plan(k1, k2, s);
+                walk(Portable::<true>, s, &mut points)
+            }
+            Build::Unfused => {
+                plan(k1, k2, s);
+                walk(Portable::<false>, s, &mut points)
+            }
         };
         (points, tip)
     }
 
+    /// A unit quaternion [w, x, y, z] (rotation v ↦ q·v·q̄), for the reference.
+    type Quat = [f64; 4];
+
+    /// a·b (Hamilton): the rotation of b, then of a.
+    fn quat_mul(a: Quat, b: Quat) -> Quat {
+        [
+            a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+            a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+            a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+            a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+        ]
+    }
+
+    /// The rotation matrix of q, rows.
+    fn quat_matrix(q: Quat) -> [[f64; 3]; 3] {
+        let [w, x, y, z] = q;
+        let (xx, yy, zz) = (x * x, y * y, z * z);
+        let (xy, xz, yz) = (x * y, x * z, y * z);
+        let (wx, wy, wz) = (w * x, w * y, w * z);
+        [
+            [1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy)],
+            [2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx)],
+            [2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy)],
+        ]
+    }
+
     /// An independent reference: classical RK4 on the quaternion and position ODE
     /// q' = ½·q·(0, ω), p' = R(q)·e_T, ω = (k₂, 0, −k₁), with the spline *values* at the
-    /// stages, `sub` steps per output step. Returns the points and the tip tangent.
+    /// stages, about `sub` steps per output step (split at the profiles' knots). Returns
+    /// the points and the tip tangent.
     fn rk4(
         k1: &PiecewiseCubic,
         k2: &PiecewiseCubic,
@@ -767,17 +848,27 @@ mod tests {
             |y: &State, a: f64, k: &State| -> State { std::array::from_fn(|i| y[i] + a * k[i]) };
         let mut y: State = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         let mut out = vec![[0.0; 3]];
+        // Every knot of either profile splits the steps it falls in: the curvature's
+        // third derivative jumps there, and where values are held its first.
+        let mut knots: Vec<f64> = k1.knots().iter().chain(k2.knots()).copied().collect();
+        knots.sort_by(f64::total_cmp);
         for w in g.windows(2) {
-            let hs = (w[1] - w[0]) / sub as f64;
-            for j in 0..sub {
-                let s = w[0] + j as f64 * hs;
-                let r1 = rate(s, &y);
-                let r2 = rate(s + 0.5 * hs, &axpy(&y, 0.5 * hs, &r1));
-                let r3 = rate(s + 0.5 * hs, &axpy(&y, 0.5 * hs, &r2));
-                let r4 = rate(s + hs, &axpy(&y, hs, &r3));
-                y = std::array::from_fn(|i| {
-                    y[i] + hs / 6.0 * (r1[i] + 2.0 * r2[i] + 2.0 * r3[i] + r4[i])
-                });
+            let mut edges = vec![w[0]];
+            edges.extend(knots.iter().filter(|&&k| k > w[0] && k < w[1]));
+            edges.push(w[1]);
+            for e in edges.windows(2) {
+                let steps = ((sub as f64 * (e[1] - e[0]) / (w[1] - w[0])).ceil() as usize).max(1);
+                let hs = (e[1] - e[0]) / steps as f64;
+                for j in 0..steps {
+                    let s = e[0] + j as f64 * hs;
+                    let r1 = rate(s, &y);
+                    let r2 = rate(s + 0.5 * hs, &axpy(&y, 0.5 * hs, &r1));
+                    let r3 = rate(s + 0.5 * hs, &axpy(&y, 0.5 * hs, &r2));
+                    let r4 = rate(s + hs, &axpy(&y, hs, &r3));
+                    y = std::array::from_fn(|i| {
+                        y[i] + hs / 6.0 * (r1[i] + 2.0 * r2[i] + 2.0 * r3[i] + r4[i])
+                    });
+                }
             }
             out.push([y[4], y[5], y[6]]);
         }
@@ -918,12 +1009,74 @@ mod tests {
             for build in builds() {
                 let (points, tip) = run_in(build, &k1, &k2, &g);
                 let err = max_error(&points, &want);
-                // Measured: 1.7e-11 (needle), 2e-13 (CDM), 6e-12 (catheter), 2.4e-11 mm (400 mm).
-                assert!(err < 1e-10, "{} {build:?}: {err:e} mm", s.name);
+                // Measured: 5.7e-13 (needle), 1.4e-13 (CDM), 3.7e-13 (catheter), 1.8e-12 mm
+                // (400 mm) — the reference's own error (its Richardson estimate is held
+                // below 1e-11); the sixth-order Magnus walk this replaced was 1.7e-11,
+                // 2e-13, 6e-12 and 2.4e-11 mm.
+                assert!(err < 1e-11, "{} {build:?}: {err:e} mm", s.name);
                 for (got, want) in tip.tangent().iter().zip(want_tip) {
                     assert!((got - want).abs() < 1e-11, "{} {build:?}", s.name);
                 }
             }
+        }
+    }
+
+    /// The series has no step-size error: on grids from 12 to 1001 points the walk is
+    /// the RK4 reference's to the reference's own accuracy, with the profiles' knots inside
+    /// the length, values held beyond the outer knots (so the curvature's slope jumps
+    /// there) and natural as well as not-a-knot splines.
+    #[test]
+    fn every_grid_matches_an_rk4_reference() {
+        for (n, s) in shapes().into_iter().enumerate() {
+            let (mut k1, mut k2) = profiles(s.kappa, s.a, s.b, s.knots, (0.0, s.length));
+            if n % 2 == 1 {
+                // Knots from 10 % to 90 % of the length, values held outside.
+                let x: Vec<f64> = (0..s.knots)
+                    .map(|i| s.length * (0.1 + 0.8 * i as f64 / (s.knots - 1) as f64))
+                    .collect();
+                let kind = [SplineKind::NotAKnot, SplineKind::Natural][n / 2];
+                let y1: Vec<f64> = x.iter().map(|&v| k1.eval(v)).collect();
+                let y2: Vec<f64> = x.iter().map(|&v| k2.eval(v)).collect();
+                k1.fit(kind, Extrapolation::Constant, &x, &y1).expect("fit");
+                k2.fit(kind, Extrapolation::Constant, &x, &y2).expect("fit");
+            }
+            for samples in [12, 41, 1001] {
+                let g = grid(samples, s.length);
+                // Sub-steps of about 0.03 mm.
+                let sub = (s.length / (samples - 1) as f64 / 0.03).ceil() as usize;
+                let (want, want_tip) = reference(&k1, &k2, &g, sub, 1e-11);
+                let (points, tip) = run(&k1, &k2, &g);
+                let err = max_error(&points, &want);
+                // Measured: 4e-14–3.3e-12 mm, the reference's own error, on every grid.
+                assert!(err < 1e-11, "{} N {samples}: {err:e} mm", s.name);
+                for (got, want) in tip.tangent().iter().zip(want_tip) {
+                    assert!((got - want).abs() < 1e-11, "{} N {samples}", s.name);
+                }
+            }
+        }
+    }
+
+    /// Curvatures no sensor bends to (5 and 50 /mm over 400 mm: 2000 and 20 000 rad) cut
+    /// the frame into at most the scratch's intervals: the walk allocates nothing and stays
+    /// finite, its frame a rotation, however far the frame turns (at 50 /mm the series is
+    /// cut short of its terms and the shape is wrong; no sensor gets there, the offset
+    /// check rejects curvatures beyond 1/d).
+    #[test]
+    fn extreme_curvatures_stay_bounded() {
+        let g = grid(351, 400.0);
+        for kappa in [5.0, 50.0] {
+            let (k1, k2) = profiles(kappa, 0.3, 1e-3, 9, (0.0, 400.0));
+            let mut scratch = SpatialScratch::new(&g, 9);
+            let capacity = scratch.intervals.capacity();
+            let mut points = vec![[0.0; 3]; g.len()];
+            let tip = integrate(&k1, &k2, &mut scratch, &mut points);
+            assert!(scratch.intervals.len() <= scratch.max_intervals);
+            assert_eq!(scratch.intervals.capacity(), capacity);
+            assert!(points.iter().flatten().all(|v| v.is_finite()), "κ {kappa}");
+            // Still a rotation: the tangent has unit length.
+            let t = tip.tangent();
+            let norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+            assert!((norm - 1.0).abs() < 1e-9, "κ {kappa}: |T| = {norm}");
         }
     }
 

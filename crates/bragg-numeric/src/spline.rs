@@ -654,6 +654,47 @@ impl PiecewiseCubic {
         2.0 * c2 + 6.0 * c3 * t
     }
 
+    /// The Taylor coefficients at x of the polynomial that evaluates near x, piece `piece`
+    /// (as [`eval_in`](Self::eval_in)): [p(x), p′(x), p″(x)/2, p‴(x)/6], so that the
+    /// piece is exactly Σ c_j·(y − x)^j; [y₀, 0, 0, 0] or [y_{n−1}, 0, 0, 0] where the
+    /// extrapolation holds a constant.
+    #[inline]
+    pub fn taylor_in(&self, piece: usize, x: f64) -> [f64; 4] {
+        match self.held(x) {
+            Some(Held::Below) => return [self.y_first, 0.0, 0.0, 0.0],
+            Some(Held::Above) => return [self.y_last, 0.0, 0.0, 0.0],
+            None => {}
+        }
+        let i = piece.min(self.pieces - 1);
+        let [c0, c1, c2, c3] = self.coeffs[i];
+        let t = x - self.knots[i];
+        [
+            c0 + t * (c1 + t * (c2 + t * c3)),
+            c1 + t * (2.0 * c2 + 3.0 * c3 * t),
+            c2 + 3.0 * c3 * t,
+            c3,
+        ]
+    }
+
+    /// The places where the evaluated polynomial changes, ascending: the interior knots
+    /// x_1 … x_{n−2}, and with [`Extrapolation::Constant`] also x_0 and x_{n−1} (where the
+    /// held values begin). Between two consecutive breaks, and beyond the outer ones, the
+    /// interpolant is one polynomial of degree ≤ 3 (see [`taylor_in`](Self::taylor_in)).
+    pub fn breaks(&self) -> impl Iterator<Item = f64> + '_ {
+        let held = self.n >= 1 && self.extrapolation == Extrapolation::Constant;
+        let first = held.then_some(self.x_first);
+        let last = (held && self.n >= 2).then_some(self.x_last);
+        let interior = if self.n >= 3 {
+            &self.knots[1..self.n - 1]
+        } else {
+            &[]
+        };
+        first
+            .into_iter()
+            .chain(interior.iter().copied())
+            .chain(last)
+    }
+
     /// A(x) by piece `piece`: I_i + t·(c0 + t·(c1/2 + t·(c2/3 + t·c3/4))), with those
     /// coefficients precomputed by [`fit`](Self::fit). See
     /// [`eval_in`](Self::eval_in) and [`antiderivative`](Self::antiderivative).

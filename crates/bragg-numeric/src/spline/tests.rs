@@ -983,3 +983,53 @@ fn derived_columns_are_the_derivation_of_the_jet_columns() {
         }
     }
 }
+
+/// `taylor_in` re-expands the evaluated polynomial about x: its value, slope and half the
+/// second derivative are `eval`'s, `derivative`'s and `second_derivative`'s, and the
+/// expansion reproduces `eval` across the whole region between two `breaks` (a cubic's
+/// Taylor series is the cubic); `breaks` are the interior knots plus, where values are
+/// held, the outer knots.
+#[test]
+fn taylor_coefficients_reexpand_the_piece_between_breaks() {
+    let x = [-1.0, 0.5, 1.25, 3.0, 4.0, 6.5];
+    let y = [0.3, -0.2, 0.9, 0.1, -0.7, 0.4];
+    for kind in KINDS {
+        for ext in EXTRAPOLATIONS {
+            let s = fitted(kind, ext, &x, &y);
+            let breaks: Vec<f64> = s.breaks().collect();
+            let mut want = x[1..5].to_vec();
+            if ext == Extrapolation::Constant {
+                want.insert(0, x[0]);
+                want.push(x[5]);
+            }
+            assert_eq!(breaks, want, "{kind:?} {ext:?}");
+            // Regions between breaks (and beyond), each probed at its middle.
+            let mut edges = vec![-4.0];
+            edges.extend(&breaks);
+            edges.push(9.0);
+            for w in edges.windows(2) {
+                let c = 0.5 * (w[0] + w[1]);
+                let t = s.taylor_in(s.locate(c), c);
+                assert_close(t[0], s.eval(c), 1e-14, 1.0, "value");
+                assert_close(t[1], s.derivative(c), 1e-13, 1.0, "slope");
+                assert_close(2.0 * t[2], s.second_derivative(c), 1e-12, 1.0, "curvature");
+                for q in 0..=8 {
+                    let at = w[0] + (w[1] - w[0]) * q as f64 / 8.0;
+                    let d = at - c;
+                    let series = t[0] + d * (t[1] + d * (t[2] + d * t[3]));
+                    assert_close(series, s.eval(at), 1e-12, 1.0, "series");
+                }
+            }
+        }
+    }
+    let mut one = PiecewiseCubic::with_capacity(2);
+    one.fit(
+        SplineKind::NotAKnot,
+        Extrapolation::Constant,
+        &[2.0],
+        &[0.5],
+    )
+    .expect("fit");
+    assert_eq!(one.breaks().collect::<Vec<_>>(), vec![2.0]);
+    assert_eq!(one.taylor_in(0, 7.0), [0.5, 0.0, 0.0, 0.0]);
+}
