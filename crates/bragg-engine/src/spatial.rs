@@ -300,6 +300,7 @@ fn plan(k1: &PiecewiseCubic, k2: &PiecewiseCubic, scratch: &mut SpatialScratch) 
     } = scratch;
     let (n, max_intervals) = (*n, *max_intervals);
     let length = grid[n - 1];
+    let step = grid[1] - grid[0];
     spans.clear();
     intervals.clear();
     // The spans: merge the two profiles' ascending breaks inside (0, L).
@@ -396,8 +397,17 @@ fn plan(k1: &PiecewiseCubic, k2: &PiecewiseCubic, scratch: &mut SpatialScratch) 
             if hi >= length {
                 j = n;
             } else {
+                // The grid is even (s_i = i·h but for the last point): guess, then
+                // step to the first point at or past hi.
+                let guess = (hi / step).floor();
+                if guess >= 0.0 {
+                    j = j.max((guess as usize).min(n));
+                }
                 while j < n && grid[j] < hi {
                     j += 1;
+                }
+                while j > first && grid[j - 1] >= hi {
+                    j -= 1;
                 }
             }
             intervals.push(Interval {
