@@ -200,10 +200,11 @@ const KINKED_POINT_ABS: f64 = 1e-7;
 /// Absolute tolerance of centreline points and the tip of spatial manipulators, mm.
 /// The NumPy side integrates the Bishop frame by Gauss–Legendre collocation to ~1e-12 mm
 /// (checked against the closed-form circle and DOP853, benches/numpy/README.md); the
-/// engine's sixth-order Magnus walk agrees to 7.7e-12 mm on the needle fixture (random
-/// bends whose direction turns between nodes). The earlier second-order walk differed by
-/// 5.9e-5 mm there (2.3e-4 / 5.9e-5 / 1.5e-5 / 3.7e-6 mm at 166 / 331 / 661 / 1321
-/// samples).
+/// engine's Taylor-series walk agrees to 1.6e-12 mm on the needle fixture (random bends
+/// whose direction turns between nodes), 2.4e-12 and 6.2e-12 mm on the 4- and 7-core
+/// catheters (the sixth-order Magnus walk before it: 7.7e-12 mm on the needle). The
+/// second-order walk before that differed by 5.9e-5 mm there (2.3e-4 / 5.9e-5 / 1.5e-5 /
+/// 3.7e-6 mm at 166 / 331 / 661 / 1321 samples).
 const SPATIAL_POINT_ABS: f64 = 1e-10;
 /// Absolute tolerance of the tip tangent and tip angle of spatial manipulators, rad;
 /// measured 2.4e-13 (tangent) and 2.2e-13 (angle).

@@ -618,10 +618,10 @@ impl Engine {
     }
 
     /// Steps 12–13, spatial: a rotation-minimising (Bishop) frame (T, N₁, N₂) with
-    /// T' = k₁N₁ + k₂N₂, N₁' = −k₁T, N₂' = −k₂T, advanced over each output step by one
-    /// Magnus rotation (the exact curvature integral plus the commutator terms of the
-    /// cubic pieces, O(h⁶) globally), and the position by the Euler–Maclaurin corrected
-    /// trapezoidal rule on T, O(h⁶); see [`spatial`].
+    /// T' = k₁N₁ + k₂N₂, N₁' = −k₁T, N₂' = −k₂T, as its Taylor series on intervals between
+    /// the profiles' breaks (the curvature a cubic on each), cut where a majorant bounds
+    /// the rest below a rounding, and the position as the series' integral: no step-size
+    /// error; see [`spatial`].
     fn integrate_spatial(&mut self) {
         let tip = spatial::integrate(
             &self.profile,

@@ -29,8 +29,8 @@
 //! and second-order-in-h worse on coarse grids). Intervals are cut between the breaks so
 //! that each turns by a majorant of at most [`TURN`] rad, and their number is rounded up
 //! to whole groups of eight (the lanes), the most-turning ones split further; the
-//! shipped sensors' frames then take degrees of about 10–15 for the frame and 8–12 for
-//! the points.
+//! shipped sensors' simulated frames then take degrees 6–9 for the frame and 5–8 for the
+//! points (sampled in `bragg bench`).
 //!
 //! **Lanes.** Eight intervals at a time, one per `f64` lane: their series R_k (nine
 //! components, in each interval's own frame R(c) = I), the frame and position at both ends

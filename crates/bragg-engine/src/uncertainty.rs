@@ -748,10 +748,12 @@ impl<const N: usize> Work<N> {
         self.tip_angle = theta;
     }
 
-    /// Steps 12–13, spatial, as `Engine::integrate_spatial` (crate::spatial), point by
-    /// point: the frame (N₁, T, N₂) advanced over each output step by the sixth-order
-    /// Magnus rotation from the profiles' jets, the position by the Euler–Maclaurin
-    /// corrected trapezoidal rule on T.
+    /// Steps 12–13, spatial, point by point on duals: the frame (N₁, T, N₂) advanced over
+    /// each output step by the sixth-order Magnus rotation from the profiles' jets, the
+    /// position by the Euler–Maclaurin corrected trapezoidal rule on T. This is the walk
+    /// `Engine::integrate_spatial` used before its Taylor series (crate::spatial); the two
+    /// agree within 3e-11 mm at 351 samples (both within that of an RK4 reference), far
+    /// below what the derivatives are used for (spreads of micrometres and more).
     fn integrate_spatial(&mut self, plan: &Plan) {
         let h = plan.step_mm();
         let zero = Dual::<N>::constant(0.0);

@@ -24,8 +24,8 @@ fn in_plane_readings_give_the_planar_centreline() {
     let w = wavelengths(&planar, &readings, 3.0);
     let fa = a.reconstruct(&w).expect("planar").clone();
     let fb = b.reconstruct(&w).expect("spatial");
-    // Two walks (planar: e^{iθ} from the exact θ; spatial: the Magnus frame, exact for a
-    // bend in one plane) with the same O(h⁶) quadrature: they agree to rounding.
+    // Two walks (planar: e^{iθ} from the exact θ with an O(h⁶) quadrature; spatial: the
+    // frame's Taylor series, without step-size error): they agree to rounding.
     for (p, q) in fa.centerline.iter().zip(&fb.centerline) {
         for c in 0..3 {
             assert!((p[c] - q[c]).abs() < 1e-11, "{p:?} {q:?}");

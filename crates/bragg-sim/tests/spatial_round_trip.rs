@@ -216,10 +216,10 @@ fn round_trip(sensor: &Sensor, name: &'static str, frames: &[SpatialFrame]) -> F
                 "{name} {}: interpolation error {interpolation:e} above the bound {bound:e}",
                 frame.label
             );
-            // The engine's sixth-order Magnus walk against this crate's own collocation of
-            // the same parabola: issue 9 asks for 1e-9 mm at the default grid on shapes
-            // whose bend direction turns (the earlier walk, without the commutator terms,
-            // was second order: ≈ 2.4e-5 mm here).
+            // The engine's Taylor-series walk against this crate's own collocation of the
+            // same parabola: issue 9 asks for 1e-9 mm at the default grid on shapes whose
+            // bend direction turns (measured ≤ 3.1e-14 mm; a second-order walk without
+            // commutator terms was ≈ 2.4e-5 mm here).
             assert!(
                 quadrature < 1e-9,
                 "{name} {}: quadrature {quadrature:e}",
@@ -237,9 +237,9 @@ fn round_trip(sensor: &Sensor, name: &'static str, frames: &[SpatialFrame]) -> F
 fn engine_quadrature_error_on_a_turning_bend_shrinks_with_the_grid() {
     // A curvature vector that is itself a parabola per component (so the engine's spline
     // is exact) and turns: what remains is the engine's Bishop-frame quadrature, against
-    // this crate's order-6 collocation (1e-14 mm). The sixth-order walk is at round-off at
-    // both grids (measured 3.7e-13 mm); the earlier second-order one gave 6.3e-6 and
-    // 1.6e-6 mm.
+    // this crate's order-6 collocation (1e-14 mm). The Taylor-series walk has no step
+    // error: 3.7e-13 mm at both grids (the sixth-order Magnus walk before it was at that
+    // round-off too; the second-order one before that gave 6.3e-6 and 1.6e-6 mm).
     let mut errors = Vec::new();
     for samples in [351, 701] {
         let mut sensor = load_spatial(30.0, true);
