@@ -218,7 +218,8 @@ fn degrees<L: Lanes>(
     r: L::V,
     m: &mut [[f64; LANES]],
 ) -> (usize, usize, bool) {
-    let mut big_w = [simd.splat(0.0); 4];
+    let zero = simd.splat(0.0);
+    let mut big_w = [zero; 4];
     let mut rj = r;
     for j in 0..4 {
         big_w[j] = simd.mul(simd.load(&norms[j]), rj);
@@ -230,13 +231,16 @@ fn degrees<L: Lanes>(
     // once four in a row are negligible the rest is too.
     let negligible = 1e-6 * POINT_TAIL.min(TAIL);
     let mut top = MAJORANT_TERMS;
-    let mut recent = [simd.splat(1.0); 4];
+    // m_k, m_{k−1}, m_{k−2}, m_{k−3} (zero before m₀); the terms of the older three first,
+    // off the chain through m_k.
+    let mut recent = [simd.splat(1.0), zero, zero, zero];
     for k in 0..MAJORANT_TERMS {
-        let mut sum = simd.mul(big_w[0], recent[0]);
-        for j in 1..=k.min(3) {
-            sum = simd.fma(big_w[j], recent[j], sum);
-        }
-        let next = simd.mul(sum, simd.splat(INV[k + 1]));
+        let older = simd.fma(
+            big_w[3],
+            recent[3],
+            simd.fma(big_w[2], recent[2], simd.mul(big_w[1], recent[1])),
+        );
+        let next = simd.mul(simd.fma(big_w[0], recent[0], older), simd.splat(INV[k + 1]));
         recent = [next, recent[0], recent[1], recent[2]];
         m[k + 1] = simd.store(next);
         if k >= 3 {
@@ -255,7 +259,6 @@ fn degrees<L: Lanes>(
     // largest). Position coefficients are P_{k+1} = T_k/(k + 1), so theirs is
     // ρ·Σ_{k>D} m_k/(k + 1).
     let (mut frame, mut point) = (top, top);
-    let zero = simd.splat(0.0);
     let (mut tail, mut tail_point) = (zero, zero);
     let (mut frame_open, mut point_open) = (true, true);
     let mut d = top;
@@ -366,12 +369,14 @@ fn plan(k1: &PiecewiseCubic, k2: &PiecewiseCubic, scratch: &mut SpatialScratch) 
     // turns) further.
     let groups = total.max(LANES).div_ceil(LANES) * LANES;
     while total < groups.min(max_intervals) {
+        // The largest (turn + 10⁻³·length)/count, compared without dividing.
         let mut best = 0;
-        let mut score = f64::NEG_INFINITY;
+        let (mut weight, mut count) = (f64::NEG_INFINITY, 1.0);
         for (i, s) in spans.iter().enumerate() {
-            let v = (s.turn + 1e-3 * (s.b - s.a)) / s.count as f64;
-            if v > score {
-                (best, score) = (i, v);
+            let w = s.turn + 1e-3 * (s.b - s.a);
+            let n = s.count as f64;
+            if w * count > weight * n {
+                (best, weight, count) = (i, w, n);
             }
         }
         spans[best].count += 1;
@@ -432,6 +437,11 @@ fn plan(k1: &PiecewiseCubic, k2: &PiecewiseCubic, scratch: &mut SpatialScratch) 
     }
 }
 
+/// The component of element (r, c) of a frame: T, N₁, N₂ are its columns 1, 0, 2.
+const fn at(r: usize, c: usize) -> usize {
+    [3, 0, 6][c] + r
+}
+
 /// Row r, column c of a lane's frame from the nine components (T, N₁, N₂): the columns
 /// of the rotation are N₁, T, N₂.
 #[inline(always)]
@@ -473,35 +483,6 @@ fn orthonormal(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     let mut out = [[0.0; 3]; 3];
     for (r, row) in out.iter_mut().enumerate() {
         *row = [n1[r], t[r], n2[r]];
-    }
-    out
-}
-
-fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut m = [[0.0; 3]; 3];
-    for (r, row) in m.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            *v = a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c];
-        }
-    }
-    m
-}
-
-/// a·bᵀ.
-fn mat_mul_t(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut m = [[0.0; 3]; 3];
-    for (r, row) in m.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            *v = a[r][0] * b[c][0] + a[r][1] * b[c][1] + a[r][2] * b[c][2];
-        }
-    }
-    m
-}
-
-fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    let mut out = [0.0; 3];
-    for (r, o) in out.iter_mut().enumerate() {
-        *o = m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2];
     }
     out
 }
@@ -639,27 +620,95 @@ fn walk<L: Lanes>(simd: L, scratch: &mut SpatialScratch, points: &mut [[f64; 3]]
             reach[0][c] = simd.store(simd.sub(e, od));
             reach[1][c] = simd.store(simd.add(e, od));
         }
-        // Chain: each interval's centre frame from the previous interval's end.
+        if capped {
+            // A series cut short of its terms: keep the chain a rotation.
+            for end in ends.iter_mut() {
+                for l in 0..LANES {
+                    let m = orthonormal(&matrix(end, l));
+                    for r in 0..3 {
+                        (end[3 + r][l], end[r][l], end[6 + r][l]) = (m[r][0], m[r][1], m[r][2]);
+                    }
+                }
+            }
+        }
+        let (back, ahead) = (&ends[0], &ends[1]);
+        // Each interval's own transfer, in the lanes: from its start to its end
+        // Δ = R(−ρ)ᵀ·R(ρ) and d = R(−ρ)ᵀ·(p(ρ) − p(−ρ)), and from its start to its centre
+        // e = −R(−ρ)ᵀ·p(−ρ).
+        let mut delta = [[0.0; LANES]; 9];
+        let mut step = [[0.0; LANES]; 3];
+        let mut to_centre = [[0.0; LANES]; 3];
+        for r in 0..3 {
+            let b = [
+                simd.load(&back[at(0, r)]),
+                simd.load(&back[at(1, r)]),
+                simd.load(&back[at(2, r)]),
+            ];
+            for c in 0..3 {
+                let mut v = simd.mul(b[0], simd.load(&ahead[at(0, c)]));
+                v = simd.fma(b[1], simd.load(&ahead[at(1, c)]), v);
+                v = simd.fma(b[2], simd.load(&ahead[at(2, c)]), v);
+                delta[3 * r + c] = simd.store(v);
+            }
+            let mut d = zero;
+            let mut e = zero;
+            for k in 0..3 {
+                let (pb, pa) = (simd.load(&reach[0][k]), simd.load(&reach[1][k]));
+                d = simd.fma(b[k], simd.sub(pa, pb), d);
+                e = simd.fma(b[k], pb, e);
+            }
+            step[r] = simd.store(d);
+            to_centre[r] = simd.store(simd.sub(zero, e));
+        }
+        // Chain (scalar): each interval starts where the previous one ends.
+        let mut rs = [[0.0; LANES]; 9];
+        let mut ps = [[0.0; LANES]; 3];
+        for l in 0..LANES {
+            let mut moved = [0.0; 3];
+            for r in 0..3 {
+                for c in 0..3 {
+                    rs[3 * r + c][l] = frame[r][c];
+                }
+                ps[r][l] = origin[r];
+                moved[r] =
+                    frame[r][0] * step[0][l] + frame[r][1] * step[1][l] + frame[r][2] * step[2][l];
+            }
+            let mut next = [[0.0; 3]; 3];
+            for (r, row) in next.iter_mut().enumerate() {
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v = frame[r][0] * delta[c][l]
+                        + frame[r][1] * delta[3 + c][l]
+                        + frame[r][2] * delta[6 + c][l];
+                }
+            }
+            frame = next;
+            origin = [
+                origin[0] + moved[0],
+                origin[1] + moved[1],
+                origin[2] + moved[2],
+            ];
+        }
+        // Each interval's centre frame and point, in the lanes: R(c) = R_start·R(−ρ)ᵀ,
+        // p(c) = p_start + R_start·e.
         let mut rc = [[0.0; LANES]; 9];
         let mut pc = [[0.0; LANES]; 3];
-        for l in 0..LANES {
-            let (mut back, mut ahead) = (matrix(&ends[0], l), matrix(&ends[1], l));
-            if capped {
-                // A series cut short of its terms: keep the chain a rotation.
-                (back, ahead) = (orthonormal(&back), orthonormal(&ahead));
+        for r in 0..3 {
+            let f = [
+                simd.load(&rs[3 * r]),
+                simd.load(&rs[3 * r + 1]),
+                simd.load(&rs[3 * r + 2]),
+            ];
+            for c in 0..3 {
+                let mut v = simd.mul(f[0], simd.load(&back[at(c, 0)]));
+                v = simd.fma(f[1], simd.load(&back[at(c, 1)]), v);
+                v = simd.fma(f[2], simd.load(&back[at(c, 2)]), v);
+                rc[3 * r + c] = simd.store(v);
             }
-            let centre = mat_mul_t(&frame, &back);
-            let pb = mat_vec(&centre, [reach[0][0][l], reach[0][1][l], reach[0][2][l]]);
-            let p = [origin[0] - pb[0], origin[1] - pb[1], origin[2] - pb[2]];
-            frame = mat_mul(&centre, &ahead);
-            let pf = mat_vec(&centre, [reach[1][0][l], reach[1][1][l], reach[1][2][l]]);
-            origin = [p[0] + pf[0], p[1] + pf[1], p[2] + pf[2]];
-            for row in 0..3 {
-                for col in 0..3 {
-                    rc[3 * row + col][l] = centre[row][col];
-                }
-                pc[row][l] = p[row];
+            let mut p = simd.load(&ps[r]);
+            for k in 0..3 {
+                p = simd.fma(f[k], simd.load(&to_centre[k]), p);
             }
+            pc[r] = simd.store(p);
         }
         // The position coefficients in the output frame: Q_k = R(c)·P_k, Q₀ = p(c).
         let m: [L::V; 9] = [
