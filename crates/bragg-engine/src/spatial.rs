@@ -55,7 +55,8 @@ use crate::planar::{Kernel, LANES, Lanes, Simd};
 pub(crate) const TURN: f64 = 0.25;
 /// The highest degree of the frame's series; frames that would need more (curvatures far
 /// beyond any sensor's, turning more than [`MIN_INTERVALS`] × [`TURN`] rad over few knots)
-/// are cut there, and lose accuracy rather than time.
+/// are cut there, and lose accuracy rather than time: their interval ends are
+/// re-orthonormalised, so the chain stays a rotation and the points finite.
 const MAX_DEGREE: usize = 48;
 /// Majorant terms summed for the tail.
 const MAJORANT_TERMS: usize = MAX_DEGREE + 12;
@@ -80,7 +81,7 @@ struct Span {
 }
 
 /// One interval of the walk: its centre, half-width, the curvature's Taylor coefficients
-/// at the centre, the series degree and the grid points it places.
+/// at the centre (per profile) and the grid points it places, `first..end`.
 #[derive(Debug, Clone, Copy, Default)]
 struct Interval {
     centre: f64,
@@ -96,7 +97,7 @@ struct Interval {
 pub(crate) struct SpatialScratch {
     /// Grid points.
     n: usize,
-    /// The output grid padded with 2·8 copies of its last point (whole vectors of u).
+    /// The output grid padded with sixteen copies of its last point (whole vectors of u).
     grid: Vec<f64>,
     spans: Vec<Span>,
     intervals: Vec<Interval>,
