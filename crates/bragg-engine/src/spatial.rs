@@ -207,11 +207,11 @@ const INV: [f64; MAJORANT_TERMS + 2] = {
 const POINT_TAIL: f64 = 1e-13;
 
 /// The least degrees whose omitted terms the majorant bounds in every lane (at most
-/// [`MAX_DEGREE`], at least 1), for the curvature coefficients `w1`, `w2` on half-widths
-/// `r` (`norms`: |w_j|): of the frame's series by [`TAIL`] (the intervals' ends, which chain the frame on)
-/// and of the position's by [`POINT_TAIL`] (the points, which chain nothing). `m` holds
-/// the majorant's terms. The flag: the frame's series would need more than
-/// [`MAX_DEGREE`].
+/// [`MAX_DEGREE`], at least 1), for curvature coefficients of norms `norms` (|w_j|, per
+/// lane) on half-widths `r`: of the frame's series by [`TAIL`] (the intervals' ends, which
+/// chain the frame on) and of the position's by [`POINT_TAIL`] (the points, which chain
+/// nothing). `m` holds the majorant's terms. The flag: the frame's series would need more
+/// than [`MAX_DEGREE`].
 #[inline(always)]
 fn degrees<L: Lanes>(
     simd: L,
@@ -292,7 +292,8 @@ fn degrees<L: Lanes>(
 /// Cut [0, L] into intervals: the spans between the profiles' breaks, each cut into equal
 /// intervals turning by at most [`TURN`] (within the scratch's bound), the count rounded
 /// up to whole groups of eight by cutting the most-turning intervals further; then each
-/// interval's curvature coefficients, degree and grid points.
+/// interval's curvature coefficients and grid points (the degrees are the walk's, per
+/// group).
 fn plan(k1: &PiecewiseCubic, k2: &PiecewiseCubic, scratch: &mut SpatialScratch) {
     let SpatialScratch {
         n,
@@ -383,7 +384,7 @@ fn plan(k1: &PiecewiseCubic, k2: &PiecewiseCubic, scratch: &mut SpatialScratch) 
         spans[best].count += 1;
         total += 1;
     }
-    // The intervals, their coefficients, degrees and grid points.
+    // The intervals, their coefficients and grid points.
     let mut j = 0;
     for s in spans.iter() {
         let width = s.b - s.a;
@@ -449,7 +450,7 @@ const fn at(r: usize, c: usize) -> usize {
 fn matrix(v: &[[f64; LANES]; 9], l: usize) -> [[f64; 3]; 3] {
     let mut m = [[0.0; 3]; 3];
     for (r, row) in m.iter_mut().enumerate() {
-        *row = [v[3 + r][l], v[r][l], v[6 + r][l]];
+        *row = [v[at(r, 0)][l], v[at(r, 1)][l], v[at(r, 2)][l]];
     }
     m
 }
@@ -963,6 +964,25 @@ mod tests {
         (best, tip)
     }
 
+    /// Asserts the points within `tol` mm and the tip tangent within 1e-11 of the
+    /// reference's.
+    #[track_caller]
+    fn assert_near(
+        (points, tip): (Vec<[f64; 3]>, SpatialTip),
+        (want, want_tip): &(Vec<[f64; 3]>, [f64; 3]),
+        tol: f64,
+        what: &str,
+    ) {
+        let err = max_error(&points, want);
+        assert!(err < tol, "{what}: {err:e} mm");
+        for (got, want) in tip.tangent().iter().zip(want_tip) {
+            assert!(
+                (got - want).abs() < 1e-11,
+                "{what}: tangent {got} vs {want}"
+            );
+        }
+    }
+
     fn max_error(got: &[[f64; 3]], want: &[[f64; 3]]) -> f64 {
         got.iter()
             .zip(want)
@@ -1065,18 +1085,14 @@ mod tests {
         for s in shapes() {
             let (k1, k2) = profiles(s.kappa, s.a, s.b, s.knots, (0.0, s.length));
             let g = grid(s.samples, s.length);
-            let (want, want_tip) = reference(&k1, &k2, &g, 16, 1e-11);
+            let want = reference(&k1, &k2, &g, 16, 1e-11);
             for build in builds() {
-                let (points, tip) = run_in(build, &k1, &k2, &g);
-                let err = max_error(&points, &want);
                 // Measured: 5.7e-13 (needle), 1.4e-13 (CDM), 3.7e-13 (catheter), 1.8e-12 mm
                 // (400 mm) — the reference's own error (its Richardson estimate is held
                 // below 1e-11); the sixth-order Magnus walk this replaced was 1.7e-11,
                 // 2e-13, 6e-12 and 2.4e-11 mm.
-                assert!(err < 1e-11, "{} {build:?}: {err:e} mm", s.name);
-                for (got, want) in tip.tangent().iter().zip(want_tip) {
-                    assert!((got - want).abs() < 1e-11, "{} {build:?}", s.name);
-                }
+                let what = format!("{} {build:?}", s.name);
+                assert_near(run_in(build, &k1, &k2, &g), &want, 1e-11, &what);
             }
         }
     }
@@ -1104,14 +1120,10 @@ mod tests {
                 let g = grid(samples, s.length);
                 // Sub-steps of about 0.03 mm.
                 let sub = (s.length / (samples - 1) as f64 / 0.03).ceil() as usize;
-                let (want, want_tip) = reference(&k1, &k2, &g, sub, 1e-11);
-                let (points, tip) = run(&k1, &k2, &g);
-                let err = max_error(&points, &want);
+                let want = reference(&k1, &k2, &g, sub, 1e-11);
                 // Measured: 4e-14–3.3e-12 mm, the reference's own error, on every grid.
-                assert!(err < 1e-11, "{} N {samples}: {err:e} mm", s.name);
-                for (got, want) in tip.tangent().iter().zip(want_tip) {
-                    assert!((got - want).abs() < 1e-11, "{} N {samples}", s.name);
-                }
+                let what = format!("{} N {samples}", s.name);
+                assert_near(run(&k1, &k2, &g), &want, 1e-11, &what);
             }
         }
     }
