@@ -32,6 +32,7 @@
 //! `bragg-calibrate`; this crate holds the protocols that combine them and nothing
 //! numeric of its own beyond the statistics of the reports.
 
+pub mod bound;
 pub mod check;
 pub mod compare;
 pub mod demo;

@@ -106,6 +106,8 @@ pub enum Error {
     Forward(String),
     /// The mechanics sensor does not reconstruct with its mechanics.
     NotMechanics,
+    /// A [`crate::bound::BoundSuite`] or layout the linear bound cannot take.
+    Bound(String),
 }
 
 impl std::fmt::Display for Error {
@@ -117,13 +119,19 @@ impl std::fmt::Display for Error {
             Error::NotMechanics => {
                 f.write_str("the mechanics sensor's interpolation is not `mechanics`")
             }
+            Error::Bound(e) => write!(f, "linear bound: {e}"),
         }
     }
 }
 
 impl std::error::Error for Error {}
 
-fn profiles(case: &str, steps: usize, length: f64, seed: u64) -> Result<Vec<Profile>, Error> {
+pub(crate) fn profiles(
+    case: &str,
+    steps: usize,
+    length: f64,
+    seed: u64,
+) -> Result<Vec<Profile>, Error> {
     if UNASSUMED.contains(&case) {
         bragg_sim::mechanics_family(case, steps, length).map_err(|e| Error::Case(e.to_string()))
     } else {
