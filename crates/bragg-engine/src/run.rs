@@ -40,13 +40,21 @@ pub struct Engine {
     profile_z: PiecewiseCubic,
     /// The twist rate τ(s') through the nodes, when they estimate it.
     profile_twist: PiecewiseCubic,
-    /// The planar walk's columns (θ, κ_cm, κ_cm', κ_cm'' on the padded grid).
-    planar: PlanarScratch,
-    /// The spatial walk's columns (both profiles' jets, the segments' local points).
-    spatial: SpatialScratch,
+    /// The centreline walk's scratch, of the plan's geometry (a planar engine carries no
+    /// spatial series, ~90 KB, and the reverse).
+    walk: Walk,
     /// The mechanics fit's state and scratch (with `interpolation: mechanics`).
     mechanics: Option<MechanicsScratch>,
     frame: Frame,
+}
+
+/// The centreline walk's scratch, for the plan's geometry.
+#[derive(Debug, Clone)]
+enum Walk {
+    /// The planar walk's columns (θ, κ_cm, κ_cm', κ_cm'' on the padded grid).
+    Planar(PlanarScratch),
+    /// The spatial walk's intervals and series (boxed: it is the larger).
+    Spatial(Box<SpatialScratch>),
 }
 
 impl Engine {
@@ -88,8 +96,13 @@ impl Engine {
             profile: PiecewiseCubic::with_capacity(profile_capacity),
             profile_z: PiecewiseCubic::with_capacity(n),
             profile_twist: PiecewiseCubic::with_capacity(n),
-            planar: PlanarScratch::new(&grid),
-            spatial: SpatialScratch::new(&grid, profile_capacity.max(n)),
+            walk: match plan.geometry() {
+                Geometry::Planar => Walk::Planar(PlanarScratch::new(&grid)),
+                Geometry::Spatial { .. } => Walk::Spatial(Box::new(SpatialScratch::new(
+                    &grid,
+                    profile_capacity.max(n),
+                ))),
+            },
             mechanics,
             frame: Frame {
                 nodes: vec![NodeState::default(); n],
@@ -169,9 +182,13 @@ impl Engine {
         self.fit_profiles()?;
         self.fit_mechanics();
         self.profile_diagnostics();
-        match self.plan.geometry() {
-            Geometry::Planar => self.integrate_planar(),
-            Geometry::Spatial { .. } => self.integrate_spatial(),
+        match &mut self.walk {
+            Walk::Planar(scratch) => {
+                Self::integrate_planar(&self.plan, &self.profile, scratch, &mut self.frame)
+            }
+            Walk::Spatial(scratch) => {
+                Self::integrate_spatial(&self.profile, &self.profile_z, scratch, &mut self.frame)
+            }
         }
         Ok(&self.frame)
     }
@@ -597,15 +614,13 @@ impl Engine {
     /// grid by multiplying with e^{iΔθ} (a short series for the small Δθ of a fine grid),
     /// so a frame costs no trigonometric calls; [`planar`] runs the walk eight points at a
     /// time.
-    fn integrate_planar(&mut self) {
-        let h = self.plan.step_mm();
-        let tip = planar::integrate(
-            &self.profile,
-            &mut self.planar,
-            h,
-            &mut self.frame.centerline,
-        );
-        let frame = &mut self.frame;
+    fn integrate_planar(
+        plan: &Plan,
+        profile: &PiecewiseCubic,
+        scratch: &mut PlanarScratch,
+        frame: &mut Frame,
+    ) {
+        let tip = planar::integrate(profile, scratch, plan.step_mm(), &mut frame.centerline);
         frame.tip = frame.centerline[frame.centerline.len() - 1];
         frame.tip_tangent = [tip.sin, tip.cos, 0.0];
         // The rotation by θ from +y toward +x, about −z: x ↦ (cos θ, −sin θ, 0).
@@ -622,14 +637,13 @@ impl Engine {
     /// the profiles' breaks (the curvature a cubic on each), cut where a majorant bounds
     /// the rest below a rounding, and the position as the series' integral: no step-size
     /// error; see [`spatial`].
-    fn integrate_spatial(&mut self) {
-        let tip = spatial::integrate(
-            &self.profile,
-            &self.profile_z,
-            &mut self.spatial,
-            &mut self.frame.centerline,
-        );
-        let frame = &mut self.frame;
+    fn integrate_spatial(
+        profile: &PiecewiseCubic,
+        profile_z: &PiecewiseCubic,
+        scratch: &mut SpatialScratch,
+        frame: &mut Frame,
+    ) {
+        let tip = spatial::integrate(profile, profile_z, scratch, &mut frame.centerline);
         let (r, t) = (tip.rotation, tip.tangent());
         frame.tip = frame.centerline[frame.centerline.len() - 1];
         frame.tip_tangent = t;

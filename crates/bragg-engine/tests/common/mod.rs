@@ -8,6 +8,9 @@ pub const REFERENCE: &str = include_str!("../../../../sensors/reference-cdm.yaml
 pub const DESIGN: &str = include_str!("../../../../sensors/reference-cdm-design.yaml");
 pub const THREE_FIBER: &str = include_str!("../../../../sensors/three-fiber-120.yaml");
 pub const FIVE_NODE: &str = include_str!("../../../../sensors/two-fiber-five-node.yaml");
+pub const NEEDLE: &str = include_str!("../../../../sensors/needle-three-fiber.yaml");
+pub const MCF_4CORE: &str = include_str!("../../../../sensors/mcf-4core-catheter.yaml");
+pub const MCF_7CORE: &str = include_str!("../../../../sensors/mcf-7core-helical.yaml");
 pub const MECHANICS: &str = include_str!("../../../../sensors/reference-cdm-mechanics.yaml");
 
 /// Validate a description given as YAML text (panics: tests only).
