@@ -14,9 +14,12 @@
 //!
 //! with P the parabola through the nodes (not-a-knot's three-node profile, w = 0) and w any
 //! function of arc length ([`Class::KeepsLines`]). Without the two conditions the three b_j
-//! are free ([`Class::AnyLinear`]: κ̂ = P + Σ_j κ_j·w_j). Every Gaussian prior on the
-//! profile (a Tikhonov fit, a Gaussian-process posterior mean, any spline) and, in the
-//! small-deflection limit, every Gaussian-prior rod fit is in the second class.
+//! are free ([`Class::AnyLinear`]: κ̂ = P + Σ_j κ_j·w_j). A zero-mean Gaussian prior's
+//! posterior mean, a Tikhonov fit, an interpolating spline and, in the small-deflection
+//! limit, a Gaussian-prior rod fit are linear in the data with weights fixed in arc
+//! length (the second class), and in the first when they keep lines exact. On the sliding
+//! mount the node arcs move a little from frame to frame: P and Δ₂ follow them, the w do
+//! not.
 //!
 //! [`linear_bound`] represents w (or the w_j) by hat functions every `knot_spacing_mm` and
 //! minimises the summed mean tip error over the `objective` families by iteratively
