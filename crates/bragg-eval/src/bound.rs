@@ -101,8 +101,9 @@ impl BoundSuite {
 pub struct BoundRow {
     /// Case name.
     pub case: String,
-    /// Frames with three active nodes (the others keep the nodes' polynomial and are left
-    /// out of every figure).
+    /// Frames the not-a-knot engine reconstructed with three active nodes (a rejected
+    /// frame, or one whose proximal node slid off the segment, is left out of every figure
+    /// of its row).
     pub frames: usize,
     /// The not-a-knot engine's own mean tip error, mm (its centreline walk).
     pub engine_tip_mean_mm: f64,
