@@ -509,6 +509,32 @@ fn horner<L: Lanes>(simd: L, q: &[[[f64; LANES]; 3]], l: usize, d: usize, u: L::
     p
 }
 
+/// A series of `terms` coefficients (`coef(k)`, k = 0…terms − 1) at ∓ρ, from its even
+/// and odd parts by Horner's rule in ρ² (`r2`): [E − ρ·O, E + ρ·O].
+#[inline(always)]
+fn both_ends<L: Lanes>(
+    simd: L,
+    terms: usize,
+    r: L::V,
+    r2: L::V,
+    coef: impl Fn(usize) -> L::V,
+) -> [[f64; LANES]; 2] {
+    let zero = simd.splat(0.0);
+    let (mut e, mut od) = (zero, zero);
+    let mut k = terms;
+    while k > 0 {
+        k -= 1;
+        let v = coef(k);
+        if k.is_multiple_of(2) {
+            e = simd.fma(e, r2, v);
+        } else {
+            od = simd.fma(od, r2, v);
+        }
+    }
+    let od = simd.mul(od, r);
+    [simd.store(simd.sub(e, od)), simd.store(simd.add(e, od))]
+}
+
 /// The walk; see the module documentation.
 #[inline(always)]
 fn walk<L: Lanes>(simd: L, scratch: &mut SpatialScratch, points: &mut [[f64; 3]]) -> SpatialTip {
@@ -590,37 +616,13 @@ fn walk<L: Lanes>(simd: L, scratch: &mut SpatialScratch, points: &mut [[f64; 3]]
         let r2 = simd.mul(r, r);
         let mut ends = [[[0.0; LANES]; 9]; 2];
         for c in 0..9 {
-            let (mut e, mut od) = (zero, zero);
-            let mut k = d + 1;
-            while k > 0 {
-                k -= 1;
-                let v = simd.load(&series[k][c]);
-                if k % 2 == 0 {
-                    e = simd.fma(e, r2, v);
-                } else {
-                    od = simd.fma(od, r2, v);
-                }
-            }
-            let od = simd.mul(od, r);
-            ends[0][c] = simd.store(simd.sub(e, od));
-            ends[1][c] = simd.store(simd.add(e, od));
+            let [minus, plus] = both_ends(simd, d + 1, r, r2, |k| simd.load(&series[k][c]));
+            (ends[0][c], ends[1][c]) = (minus, plus);
         }
         let mut reach = [[[0.0; LANES]; 3]; 2];
         for c in 0..3 {
-            let (mut e, mut od) = (zero, zero);
-            let mut k = d + 2;
-            while k > 0 {
-                k -= 1;
-                let v = simd.load(&position[k][c]);
-                if k % 2 == 0 {
-                    e = simd.fma(e, r2, v);
-                } else {
-                    od = simd.fma(od, r2, v);
-                }
-            }
-            let od = simd.mul(od, r);
-            reach[0][c] = simd.store(simd.sub(e, od));
-            reach[1][c] = simd.store(simd.add(e, od));
+            let [minus, plus] = both_ends(simd, d + 2, r, r2, |k| simd.load(&position[k][c]));
+            (reach[0][c], reach[1][c]) = (minus, plus);
         }
         if capped {
             // A series cut short of its terms: keep the chain a rotation.
